@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.13)
+
+find_package(deal.II 9.4 REQUIRED
+  HINTS ${deal.II_DIR} ${DEAL_II_DIR} $ENV{DEAL_II_DIR})
+deal_ii_initialize_cached_variables()
+
+project(peridsif VERSION 0.1.0 LANGUAGES CXX)
+
+option(PERIDSIF_NATIVE "Compile for the host CPU (-march=native)" ON)
+option(PERIDSIF_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+include(GNUInstallDirs)
+
+# The library: one object library per module (source/<module>/*.cc), each
+# listing the modules it depends on, joined into the shared library peridsif.
+# Tests link only the modules they exercise.
+set(PERIDSIF_MODULES base geometry particles bonds ospd dynamics meshfree fracture fem coupling io solver)
+set(PERIDSIF_MODULE_TARGETS)
+function(peridsif_module name)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/source/${name}/*.cc)
+  if(NOT sources)
+    return()
+  endif()
+  add_library(peridsif_${name} OBJECT ${sources})
+  set_target_properties(peridsif_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(peridsif_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+    ${GMSH_INCLUDE_DIR})
+  deal_ii_setup_target(peridsif_${name})
+  if(PERIDSIF_NATIVE)
+    target_compile_options(peridsif_${name} PUBLIC -march=native)
+  endif()
+  set(PERIDSIF_MODULE_TARGETS ${PERIDSIF_MODULE_TARGETS} peridsif_${name} PARENT_SCOPE)
+endfunction()
+
+find_library(GMSH_LIBRARY NAMES gmsh REQUIRED)
+find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
+foreach(module ${PERIDSIF_MODULES})
+  peridsif_module(${module})
+endforeach()
+
+set(PERIDSIF_OBJECTS)
+foreach(target ${PERIDSIF_MODULE_TARGETS})
+  list(APPEND PERIDSIF_OBJECTS $<TARGET_OBJECTS:${target}>)
+endforeach()
+add_library(peridsif SHARED ${PERIDSIF_OBJECTS})
+target_include_directories(peridsif PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+deal_ii_setup_target(peridsif)
+target_link_libraries(peridsif ${GMSH_LIBRARY})
+if(PERIDSIF_NATIVE)
+  target_compile_options(peridsif PUBLIC -march=native)
+endif()
+
+# The command-line program.
+add_executable(peridsif-cli app/main.cc)
+set_target_properties(peridsif-cli PROPERTIES OUTPUT_NAME peridsif)
+deal_ii_setup_target(peridsif-cli)
+target_link_libraries(peridsif-cli peridsif)
+target_compile_definitions(peridsif-cli PRIVATE
+  PERIDSIF_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  PERIDSIF_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/peridsif")
+
+# Installation with a CMake package configuration.
+install(TARGETS peridsif peridsif-cli EXPORT peridsifTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/peridsif DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY meshes cross_check DESTINATION ${CMAKE_INSTALL_DATADIR}/peridsif)
+install(EXPORT peridsifTargets NAMESPACE peridsif::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peridsif)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/peridsifConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/peridsifConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peridsif)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/peridsifConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/peridsifConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/peridsifConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peridsif)
+
+if(PERIDSIF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+add_subdirectory(bench)

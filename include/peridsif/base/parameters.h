@@ -1,0 +1,161 @@
+#pragma once
+/**
+ * @file parameters.h
+ * The case file: a deal.II ParameterHandler with one subsection per module
+ * (step-44 style). Each struct declares its entries, with range and unit in
+ * the documentation, and parses them; derived values are checked here so that
+ * a bad case fails before any work is done.
+ */
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace dealii
+{
+  class ParameterHandler;
+}
+
+namespace peridsif
+{
+  /// Plane strain or plane stress.
+  enum class PlaneCondition
+  {
+    strain,
+    stress
+  };
+
+  namespace parameters
+  {
+    /// Subsection "Geometry": the gmsh file and its parameters.
+    struct Geometry
+    {
+      std::string                   mesh_file;     ///< absolute path once parsed
+      std::map<std::string, double> mesh_constants; ///< DefineConstant overrides
+      double                        mesh_size = 0.; ///< m; 0 = the file's own
+      std::vector<std::string>      crack_groups;   ///< empty = every group crack*
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void parse_parameters(dealii::ParameterHandler &prm, const std::string &case_directory);
+    };
+
+    /// Subsection "Material": isotropic linear elasticity.
+    struct Material
+    {
+      double         youngs_modulus  = 199.992e9; ///< Pa
+      double         poissons_ratio  = 0.3;
+      double         density         = 5000.;     ///< kg/m^3
+      PlaneCondition plane_condition = PlaneCondition::strain;
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void        parse_parameters(dealii::ParameterHandler &prm);
+    };
+
+    /// Subsection "Peridynamics": discretisation of the OSPD model.
+    struct Peridynamics
+    {
+      double       particle_spacing = 5e-5; ///< d (m)
+      double       horizon_factor   = 4.;   ///< delta / d
+      std::string  arrangement      = "regular";
+      double       irregularity     = 0.3;  ///< beta_irr
+      unsigned int random_seed      = 1;
+      std::string  influence        = "gaussian";
+      bool         partial_volumes  = true;
+
+      double horizon() const { return horizon_factor * particle_spacing; }
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void        parse_parameters(dealii::ParameterHandler &prm);
+    };
+
+    /// A traction (t_x, t_y) in Pa applied on a named edge.
+    struct EdgeTraction
+    {
+      std::string edge;
+      double      tx = 0.;
+      double      ty = 0.;
+    };
+
+    /// Subsection "Loads": tractions, constraints and the time function.
+    struct Loads
+    {
+      std::vector<EdgeTraction> tractions;
+      std::string               time_function = "heaviside"; ///< heaviside|ramp
+      double                    ramp_time     = 0.;          ///< s
+      std::vector<std::string>  clamped_edges;
+      std::vector<std::string>  fixed_x_edges;
+      std::vector<std::string>  fixed_y_edges;
+      double                    constraint_layer = 1.; ///< thickness / horizon
+
+      /// The load factor at time @p t.
+      double time_factor(double t) const;
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void        parse_parameters(dealii::ParameterHandler &prm);
+    };
+
+    /// Subsection "Time": the integrator.
+    struct Time
+    {
+      std::string  analysis       = "dynamic"; ///< dynamic|quasi-static
+      double       end_time       = 16e-6;     ///< s
+      double       time_step      = 0.;        ///< s; 0 = safety x estimated stable step
+      double       safety_factor  = 0.7;
+      double       relaxation_tolerance = 1e-6;
+      unsigned int max_relaxation_steps = 200000;
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void        parse_parameters(dealii::ParameterHandler &prm);
+    };
+
+    /// Subsection "Output".
+    struct Output
+    {
+      std::string  directory      = "results";
+      double       field_interval = 0.;   ///< s; 0 = fields at the end only
+      bool         write_fields   = true;
+      double       progress_interval = 2.; ///< s of wall time between progress lines
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void parse_parameters(dealii::ParameterHandler &prm, const std::string &case_directory);
+    };
+
+    /// Subsection "Benchmark": the force-loop timing.
+    struct Benchmark
+    {
+      unsigned int steps = 20;
+      std::string  threads = "1,2";
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void        parse_parameters(dealii::ParameterHandler &prm);
+    };
+
+    /// Every subsection of a case file.
+    struct Case
+    {
+      Geometry     geometry;
+      Material     material;
+      Peridynamics peridynamics;
+      Loads        loads;
+      Time         time;
+      Output       output;
+      Benchmark    benchmark;
+
+      static void declare_parameters(dealii::ParameterHandler &prm);
+      void parse_parameters(dealii::ParameterHandler &prm, const std::string &case_directory);
+    };
+
+    /// Reads @p case_file into @p prm (declared by Case::declare_parameters),
+    /// applies the overrides "Subsection/Entry=value" in order, and parses it.
+    /// Every failure is a peridsif::Error with one line.
+    Case read_case(dealii::ParameterHandler             &prm,
+                   const std::string                    &case_file,
+                   const std::vector<std::string>       &overrides);
+
+    /// Apply one override "Sub/Sub/Entry=value" to @p prm.
+    void apply_override(dealii::ParameterHandler &prm, const std::string &assignment);
+
+    /// Split "a, b ,c" into trimmed non-empty items.
+    std::vector<std::string> split_list(const std::string &text, char separator = ',');
+  } // namespace parameters
+} // namespace peridsif

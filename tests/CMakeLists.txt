@@ -1,0 +1,33 @@
+find_package(GTest REQUIRED)
+
+# peridsif_test(NAME LIBS...): tests/NAME.cc linked with the listed targets
+# (module object libraries such as peridsif_fracture, or the whole peridsif).
+# Each executable groups many checks: a deal.II process costs about 0.8 s to start.
+function(peridsif_test name)
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc)
+    return()
+  endif()
+  foreach(lib ${ARGN})
+    if(NOT TARGET ${lib})
+      message(STATUS "Skipping ${name}: ${lib} is not built yet")
+      return()
+    endif()
+  endforeach()
+  add_executable(${name} ${name}.cc)
+  deal_ii_setup_target(${name})
+  target_link_libraries(${name} ${ARGN} ${GMSH_LIBRARY} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    PERIDSIF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 1500)
+endfunction()
+
+peridsif_test(test_geometry peridsif_geometry peridsif_base)
+peridsif_test(test_particles peridsif_particles peridsif_geometry peridsif_base)
+peridsif_test(test_fracture peridsif_fracture peridsif_base)
+peridsif_test(test_meshfree peridsif_meshfree peridsif_base)
+peridsif_test(test_ospd peridsif_ospd peridsif_bonds peridsif_geometry peridsif_base)
+peridsif_test(test_dynamics peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_geometry peridsif_base)
+peridsif_test(test_coupling peridsif_coupling peridsif_solver peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_meshfree peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
+peridsif_test(test_cli peridsif)
+peridsif_test(test_fem peridsif_fem peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
