@@ -1,0 +1,70 @@
+#pragma once
+/**
+ * @file kernels.h
+ * The loops over bonds of the OSPD model (formulas in ospd/material.h).
+ * Fields are interleaved per particle (x0 y0 x1 y1 ...). Every kernel writes
+ * only the rows of its own particles (gather form), so results do not depend
+ * on the number of threads, and none allocates.
+ */
+#include <peridsif/base/point.h>
+#include <peridsif/bonds/bond_list.h>
+#include <peridsif/ospd/material.h>
+
+#include <vector>
+
+namespace peridsif::ospd
+{
+  /// m_i = sum_j omega |xi|^2 V_j beta_j.
+  void compute_weighted_volume(const bonds::BondList     &bonds,
+                               const std::vector<double> &positions,
+                               std::vector<double>       &weighted_volume);
+
+  /// theta_i = (2/m_i) sum_j omega V_j beta_j (xi . eta)  (in-plane dilatation).
+  void compute_dilatation(const bonds::BondList     &bonds,
+                          const std::vector<double> &positions,
+                          const std::vector<double> &displacement,
+                          const std::vector<double> &weighted_volume,
+                          std::vector<double>       &dilatation);
+
+  /// Per-particle factors of the force pass: (2 (lambda*-G) theta_i / m_i, 8 G / m_i).
+  void compute_force_factors(const Material            &material,
+                             const std::vector<double> &weighted_volume,
+                             const std::vector<double> &dilatation,
+                             std::vector<double>       &factors);
+
+  /// Force density f_i (N/m^3 per unit thickness, i.e. N/m^2 / m) from the
+  /// factors of compute_force_factors().
+  void compute_force(const bonds::BondList     &bonds,
+                     const std::vector<double> &positions,
+                     const std::vector<double> &displacement,
+                     const std::vector<double> &factors,
+                     std::vector<double>       &force);
+
+  /// Scratch space and the two passes together.
+  class ForceEvaluator
+  {
+  public:
+    ForceEvaluator(const bonds::BondList &bonds, const std::vector<double> &positions,
+                   const Material &material);
+
+    /// Dilatation then force for @p displacement; results in force().
+    void evaluate(const std::vector<double> &displacement, std::vector<double> &force);
+
+    const std::vector<double> &weighted_volume() const { return m_weighted_volume; }
+    const std::vector<double> &dilatation() const { return m_dilatation; }
+
+    /// The collapsed stress sigma_i = 1/2 sum_j (T_ij - T_ji) (x) xi V_j beta_j
+    /// (seed Eq. 12 in its symmetric form), row-major 2x2 per particle, for
+    /// @p displacement (evaluate() must have been called with it).
+    void collapsed_stress(const std::vector<double> &displacement,
+                          std::vector<double>       &stress) const;
+
+  private:
+    const bonds::BondList     &m_bonds;
+    const std::vector<double> &m_positions;
+    Material                   m_material;
+    std::vector<double>        m_weighted_volume;
+    std::vector<double>        m_dilatation;
+    std::vector<double>        m_factors;
+  };
+} // namespace peridsif::ospd
