@@ -1,0 +1,110 @@
+#pragma once
+/**
+ * @file integrator.h
+ * Explicit central-difference time integration (velocity form:
+ * v += dt/2 a; u += dt v; a = (f(u) + b(t)) / rho; v += dt/2 a), the stable
+ * time step estimated from the particle set by power iteration on the
+ * linearised force operator, and adaptive dynamic relaxation (Kilic &
+ * Madenci 2010) for quasi-static solutions.
+ */
+#include <peridsif/base/parameters.h>
+#include <peridsif/dynamics/boundary_conditions.h>
+#include <peridsif/ospd/kernels.h>
+
+#include <functional>
+#include <vector>
+
+namespace peridsif::dynamics
+{
+  /**
+   * The largest eigenvalue of the operator u -> -f(u)/rho over the free
+   * components (rad^2/s^2), by @p n_iterations power iterations from a
+   * seeded random vector. Its Rayleigh quotient approaches from below, so
+   * callers keep a safety factor.
+   */
+  double estimate_max_eigenvalue(ospd::ForceEvaluator            &forces,
+                                 double                           density,
+                                 const std::vector<std::uint8_t> &fixed,
+                                 unsigned int                     n_iterations = 60);
+
+  /// Critical step 2 / sqrt(lambda_max) of the central-difference scheme (s).
+  double critical_time_step(double max_eigenvalue);
+
+  /// Position, velocity and acceleration of every particle (interleaved).
+  struct State
+  {
+    std::vector<double> displacement;
+    std::vector<double> velocity;
+    std::vector<double> acceleration;
+    std::vector<double> force; ///< internal force density f(u) at the current u
+    double              time = 0.;
+    std::size_t         step = 0;
+  };
+
+  /// Energies per unit thickness (J/m).
+  struct Energy
+  {
+    double kinetic       = 0.;
+    double strain        = 0.;
+    double external_work = 0.; ///< work done by the body forces so far
+    double total() const { return kinetic + strain; }
+  };
+
+  class CentralDifference
+  {
+  public:
+    CentralDifference(ospd::ForceEvaluator        &forces,
+                      const BoundaryConditions    &bc,
+                      const std::vector<double>   &volumes,
+                      double                       density,
+                      double                       time_step,
+                      std::function<double(double)> load_factor);
+
+    /// Set time 0 with the given (or zero) displacement and velocity and
+    /// compute the first acceleration.
+    void initialize(State &state);
+    /// Advance one step. Throws InstabilityError when a value stops being
+    /// finite or the energy exceeds what the loads and the initial state
+    /// put in (checked every @p check_interval steps).
+    void step(State &state);
+    /// Energies of @p state (its force must belong to its displacement).
+    Energy energy(const State &state) const;
+
+    double       time_step() const { return m_time_step; }
+    unsigned int check_interval = 10;
+
+  private:
+    void check_stability(const State &state);
+
+    ospd::ForceEvaluator         &m_forces;
+    const BoundaryConditions     &m_bc;
+    const std::vector<double>    &m_volumes;
+    double                        m_density;
+    double                        m_time_step;
+    std::function<double(double)> m_load_factor;
+    double                        m_external_work = 0.;
+    double                        m_initial_energy = -1.;
+  };
+
+  struct RelaxationResult
+  {
+    std::size_t iterations = 0;
+    double      residual   = 0.; ///< max |f + b| / max |b| at the end
+  };
+
+  /**
+   * Adaptive dynamic relaxation to the static solution under the full body
+   * force of @p bc: fictitious density Lambda >= lambda_max rho / 4 (the
+   * scheme is then stable with dt = 1), damping from the Rayleigh quotient of
+   * the local stiffness. Stops when max |f + b| <= @p tolerance max |b|;
+   * throws peridsif::Error after @p max_iterations.
+   */
+  RelaxationResult dynamic_relaxation(ospd::ForceEvaluator     &forces,
+                                      const BoundaryConditions &bc,
+                                      double                    density,
+                                      double                    max_eigenvalue,
+                                      double                    tolerance,
+                                      std::size_t               max_iterations,
+                                      std::vector<double>      &displacement,
+                                      const std::function<void(std::size_t, double)> &progress = {});
+} // namespace peridsif::dynamics

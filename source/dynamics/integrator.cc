@@ -1,0 +1,227 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/dynamics/integrator.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <sstream>
+
+namespace peridsif::dynamics
+{
+  double estimate_max_eigenvalue(ospd::ForceEvaluator            &forces,
+                                 const double                     density,
+                                 const std::vector<std::uint8_t> &fixed,
+                                 const unsigned int               n_iterations)
+  {
+    const std::size_t      n = fixed.size();
+    std::vector<double>    v(n), f(n);
+    std::mt19937_64        generator(12345);
+    std::uniform_real_distribution<double> uniform(-1., 1.);
+    for (std::size_t k = 0; k < n; ++k)
+      v[k] = fixed[k] ? 0. : uniform(generator);
+    double lambda = 0.;
+    for (unsigned int it = 0; it < n_iterations; ++it)
+      {
+        double norm2 = 0.;
+        for (const double x : v)
+          norm2 += x * x;
+        require(norm2 > 0., "no free particle: every displacement is constrained");
+        const double scale = 1. / std::sqrt(norm2);
+        for (double &x : v)
+          x *= scale;
+        forces.evaluate(v, f);
+        double rayleigh = 0., next2 = 0.;
+        for (std::size_t k = 0; k < n; ++k)
+          {
+            const double av = fixed[k] ? 0. : -f[k] / density;
+            rayleigh += v[k] * av;
+            next2 += av * av;
+            f[k] = av;
+          }
+        lambda = std::max(lambda, rayleigh);
+        std::swap(v, f);
+        if (next2 == 0.)
+          break;
+      }
+    return lambda;
+  }
+
+  double critical_time_step(const double max_eigenvalue)
+  {
+    require(max_eigenvalue > 0., "the stiffness estimate is not positive: are there bonds?");
+    return 2. / std::sqrt(max_eigenvalue);
+  }
+
+  CentralDifference::CentralDifference(ospd::ForceEvaluator         &forces,
+                                       const BoundaryConditions     &bc,
+                                       const std::vector<double>    &volumes,
+                                       const double                  density,
+                                       const double                  time_step,
+                                       std::function<double(double)> load_factor)
+    : m_forces(forces)
+    , m_bc(bc)
+    , m_volumes(volumes)
+    , m_density(density)
+    , m_time_step(time_step)
+    , m_load_factor(std::move(load_factor))
+  {
+    require(time_step > 0., "the time step must be > 0");
+  }
+
+  void CentralDifference::initialize(State &state)
+  {
+    const std::size_t n2 = m_bc.fixed.size();
+    state.displacement.resize(n2, 0.);
+    state.velocity.resize(n2, 0.);
+    state.acceleration.assign(n2, 0.);
+    for (std::size_t k = 0; k < n2; ++k)
+      if (m_bc.fixed[k])
+        state.displacement[k] = state.velocity[k] = 0.;
+    m_forces.evaluate(state.displacement, state.force);
+    const double load = m_load_factor(state.time);
+    for (std::size_t k = 0; k < n2; ++k)
+      state.acceleration[k] =
+        m_bc.fixed[k] ? 0. : (state.force[k] + load * m_bc.body_force[k]) / m_density;
+    m_external_work  = 0.;
+    m_initial_energy = energy(state).total();
+  }
+
+  void CentralDifference::step(State &state)
+  {
+    const double      dt = m_time_step;
+    const std::size_t n2 = state.displacement.size();
+    const double      load_old = m_load_factor(state.time);
+    const double      load_new = m_load_factor(state.time + dt);
+    double            work     = 0.;
+    for (std::size_t k = 0; k < n2; ++k)
+      {
+        state.velocity[k] += 0.5 * dt * state.acceleration[k];
+        const double du = m_bc.fixed[k] ? 0. : dt * state.velocity[k];
+        state.displacement[k] += du;
+        // trapezoidal work of the body force over the step
+        work += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
+      }
+    m_external_work += work;
+    m_forces.evaluate(state.displacement, state.force);
+    for (std::size_t k = 0; k < n2; ++k)
+      {
+        state.acceleration[k] =
+          m_bc.fixed[k] ? 0. : (state.force[k] + load_new * m_bc.body_force[k]) / m_density;
+        state.velocity[k] = m_bc.fixed[k] ? 0. : state.velocity[k] + 0.5 * dt * state.acceleration[k];
+      }
+    state.time += dt;
+    ++state.step;
+    if (check_interval > 0 && state.step % check_interval == 0)
+      check_stability(state);
+  }
+
+  Energy CentralDifference::energy(const State &state) const
+  {
+    Energy            e;
+    const std::size_t n2 = state.displacement.size();
+    for (std::size_t k = 0; k < n2; ++k)
+      {
+        const double V = m_volumes[k / 2];
+        e.kinetic += 0.5 * m_density * V * state.velocity[k] * state.velocity[k];
+        e.strain -= 0.5 * V * state.force[k] * state.displacement[k];
+      }
+    e.external_work = m_external_work;
+    return e;
+  }
+
+  void CentralDifference::check_stability(const State &state)
+  {
+    const Energy e = energy(state);
+    std::ostringstream where;
+    where << "at step " << state.step << " (t = " << state.time << " s)";
+    if (!std::isfinite(e.kinetic) || !std::isfinite(e.strain))
+      throw InstabilityError("the run went unstable " + where.str() +
+                             ": non-finite displacements or velocities; reduce Time/Time "
+                             "step or Time/Safety factor");
+    // Energy can only come from the loads (and the initial state): a total
+    // energy far above the work done means an unstable mode is growing. The
+    // discrete energy of the central-difference scheme differs from the
+    // exact one by O((omega dt)^2) in its highest modes, up to a factor of
+    // about 2 near the stability limit, hence the generous factor 10; an
+    // unstable mode grows geometrically and passes it within a few steps.
+    const double budget = std::max(m_initial_energy + std::abs(e.external_work), 1e-300);
+    if (e.total() > 10. * budget + 1e-30)
+      {
+        std::ostringstream message;
+        message << "the run went unstable " << where.str() << ": energy " << e.total()
+                << " J/m exceeds the work done on the plate (" << budget
+                << " J/m); reduce Time/Time step or Time/Safety factor";
+        throw InstabilityError(message.str());
+      }
+  }
+
+  RelaxationResult dynamic_relaxation(ospd::ForceEvaluator     &forces,
+                                      const BoundaryConditions &bc,
+                                      const double              density,
+                                      const double              max_eigenvalue,
+                                      const double              tolerance,
+                                      const std::size_t         max_iterations,
+                                      std::vector<double>      &u,
+                                      const std::function<void(std::size_t, double)> &progress)
+  {
+    const std::size_t n2 = bc.fixed.size();
+    u.resize(n2, 0.);
+    // Fictitious density: stable with dt = 1 when Lambda >= rho lambda_max / 4;
+    // the power iteration approaches lambda_max from below, hence the margin.
+    const double        Lambda = 1.3 * 0.25 * density * max_eigenvalue;
+    std::vector<double> v(n2, 0.), f(n2, 0.), f_old(n2, 0.);
+    double              b_max = 0.;
+    for (std::size_t k = 0; k < n2; ++k)
+      if (!bc.fixed[k])
+        b_max = std::max(b_max, std::abs(bc.body_force[k]));
+    require(b_max > 0., "dynamic relaxation needs a load: no traction acts on a free particle");
+
+    RelaxationResult result;
+    auto             residual = [&](std::vector<double> &total) {
+      forces.evaluate(u, total);
+      double r = 0.;
+      for (std::size_t k = 0; k < n2; ++k)
+        {
+          total[k] = bc.fixed[k] ? 0. : total[k] + bc.body_force[k];
+          r        = std::max(r, std::abs(total[k]));
+        }
+      return r / b_max;
+    };
+    double r = residual(f);
+    for (std::size_t k = 0; k < n2; ++k)
+      v[k] = 0.5 * f[k] / Lambda; // v^{1/2}
+    for (std::size_t it = 1; it <= max_iterations; ++it)
+      {
+        for (std::size_t k = 0; k < n2; ++k)
+          u[k] += bc.fixed[k] ? 0. : v[k];
+        std::swap(f, f_old);
+        r = residual(f);
+        result.iterations = it;
+        result.residual   = r;
+        if (progress && it % 1000 == 0)
+          progress(it, r);
+        if (r <= tolerance)
+          return result;
+        // Damping from the Rayleigh quotient of the diagonal local stiffness
+        // K_kk = -(f^n - f^{n-1}) / (Lambda v^{n-1/2}).
+        double num = 0., den = 0.;
+        for (std::size_t k = 0; k < n2; ++k)
+          {
+            if (bc.fixed[k])
+              continue;
+            den += u[k] * u[k];
+            if (v[k] != 0.)
+              num += u[k] * u[k] * (-(f[k] - f_old[k]) / (Lambda * v[k]));
+          }
+        double c = (den > 0. && num > 0.) ? 2. * std::sqrt(num / den) : 0.;
+        c        = std::min(c, 1.9);
+        for (std::size_t k = 0; k < n2; ++k)
+          v[k] = bc.fixed[k] ? 0. : ((2. - c) * v[k] + 2. * f[k] / Lambda) / (2. + c);
+      }
+    std::ostringstream message;
+    message << "dynamic relaxation did not converge in " << max_iterations
+            << " steps (residual " << r << " > " << tolerance
+            << "): raise Time/Maximum relaxation steps or check the constraints";
+    throw Error(message.str());
+  }
+} // namespace peridsif::dynamics
