@@ -1,0 +1,251 @@
+/**
+ * The peridsif command-line program.
+ *
+ *   peridsif pd CASE.prm [--set "Subsection/Entry=value"]... [-o DIR] [--threads N]
+ *   peridsif benchmark [CASE.prm] [--set ...]... [--threads N]
+ *   peridsif --print-parameters
+ *
+ * Every error in the input is reported as one line on stderr with exit
+ * status 1; an unstable run exits with status 3 after keeping what it wrote.
+ */
+#include <peridsif/base/exceptions.h>
+#include <peridsif/base/parameters.h>
+#include <peridsif/solver/pd_solver.h>
+
+#include <deal.II/base/exceptions.h>
+#include <deal.II/base/parameter_handler.h>
+
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+namespace
+{
+  using namespace peridsif;
+
+  const char *usage =
+    "usage:\n"
+    "  peridsif pd CASE.prm [--set \"Subsection/Entry=value\"]... [-o DIR] [--threads N]\n"
+    "  peridsif benchmark [CASE.prm] [--set ...]... [--threads N]\n"
+    "  peridsif --print-parameters\n"
+    "  peridsif --help\n";
+
+  struct Arguments
+  {
+    std::string              command;
+    std::string              case_file;
+    std::vector<std::string> overrides;
+    std::string              output_directory;
+    unsigned int             threads = 0;
+  };
+
+  Arguments parse_arguments(const int argc, char **argv)
+  {
+    Arguments args;
+    require(argc >= 2, std::string("no command given\n") + usage);
+    args.command = argv[1];
+    for (int k = 2; k < argc; ++k)
+      {
+        const std::string a = argv[k];
+        auto              value = [&](const std::string &flag) {
+          require(k + 1 < argc, flag + " needs a value");
+          return std::string(argv[++k]);
+        };
+        if (a == "--set")
+          args.overrides.push_back(value(a));
+        else if (a.rfind("--set=", 0) == 0)
+          args.overrides.push_back(a.substr(6));
+        else if (a == "-o" || a == "--output")
+          args.output_directory = value(a);
+        else if (a == "--threads")
+          {
+            const std::string v = value(a);
+            try
+              {
+                args.threads = std::stoul(v);
+              }
+            catch (...)
+              {
+                throw Error("--threads needs a positive integer, got '" + v + "'");
+              }
+            require(args.threads > 0, "--threads needs a positive integer");
+          }
+        else if (!a.empty() && a[0] == '-')
+          throw Error("unknown option '" + a + "'");
+        else if (args.case_file.empty())
+          args.case_file = a;
+        else
+          throw Error("unexpected argument '" + a + "' (one case file only)");
+      }
+    return args;
+  }
+
+  /// The folder holding cross_check/ and meshes/: the source tree, or the
+  /// installed share/peridsif.
+  std::string data_directory()
+  {
+    for (const std::string dir : {std::string(PERIDSIF_SOURCE_DIR), std::string(PERIDSIF_DATA_DIR)})
+      if (std::filesystem::exists(std::filesystem::path(dir) / "cross_check"))
+        return dir;
+    return PERIDSIF_SOURCE_DIR;
+  }
+
+  void write_used_parameters(const dealii::ParameterHandler &prm, const std::string &directory)
+  {
+    std::filesystem::create_directories(directory);
+    const auto    file = std::filesystem::path(directory) / "used_parameters.prm";
+    std::ofstream out(file);
+    require(static_cast<bool>(out), "cannot write '" + file.string() + "'");
+    prm.print_parameters(out, dealii::ParameterHandler::PRM);
+  }
+
+  int run_pd(const Arguments &args)
+  {
+    require(!args.case_file.empty(), std::string("pd needs a case file\n") + usage);
+    dealii::ParameterHandler prm;
+    parameters::Case::declare_parameters(prm);
+    const auto c = parameters::read_case(prm, args.case_file, args.overrides);
+    const std::string directory =
+      args.output_directory.empty() ? c.output.directory : args.output_directory;
+    write_used_parameters(prm, directory);
+    solver::PdSolver solver(c, directory);
+    solver.run();
+    std::cout << "results in " << directory << std::endl;
+    return 0;
+  }
+
+  int run_benchmark(const Arguments &args)
+  {
+    const std::string case_file =
+      args.case_file.empty() ?
+        (std::filesystem::path(data_directory()) / "cross_check" / "inclined_crack.prm").string() :
+        args.case_file;
+    dealii::ParameterHandler prm;
+    parameters::Case::declare_parameters(prm);
+    const auto       c = parameters::read_case(prm, case_file, args.overrides);
+    solver::PdSolver solver(c, "");
+    const auto       t0 = std::chrono::steady_clock::now();
+    solver.setup();
+    const double setup_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::size_t n_particles = solver.volumes().size();
+    const std::size_t n_bonds     = solver.bonds().n_bonds();
+    std::cout << "benchmark: " << case_file << ": " << n_particles << " particles, " << n_bonds
+              << " bonds (" << c.peridynamics.arrangement << ", d = "
+              << c.peridynamics.particle_spacing << " m), " << bonds::BondList::bytes_per_bond
+              << " bytes per bond, set up in " << setup_time << " s" << std::endl;
+
+    // A smooth displacement field, so that every bond does real work.
+    std::vector<double> u(2 * n_particles), f, f_reference;
+    for (std::size_t i = 0; i < n_particles; ++i)
+      {
+        const double x = solver.positions()[2 * i], y = solver.positions()[2 * i + 1];
+        u[2 * i]     = 1e-6 * std::sin(1e3 * x + 2e3 * y);
+        u[2 * i + 1] = 1e-6 * std::cos(3e3 * x - 1e3 * y);
+      }
+    std::vector<unsigned int> thread_counts;
+    if (args.threads > 0)
+      thread_counts = {args.threads};
+    else
+      for (const auto &t : parameters::split_list(c.benchmark.threads))
+        thread_counts.push_back(std::stoul(t));
+    std::string last;
+    for (const unsigned int threads : thread_counts)
+      {
+        tbb::task_arena arena(static_cast<int>(threads));
+        double          seconds = 0.;
+        arena.execute([&] {
+          solver.forces().evaluate(u, f); // warm-up
+          const auto start = std::chrono::steady_clock::now();
+          for (unsigned int s = 0; s < c.benchmark.steps; ++s)
+            solver.forces().evaluate(u, f);
+          seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        });
+        if (f_reference.empty())
+          f_reference = f;
+        double max_difference = 0., max_force = 0.;
+        for (std::size_t k = 0; k < f.size(); ++k)
+          {
+            max_difference = std::max(max_difference, std::abs(f[k] - f_reference[k]));
+            max_force      = std::max(max_force, std::abs(f_reference[k]));
+          }
+        const double rate = 2. * double(n_bonds) * c.benchmark.steps / seconds;
+        std::ostringstream line;
+        line << "bond_evals_per_second=" << rate << " threads=" << threads
+             << " particles=" << n_particles << " bonds=" << n_bonds;
+        std::cout << "  threads " << threads << ": " << c.benchmark.steps << " force evaluations in "
+                  << seconds << " s, " << c.benchmark.steps / seconds
+                  << " steps/s, max |f - f(1st thread count)| / max |f| = "
+                  << (max_force > 0. ? max_difference / max_force : 0.) << std::endl;
+        last = line.str();
+        if (threads != thread_counts.back())
+          std::cout << last << std::endl;
+      }
+    std::cout << last << std::endl;
+    return 0;
+  }
+
+  int print_parameters()
+  {
+    dealii::ParameterHandler prm;
+    parameters::Case::declare_parameters(prm);
+    prm.print_parameters(std::cout, dealii::ParameterHandler::PRM);
+    return 0;
+  }
+} // namespace
+
+int main(int argc, char **argv)
+{
+  try
+    {
+      Arguments args;
+      if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h"))
+        {
+          std::cout << usage;
+          return 0;
+        }
+      if (argc >= 2 && std::string(argv[1]) == "--print-parameters")
+        return print_parameters();
+      args = parse_arguments(argc, argv);
+      std::optional<tbb::global_control> threads;
+      if (args.threads > 0 && args.command != "benchmark")
+        threads.emplace(tbb::global_control::max_allowed_parallelism, args.threads);
+      if (args.command == "pd")
+        return run_pd(args);
+      if (args.command == "benchmark")
+        return run_benchmark(args);
+      throw Error("unknown command '" + args.command + "'\n" + usage);
+    }
+  catch (const peridsif::InstabilityError &e)
+    {
+      std::cerr << "peridsif: error: " << e.what() << std::endl;
+      return 3;
+    }
+  catch (const peridsif::Error &e)
+    {
+      std::cerr << "peridsif: error: " << e.what() << std::endl;
+      return 1;
+    }
+  catch (const dealii::ExceptionBase &e)
+    {
+      std::cerr << "peridsif: error: " << e.get_exc_name() << std::endl;
+      return 1;
+    }
+  catch (const std::exception &e)
+    {
+      std::cerr << "peridsif: error: " << e.what() << std::endl;
+      return 1;
+    }
+  catch (...)
+    {
+      std::cerr << "peridsif: error: unknown exception" << std::endl;
+      return 1;
+    }
+}

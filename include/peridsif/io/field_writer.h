@@ -1,0 +1,59 @@
+#pragma once
+/**
+ * @file field_writer.h
+ * Particle fields as HDF5 + XDMF, a time series ParaView opens directly.
+ * The coordinates go once into particles.h5; each output time into its own
+ * fields_NNNNNN.h5, closed before the XDMF index is rewritten (atomically,
+ * through a temporary file and a rename). A run killed half way therefore
+ * leaves an index that names only complete files.
+ */
+#include <string>
+#include <vector>
+
+namespace peridsif::io
+{
+  /// One named field: n_components values per particle, interleaved.
+  struct Field
+  {
+    std::string                name;
+    unsigned int               n_components = 1;
+    const std::vector<double> *values       = nullptr;
+  };
+
+  class FieldWriter
+  {
+  public:
+    /// Write the particle coordinates (interleaved x y, m) into
+    /// @p directory/particles.h5; the index is @p directory/fields.xdmf.
+    FieldWriter(const std::string &directory, const std::vector<double> &positions);
+
+    /// Write the fields of one output time and rewrite the index.
+    void write(double time, const std::vector<Field> &fields);
+
+    const std::string &index_file() const { return m_index; }
+
+  private:
+    struct Entry
+    {
+      double                                            time;
+      std::string                                       file;
+      std::vector<std::pair<std::string, unsigned int>> fields;
+    };
+    std::string        m_directory;
+    std::string        m_index;
+    std::size_t        m_n_particles = 0;
+    std::vector<Entry> m_entries;
+  };
+
+  /// Append-only CSV file, flushed after every row.
+  class CsvWriter
+  {
+  public:
+    CsvWriter(const std::string &file, const std::string &header);
+    void row(const std::vector<double> &values);
+    void row(const std::string &line);
+
+  private:
+    std::string m_file;
+  };
+} // namespace peridsif::io

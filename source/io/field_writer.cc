@@ -1,0 +1,132 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/io/field_writer.h>
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace peridsif::io
+{
+  namespace
+  {
+    void write_dataset(const hid_t file, const std::string &name, const std::vector<double> &data,
+                       const std::size_t rows, const unsigned int columns)
+    {
+      hsize_t     dims[2] = {rows, columns};
+      const hid_t space   = H5Screate_simple(columns > 1 ? 2 : 1, dims, nullptr);
+      const hid_t set     = H5Dcreate2(file, name.c_str(), H5T_NATIVE_DOUBLE, space,
+                                   H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      const herr_t status = set < 0 ? -1 :
+                                      H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL,
+                                               H5P_DEFAULT, data.data());
+      if (set >= 0)
+        H5Dclose(set);
+      H5Sclose(space);
+      require(status >= 0, "cannot write the HDF5 dataset '" + name + "'");
+    }
+
+    hid_t create_file(const std::string &path)
+    {
+      const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+      require(file >= 0, "cannot create the HDF5 file '" + path + "'");
+      return file;
+    }
+  } // namespace
+
+  FieldWriter::FieldWriter(const std::string &directory, const std::vector<double> &positions)
+    : m_directory(directory)
+    , m_index((std::filesystem::path(directory) / "fields.xdmf").string())
+    , m_n_particles(positions.size() / 2)
+  {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    std::filesystem::create_directories(directory);
+    const hid_t file = create_file((std::filesystem::path(directory) / "particles.h5").string());
+    write_dataset(file, "/coordinates", positions, m_n_particles, 2);
+    H5Fclose(file);
+  }
+
+  void FieldWriter::write(const double time, const std::vector<Field> &fields)
+  {
+    std::ostringstream name;
+    name << "fields_" << std::setw(6) << std::setfill('0') << m_entries.size() << ".h5";
+    const std::string path = (std::filesystem::path(m_directory) / name.str()).string();
+    const hid_t       file = create_file(path);
+    Entry             entry{time, name.str(), {}};
+    for (const auto &f : fields)
+      {
+        require(f.values && f.values->size() == m_n_particles * f.n_components,
+                "field '" + f.name + "' has the wrong size");
+        write_dataset(file, "/" + f.name, *f.values, m_n_particles, f.n_components);
+        entry.fields.emplace_back(f.name, f.n_components);
+      }
+    H5Fclose(file);
+    m_entries.push_back(entry);
+
+    // Rewrite the index through a temporary file, so it is never half written.
+    const std::string tmp = m_index + ".tmp";
+    {
+      std::ofstream out(tmp);
+      require(static_cast<bool>(out), "cannot write '" + tmp + "'");
+      out << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
+          << "<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+      out << std::setprecision(12);
+      for (const auto &e : m_entries)
+        {
+          out << "<Grid Name=\"t\" GridType=\"Uniform\">\n<Time Value=\"" << e.time << "\"/>\n"
+              << "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << m_n_particles
+              << "\" NodesPerElement=\"1\"/>\n"
+              << "<Geometry GeometryType=\"XY\">\n<DataItem Dimensions=\"" << m_n_particles
+              << " 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">particles.h5:/"
+                 "coordinates</DataItem>\n</Geometry>\n";
+          for (const auto &[field, components] : e.fields)
+            {
+              const char *type = components == 1 ? "Scalar" : components == 2 ? "Vector" :
+                                                                                 "Tensor";
+              // XDMF has no 2-vector or 2x2 tensor type: tag 2 components as
+              // a vector (ParaView pads it) and 4 as a matrix.
+              if (components != 1 && components != 2)
+                type = "Matrix";
+              out << "<Attribute Name=\"" << field << "\" AttributeType=\"" << type
+                  << "\" Center=\"Node\">\n<DataItem Dimensions=\"" << m_n_particles;
+              if (components > 1)
+                out << " " << components;
+              out << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << e.file << ":/"
+                  << field << "</DataItem>\n</Attribute>\n";
+            }
+          out << "</Grid>\n";
+        }
+      out << "</Grid>\n</Domain>\n</Xdmf>\n";
+      require(static_cast<bool>(out), "cannot write '" + tmp + "'");
+    }
+    std::filesystem::rename(tmp, m_index);
+  }
+
+  CsvWriter::CsvWriter(const std::string &file, const std::string &header)
+    : m_file(file)
+  {
+    std::ofstream out(file, std::ios::trunc);
+    require(static_cast<bool>(out), "cannot write '" + file + "'");
+    out << header << '\n';
+  }
+
+  void CsvWriter::row(const std::string &line)
+  {
+    std::ofstream out(m_file, std::ios::app);
+    out << line << '\n';
+    out.flush();
+    require(static_cast<bool>(out), "cannot append to '" + m_file + "'");
+  }
+
+  void CsvWriter::row(const std::vector<double> &values)
+  {
+    std::ostringstream line;
+    line << std::setprecision(10);
+    for (std::size_t k = 0; k < values.size(); ++k)
+      line << (k ? "," : "") << values[k];
+    row(line.str());
+  }
+} // namespace peridsif::io

@@ -1,0 +1,246 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/geometry/mesh_reader.h>
+#include <peridsif/io/field_writer.h>
+#include <peridsif/particles/seeding.h>
+#include <peridsif/solver/pd_solver.h>
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <sstream>
+
+namespace peridsif::solver
+{
+  struct PdSolver::Output
+  {
+    std::unique_ptr<io::FieldWriter> fields;
+    double                           next_time = 0.;
+  };
+
+  PdSolver::PdSolver(const parameters::Case &parameters, const std::string &output_directory)
+    : m_parameters(parameters)
+    , m_output_directory(output_directory)
+    , m_material(parameters.material)
+    , m_output(std::make_unique<Output>())
+  {}
+
+  PdSolver::~PdSolver() = default;
+
+  void PdSolver::log(const std::string &line) const
+  {
+    std::cout << line << std::endl;
+  }
+
+  void PdSolver::setup()
+  {
+    if (m_set_up)
+      return;
+    setup_geometry();
+    setup_particles();
+    setup_bonds();
+    setup_loads();
+    choose_time_step();
+    m_set_up = true;
+  }
+
+  void PdSolver::setup_geometry()
+  {
+    const auto           &g = m_parameters.geometry;
+    geometry::MeshOptions options;
+    options.file         = g.mesh_file;
+    options.constants    = g.mesh_constants;
+    options.mesh_size    = g.mesh_size;
+    options.crack_groups = g.crack_groups;
+    m_domain             = geometry::read_domain(options);
+  }
+
+  void PdSolver::setup_particles()
+  {
+    const auto            &p = m_parameters.peridynamics;
+    particles::SeedOptions options;
+    options.spacing      = p.particle_spacing;
+    options.arrangement  = p.arrangement == "irregular" ? particles::Arrangement::irregular :
+                                                          particles::Arrangement::regular;
+    options.irregularity = p.irregularity;
+    options.seed         = p.random_seed;
+    const auto        set = particles::seed_particles(m_domain, options);
+    const std::size_t n   = set.size();
+    m_positions.resize(2 * n);
+    m_volumes.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        const Point2 x         = set.position(i);
+        m_positions[2 * i]     = x.x;
+        m_positions[2 * i + 1] = x.y;
+        m_volumes[i]           = set.volume[i];
+      }
+  }
+
+  void PdSolver::setup_bonds()
+  {
+    const auto        &p = m_parameters.peridynamics;
+    bonds::BondOptions options;
+    options.horizon         = p.horizon();
+    options.spacing         = p.particle_spacing;
+    options.influence       = bonds::influence_from_string(p.influence);
+    options.partial_volumes = p.partial_volumes;
+    m_bonds = bonds::build_bonds(m_positions, m_volumes, m_domain.crack_segments(), options);
+    // A crack that cuts no bond lies off the particles: say so rather than
+    // silently computing an uncracked plate.
+    std::size_t n_cut = 0;
+    for (const auto c : m_bonds.n_cut)
+      n_cut += c;
+    require(m_domain.cracks.empty() || n_cut > 0,
+            "the crack cuts no bond: it lies outside the particles or is shorter than the "
+            "particle spacing");
+    m_forces = std::make_unique<ospd::ForceEvaluator>(m_bonds, m_positions, m_material);
+  }
+
+  void PdSolver::setup_loads()
+  {
+    const auto &p = m_parameters.peridynamics;
+    m_bc          = dynamics::make_boundary_conditions(m_domain, m_positions, m_volumes,
+                                              p.particle_spacing, p.horizon(),
+                                              m_parameters.loads);
+  }
+
+  void PdSolver::choose_time_step()
+  {
+    m_max_eigenvalue =
+      dynamics::estimate_max_eigenvalue(*m_forces, m_material.density, m_bc.fixed);
+    m_critical_time_step = dynamics::critical_time_step(m_max_eigenvalue);
+    const auto &t        = m_parameters.time;
+    if (t.time_step > 0.)
+      {
+        if (t.time_step > m_critical_time_step)
+          {
+            std::ostringstream message;
+            message << "Time/Time step = " << t.time_step
+                    << " s is above the stable step estimated for these particles ("
+                    << m_critical_time_step << " s)";
+            throw Error(message.str());
+          }
+        m_time_step = t.time_step;
+      }
+    else
+      m_time_step = t.safety_factor * m_critical_time_step;
+    m_n_steps = static_cast<std::size_t>(std::ceil(t.end_time / m_time_step - 1e-9));
+    if (m_n_steps > 0)
+      m_time_step = t.end_time / m_n_steps;
+  }
+
+  void PdSolver::run()
+  {
+    const auto start = std::chrono::steady_clock::now();
+    setup();
+    {
+      std::ostringstream line;
+      line << "peridsif pd: " << m_volumes.size() << " particles, " << m_bonds.n_bonds()
+           << " bonds, d = " << m_parameters.peridynamics.particle_spacing
+           << " m, delta = " << m_parameters.peridynamics.horizon() << " m, "
+           << m_domain.cracks.size() << " crack(s), " << m_bc.n_loaded << " loaded and "
+           << m_bc.n_constrained << " constrained particles; stable step "
+           << m_critical_time_step << " s, step " << m_time_step << " s, " << m_n_steps
+           << " steps (set up in "
+           << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+           << " s)";
+      log(line.str());
+    }
+    if (m_parameters.output.write_fields)
+      m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, m_positions);
+    if (m_parameters.time.analysis == "quasi-static")
+      run_quasi_static();
+    else
+      run_dynamic();
+  }
+
+  void PdSolver::output_results()
+  {
+    if (!m_output->fields)
+      return;
+    std::vector<double> stress;
+    m_forces->collapsed_stress(m_state.displacement, stress);
+    const auto damage = bonds::damage(m_bonds);
+    m_output->fields->write(m_state.time, {{"displacement", 2, &m_state.displacement},
+                                           {"velocity", 2, &m_state.velocity},
+                                           {"damage", 1, &damage},
+                                           {"stress", 4, &stress}});
+  }
+
+  void PdSolver::run_dynamic()
+  {
+    const auto                 &loads = m_parameters.loads;
+    dynamics::CentralDifference integrator(*m_forces, m_bc, m_volumes, m_material.density,
+                                           m_time_step,
+                                           [&loads](double t) { return loads.time_factor(t); });
+    integrator.initialize(m_state);
+    output_results();
+    const double interval = m_parameters.output.field_interval;
+    m_output->next_time   = interval > 0. ? interval : std::numeric_limits<double>::max();
+    if (on_step)
+      on_step(m_state);
+
+    const auto start      = std::chrono::steady_clock::now();
+    auto       last_print = start;
+    for (std::size_t s = 0; s < m_n_steps; ++s)
+      {
+        integrator.step(m_state);
+        if (on_step)
+          on_step(m_state);
+        if (m_state.time >= m_output->next_time - 1e-3 * m_time_step && s + 1 < m_n_steps)
+          {
+            output_results();
+            m_output->next_time += interval;
+          }
+        const auto   now     = std::chrono::steady_clock::now();
+        const double elapsed = std::chrono::duration<double>(now - start).count();
+        if (m_parameters.output.progress_interval > 0. &&
+            std::chrono::duration<double>(now - last_print).count() >
+              m_parameters.output.progress_interval)
+          {
+            last_print     = now;
+            const double f = double(s + 1) / m_n_steps;
+            std::ostringstream line;
+            line << "  step " << s + 1 << "/" << m_n_steps << "  t = " << std::setprecision(4)
+                 << m_state.time * 1e6 << " us  (" << std::fixed << std::setprecision(1)
+                 << 100. * f << " %)  elapsed " << elapsed << " s  ETA "
+                 << elapsed * (1. - f) / f << " s";
+            log(line.str());
+          }
+      }
+    output_results();
+    const auto   e = integrator.energy(m_state);
+    const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::ostringstream line;
+    line << "done: " << m_n_steps << " steps in " << elapsed << " s ("
+         << (elapsed > 0. ? m_n_steps / elapsed : 0.) << " steps/s); energy " << e.total()
+         << " J/m, work of the loads " << e.external_work << " J/m";
+    log(line.str());
+  }
+
+  void PdSolver::run_quasi_static()
+  {
+    const auto &t = m_parameters.time;
+    const auto  r = dynamics::dynamic_relaxation(
+      *m_forces, m_bc, m_material.density, m_max_eigenvalue, t.relaxation_tolerance,
+      t.max_relaxation_steps, m_state.displacement, [this](std::size_t it, double res) {
+        std::ostringstream line;
+        line << "  relaxation step " << it << "  residual " << res;
+        log(line.str());
+      });
+    m_state.velocity.assign(m_state.displacement.size(), 0.);
+    m_state.acceleration.assign(m_state.displacement.size(), 0.);
+    m_forces->evaluate(m_state.displacement, m_state.force);
+    m_state.time = 0.;
+    std::ostringstream line;
+    line << "dynamic relaxation converged in " << r.iterations << " steps (residual "
+         << r.residual << ")";
+    log(line.str());
+    if (on_step)
+      on_step(m_state);
+    output_results();
+  }
+} // namespace peridsif::solver
