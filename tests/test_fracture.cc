@@ -1,0 +1,713 @@
+// Tests of the fracture module: Williams fields, q-functions, quadrature
+// grids, the interaction integral and the analytic reference solutions.
+#include <peridsif/base/exceptions.h>
+#include <peridsif/fracture/analytic.h>
+#include <peridsif/fracture/elastic_constants.h>
+#include <peridsif/fracture/integration_grid.h>
+#include <peridsif/fracture/interaction_integral.h>
+#include <peridsif/fracture/q_domain.h>
+#include <peridsif/fracture/tip_frame.h>
+#include <peridsif/fracture/williams.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+using namespace peridsif;
+using namespace peridsif::fracture;
+
+namespace
+{
+  // The seed's plate material (THEORY.md sec. 4).
+  constexpr double seed_E = 199.992e9, seed_nu = 0.3, seed_rho = 5000.;
+
+  ElasticConstants material(const PlaneCondition condition)
+  {
+    return ElasticConstants(seed_E, seed_nu, condition);
+  }
+
+  double norm(const Tensor2 &t)
+  {
+    return std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2] + t[3] * t[3]);
+  }
+
+  double max_difference(const Tensor2 &a, const Tensor2 &b)
+  {
+    double d = 0.;
+    for (unsigned int i = 0; i < 4; ++i)
+      d = std::max(d, std::abs(a[i] - b[i]));
+    return d;
+  }
+
+  Point2 polar(const double r, const double theta)
+  {
+    return {r * std::cos(theta), r * std::sin(theta)};
+  }
+
+  /// The case-1 domains A, B, C (CASES.md) and a non-square rectangle.
+  std::vector<QDomain> test_domains()
+  {
+    return {QDomain::make_circle("A", 0.8e-3, 1.0e-3), QDomain::make_circle("B", 1.2e-3, 1.4e-3),
+            QDomain::make_square("C", 1.5e-3, 1.7e-3),
+            QDomain::make_rectangle("R", 1.2e-3, 0.8e-3, 1.6e-3, 1.4e-3)};
+  }
+
+  /// Exact Williams fields (global frame) at the grid points of a domain.
+  Samples williams_samples(const TipFrame &frame, const QDomain &domain, const SifPair &sif,
+                           const ElasticConstants &elastic, const bool dynamic)
+  {
+    const IntegrationPoints grid = integration_grid(frame, domain);
+    Samples                 samples;
+    samples.resize(grid.position.size(), dynamic);
+    for (std::size_t p = 0; p < grid.position.size(); ++p)
+      {
+        const WilliamsField field        = williams_field(grid.position[p], frame, sif, elastic);
+        samples.position[p]              = grid.position[p];
+        samples.weight[p]                = grid.weight[p];
+        samples.displacement_gradient[p] = field.displacement_gradient;
+        samples.stress[p]                = field.stress;
+        if (dynamic)
+          {
+            samples.acceleration[p] = {0., 0.};
+            samples.density[p]      = seed_rho;
+          }
+      }
+    return samples;
+  }
+} // namespace
+
+// ---------------------------------------------------------------- quadrature
+
+TEST(GaussLegendre, IntegratesPolynomialsExactly)
+{
+  // Tolerance 1e-14: an n-point rule is exact for degree 2n - 1; only
+  // round-off in the nodes and weights (Newton to 1e-15) remains.
+  for (unsigned int n = 1; n <= 40; ++n)
+    {
+      const QuadratureRule1D rule = gauss_legendre(n);
+      ASSERT_EQ(rule.points.size(), n);
+      for (unsigned int degree = 0; degree <= 2 * n - 1; ++degree)
+        {
+          double sum = 0.;
+          for (unsigned int i = 0; i < n; ++i)
+            sum += rule.weights[i] * std::pow(rule.points[i], degree);
+          const double exact = degree % 2 == 1 ? 0. : 2. / (degree + 1.);
+          EXPECT_NEAR(sum, exact, 1e-14) << "n = " << n << ", degree = " << degree;
+        }
+      for (unsigned int i = 1; i < n; ++i)
+        EXPECT_LT(rule.points[i - 1], rule.points[i]);
+    }
+  // The 2-point rule is +-1/sqrt(3): round-off.
+  const QuadratureRule1D two = gauss_legendre(2);
+  EXPECT_NEAR(two.points[1], 1. / std::sqrt(3.), 1e-15);
+  // Degree 2n is not integrated exactly (the test above can fail): x^2 with n = 1.
+  const QuadratureRule1D one = gauss_legendre(1);
+  EXPECT_GT(std::abs(one.weights[0] * one.points[0] * one.points[0] - 2. / 3.), 0.1);
+}
+
+TEST(IntegrationGrid, AreaAndIntegralOfQ)
+{
+  // Tolerance 1e-12 relative: the area and int q dA are integrals of
+  // polynomials in each cell's (radial, Cartesian or Duffy) coordinates,
+  // integrated exactly by the Gauss rules; only round-off remains.
+  const TipFrame frame({2e-3, -1e-3}, {std::cos(0.7), std::sin(0.7)});
+  for (const QDomain &domain : test_domains())
+    {
+      const IntegrationPoints grid = integration_grid(frame, domain);
+      double                  area = 0., integral_q = 0.;
+      for (std::size_t p = 0; p < grid.position.size(); ++p)
+        {
+          const Point2 x = frame.to_local(grid.position[p]);
+          EXPECT_TRUE(domain.in_support(x)) << domain.name;
+          EXPECT_GT(grid.weight[p], 0.);
+          area += grid.weight[p];
+          integral_q += grid.weight[p] * domain.value(x);
+        }
+      double exact_area, exact_q;
+      if (domain.shape == QDomain::Shape::circle)
+        {
+          const double r1 = domain.inner, r2 = domain.outer;
+          exact_area = M_PI * r2 * r2;
+          // pi r1^2 + 2 pi int_r1^r2 (r2 - r) r dr / (r2 - r1)
+          exact_q = M_PI * r1 * r1 +
+                    2. * M_PI / (r2 - r1) *
+                        (r2 * (r2 * r2 - r1 * r1) / 2. - (r2 * r2 * r2 - r1 * r1 * r1) / 3.);
+        }
+      else
+        {
+          exact_area = domain.outer * domain.outer_height;
+          // Product of two 1D ramps: int ramp = a + b per direction (half sides a < b).
+          exact_q =
+              0.25 * (domain.inner + domain.outer) * (domain.inner_height + domain.outer_height);
+        }
+      EXPECT_NEAR(area / exact_area, 1., 1e-12) << domain.name;
+      EXPECT_NEAR(integral_q / exact_q, 1., 1e-12) << domain.name;
+    }
+}
+
+// ---------------------------------------------------------- elastic constants
+
+TEST(ElasticConstants, HookeLaw)
+{
+  // THEORY.md sec. 1 example: eps_xx = 1e-6, seed material. Tolerance
+  // 0.006 kPa: the quoted values are rounded to 0.01 kPa.
+  const Tensor2 grad          = {{1e-6, 0., 0., 0.}};
+  const Tensor2 strain_stress = material(PlaneCondition::strain).stress(grad);
+  EXPECT_NEAR(strain_stress[0], 269.22e3, 6.);
+  EXPECT_NEAR(strain_stress[3], 115.38e3, 6.);
+  const Tensor2 plane_stress = material(PlaneCondition::stress).stress(grad);
+  EXPECT_NEAR(plane_stress[0], 219.77e3, 6.);
+  EXPECT_NEAR(plane_stress[3], 65.93e3, 6.);
+
+  // Uniaxial stress states (tolerance 1e-9 relative: round-off):
+  // plane stress eps_yy = -nu eps_xx gives sigma = (E eps, 0);
+  // plane strain eps_yy = -nu/(1 - nu) eps_xx gives sigma = (E/(1 - nu^2) eps, 0).
+  const double  e  = 1e-4;
+  const Tensor2 ps = material(PlaneCondition::stress).stress({{e, 0., 0., -seed_nu * e}});
+  EXPECT_NEAR(ps[0] / (seed_E * e), 1., 1e-12);
+  EXPECT_NEAR(ps[3] / (seed_E * e), 0., 1e-12);
+  const Tensor2 pe =
+      material(PlaneCondition::strain).stress({{e, 0., 0., -seed_nu / (1. - seed_nu) * e}});
+  EXPECT_NEAR(pe[0] / (seed_E / (1. - seed_nu * seed_nu) * e), 1., 1e-12);
+  EXPECT_NEAR(pe[3] / (seed_E * e), 0., 1e-12);
+  // A rigid rotation carries no stress (exactly zero by construction).
+  const Tensor2 rotation = material(PlaneCondition::strain).stress({{0., -1e-3, 1e-3, 0.}});
+  EXPECT_EQ(norm(rotation), 0.);
+  // Kolosov constants (exact formulas, round-off).
+  EXPECT_NEAR(material(PlaneCondition::strain).kappa(), 1.8, 1e-15);
+  EXPECT_NEAR(material(PlaneCondition::stress).kappa(), 2.7 / 1.3, 1e-15);
+}
+
+// ------------------------------------------------------------------ tip frame
+
+TEST(TipFrame, RotationsAreConsistent)
+{
+  // Tolerance 1e-15 (relative): rotations are exact up to round-off.
+  const double   phi = 2.3;
+  const TipFrame frame({1e-3, 2e-3}, {3. * std::cos(phi), 3. * std::sin(phi)});
+  EXPECT_NEAR(frame.direction.norm(), 1., 1e-15);
+  // A point ahead of the tip is on the positive x'_1 axis.
+  const Point2 ahead = frame.to_local(frame.tip + frame.direction * 1e-3);
+  EXPECT_NEAR(ahead.x, 1e-3, 1e-18);
+  EXPECT_NEAR(ahead.y, 0., 1e-18);
+  // x'_2 is x'_1 turned by +90 degrees.
+  const Point2 left = frame.to_local(frame.tip + Point2{-frame.direction.y, frame.direction.x});
+  EXPECT_NEAR(left.x, 0., 1e-15);
+  EXPECT_NEAR(left.y, 1., 1e-15);
+  const Point2 p    = {0.3e-3, -0.7e-3};
+  const Point2 back = frame.to_global(frame.to_local(p));
+  EXPECT_NEAR(back.x, p.x, 1e-18);
+  EXPECT_NEAR(back.y, p.y, 1e-18);
+  // Traction: (R sigma R^T)(R n) = R (sigma n).
+  const Tensor2 sigma = {{3., 1., 1., -2.}};
+  const Point2  n     = {0.6, 0.8};
+  const Tensor2 s     = frame.tensor_to_local(sigma);
+  const Point2  nl    = frame.vector_to_local(n);
+  const Point2  t =
+      frame.vector_to_local({sigma[0] * n.x + sigma[1] * n.y, sigma[2] * n.x + sigma[3] * n.y});
+  EXPECT_NEAR(s[0] * nl.x + s[1] * nl.y, t.x, 1e-14);
+  EXPECT_NEAR(s[2] * nl.x + s[3] * nl.y, t.y, 1e-14);
+  // Round trip of a non-symmetric tensor; invariants kept.
+  const Tensor2 g  = {{1., 2., -3., 4.}};
+  const Tensor2 gl = frame.tensor_to_local(g);
+  EXPECT_LT(max_difference(frame.tensor_to_global(gl), g), 1e-14);
+  EXPECT_NEAR(gl[0] + gl[3], 5., 1e-14);
+  EXPECT_NEAR(gl[0] * gl[3] - gl[1] * gl[2], 10., 1e-13);
+  EXPECT_NEAR(gl[1] - gl[2], 5., 1e-14); // the skew part is rotation invariant in 2D
+}
+
+// ------------------------------------------------------------ Williams fields
+
+TEST(Williams, GradientMatchesFiniteDifferences)
+{
+  // Tolerance 1e-7 relative to |grad u|: central differences with step
+  // h = 1e-4 r have truncation error ~ (h/r)^2 = 1e-8 and round-off
+  // ~ 1e-16 r/h = 1e-12.
+  const SifPair sif{1.7e6, -0.9e6};
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    {
+      const ElasticConstants elastic = material(condition);
+      for (const double r : {1e-5, 1e-3, 0.2})
+        for (const double theta : {-0.9 * M_PI, -0.5 * M_PI, -0.1, 0., 0.3, 0.5 * M_PI, 0.9 * M_PI})
+          {
+            const Point2  x    = polar(r, theta);
+            const Tensor2 grad = williams_field_local(x, sif, elastic).displacement_gradient;
+            const double  h    = 1e-4 * r;
+            Tensor2       fd;
+            for (unsigned int j = 0; j < 2; ++j)
+              {
+                const Point2 step    = j == 0 ? Point2{h, 0.} : Point2{0., h};
+                const Point2 u_plus  = williams_field_local(x + step, sif, elastic).displacement;
+                const Point2 u_minus = williams_field_local(x - step, sif, elastic).displacement;
+                fd[j]                = (u_plus.x - u_minus.x) / (2. * h);
+                fd[2 + j]            = (u_plus.y - u_minus.y) / (2. * h);
+              }
+            EXPECT_LT(max_difference(grad, fd) / norm(grad), 1e-7)
+                << "r = " << r << ", theta = " << theta;
+          }
+    }
+}
+
+TEST(Williams, GradientMatchesTheoryClosedForms)
+{
+  // THEORY.md sec. 2 gives u_1,1 and u_2,1 in closed form, an expression
+  // independent of the code's chain rule. Tolerance 1e-12 relative: round-off.
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    {
+      const ElasticConstants elastic = material(condition);
+      const double           kappa   = elastic.kappa();
+      const double           A       = 1. / (2. * elastic.G() * std::sqrt(2. * M_PI));
+      const double           KI = 2.1e6, KII = 0.6e6;
+      for (const double theta : {-2.5, -1., 0., 0.4, 1.9, 3.})
+        {
+          const double r  = 3e-4;
+          const double ch = std::cos(theta / 2), sh = std::sin(theta / 2), c = std::cos(theta);
+          const double s2 = std::sin(theta) * std::sin(theta);
+          const double u11 =
+              A / std::sqrt(r) *
+              (KI * ch * (0.5 * (kappa - c) - s2) - KII * sh * (0.5 * (kappa + 2. + c) - s2));
+          const double u21 =
+              -A / std::sqrt(r) *
+              (KI * sh * (0.5 * (kappa - c) + s2) + KII * ch * (0.5 * (kappa - 2. + c) + s2));
+          const Tensor2 g =
+              williams_field_local(polar(r, theta), {KI, KII}, elastic).displacement_gradient;
+          EXPECT_NEAR(g[0], u11, 1e-12 * norm(g));
+          EXPECT_NEAR(g[2], u21, 1e-12 * norm(g));
+        }
+    }
+}
+
+TEST(Williams, StressIsHookeOfGradient)
+{
+  // The closed-form Williams stress and C : sym(grad u) come from different
+  // formulas; they agree to round-off (tolerance 1e-12 relative) only if
+  // kappa, G and the plane condition are consistent.
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    {
+      const ElasticConstants elastic = material(condition);
+      for (const SifPair sif : {SifPair{1e6, 0.}, SifPair{0., 1e6}, SifPair{-0.4e6, 2.2e6}})
+        for (const double theta : {-3.0, -2., -0.7, 0., 0.5, 1.6, 2.8})
+          {
+            const WilliamsField field = williams_field_local(polar(2e-4, theta), sif, elastic);
+            const Tensor2       hooke = elastic.stress(field.displacement_gradient);
+            EXPECT_LT(max_difference(field.stress, hooke), 1e-12 * norm(field.stress));
+          }
+    }
+  // And the other plane condition's Hooke law does NOT match (so the check can fail).
+  const WilliamsField field =
+      williams_field_local(polar(2e-4, 0.5), {1e6, 0.}, material(PlaneCondition::strain));
+  const Tensor2 wrong = material(PlaneCondition::stress).stress(field.displacement_gradient);
+  EXPECT_GT(max_difference(field.stress, wrong), 1e-3 * norm(field.stress));
+}
+
+TEST(Williams, TractionFreeFacesAndEquilibrium)
+{
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const SifPair          sif{1.3e6, 0.8e6};
+  const double           r     = 5e-4;
+  const double           scale = std::hypot(sif.K_I, sif.K_II) / std::sqrt(2. * M_PI * r);
+  // Crack faces theta = +pi (y = +0) and -pi (y = -0): sigma_22 = sigma_12 = 0.
+  // Tolerance 1e-14 of the stress scale: cos(pi/2) = 6e-17 is the only error.
+  const WilliamsField upper = williams_field_local({-r, 0.}, sif, elastic);
+  const WilliamsField lower = williams_field_local({-r, -0.}, sif, elastic);
+  for (const WilliamsField &face : {upper, lower})
+    {
+      EXPECT_NEAR(face.stress[3], 0., 1e-14 * scale);
+      EXPECT_NEAR(face.stress[1], 0., 1e-14 * scale);
+    }
+  // The faces are distinct: opening u_2(+pi) - u_2(-pi) = 2 A sqrt(r) K_I (kappa + 1),
+  // sliding u_1(+pi) - u_1(-pi) = 2 A sqrt(r) K_II (kappa + 1). Round-off, 1e-12.
+  const double A       = 1. / (2. * elastic.G() * std::sqrt(2. * M_PI));
+  const double opening = 2. * A * std::sqrt(r) * (elastic.kappa() + 1.);
+  EXPECT_NEAR((upper.displacement.y - lower.displacement.y) / (opening * sif.K_I), 1., 1e-12);
+  EXPECT_NEAR((upper.displacement.x - lower.displacement.x) / (opening * sif.K_II), 1., 1e-12);
+  // Sign convention: K_II > 0 gives sigma'_12 > 0 ahead of the tip.
+  EXPECT_GT(williams_field_local({r, 0.}, {0., 1e6}, elastic).stress[1], 0.);
+
+  // div sigma = 0 by central differences: tolerance 1e-7 of scale / r
+  // (truncation ~ (h/r)^2 = 1e-8 with h = 1e-4 r).
+  for (const double theta : {-2.8, -1.5, -0.2, 0., 0.9, 2.0, 2.8})
+    {
+      const Point2 x = polar(r, theta);
+      const double h = 1e-4 * r;
+      const auto s = [&](const Point2 &p) { return williams_field_local(p, sif, elastic).stress; };
+      const Tensor2 sx_plus = s(x + Point2{h, 0.}), sx_minus = s(x - Point2{h, 0.});
+      const Tensor2 sy_plus = s(x + Point2{0., h}), sy_minus = s(x - Point2{0., h});
+      const double  div_1       = (sx_plus[0] - sx_minus[0] + sy_plus[1] - sy_minus[1]) / (2. * h);
+      const double  div_2       = (sx_plus[2] - sx_minus[2] + sy_plus[3] - sy_minus[3]) / (2. * h);
+      const double  local_scale = norm(s(x)) / r;
+      EXPECT_LT(std::abs(div_1), 1e-7 * local_scale) << theta;
+      EXPECT_LT(std::abs(div_2), 1e-7 * local_scale) << theta;
+      // The derivative itself is not small (the check can fail).
+      EXPECT_GT(std::abs(sx_plus[0] - sx_minus[0]) / (2. * h), 1e-2 * local_scale) << theta;
+    }
+}
+
+TEST(Williams, GlobalFieldIsRotatedLocalField)
+{
+  // Tolerance 1e-7 relative (finite differences as above) for the gradient
+  // of the global displacement; 1e-13 for the rotation identities.
+  const ElasticConstants elastic = material(PlaneCondition::stress);
+  const TipFrame         frame({4e-3, -2e-3}, {-1., 2.});
+  const SifPair          sif{0.8e6, 1.4e6};
+  for (const Point2 local : {polar(3e-4, 0.4), polar(1e-3, -2.), polar(2e-4, 2.9)})
+    {
+      const Point2        x      = frame.to_global(local);
+      const WilliamsField global = williams_field(x, frame, sif, elastic);
+      const WilliamsField here   = williams_field_local(local, sif, elastic);
+      EXPECT_LT(max_difference(frame.tensor_to_local(global.stress), here.stress),
+                1e-13 * norm(here.stress));
+      const double h = 1e-4 * local.norm();
+      Tensor2      fd;
+      for (unsigned int j = 0; j < 2; ++j)
+        {
+          const Point2 step = j == 0 ? Point2{h, 0.} : Point2{0., h};
+          const Point2 up   = williams_field(x + step, frame, sif, elastic).displacement;
+          const Point2 um   = williams_field(x - step, frame, sif, elastic).displacement;
+          fd[j]             = (up.x - um.x) / (2. * h);
+          fd[2 + j]         = (up.y - um.y) / (2. * h);
+        }
+      EXPECT_LT(max_difference(global.displacement_gradient, fd) / norm(fd), 1e-7);
+      // The global stress is Hooke of the global gradient (frame-independent law).
+      EXPECT_LT(max_difference(global.stress, elastic.stress(global.displacement_gradient)),
+                1e-12 * norm(global.stress));
+    }
+}
+
+// ------------------------------------------------------------------ q domain
+
+TEST(QDomain, ValuesAndGradients)
+{
+  // Exact piecewise-linear values (tolerance 1e-12: round-off).
+  const QDomain circle = QDomain::make_circle("B", 1.2e-3, 1.4e-3);
+  EXPECT_DOUBLE_EQ(circle.value({0.5e-3, 0.}), 1.);
+  EXPECT_NEAR(circle.value(polar(1.3e-3, 2.)), 0.5, 1e-12);
+  EXPECT_EQ(circle.value({1.5e-3, 0.}), 0.);
+  const Point2 g = circle.gradient(polar(1.3e-3, 2.));
+  EXPECT_NEAR(g.x, -std::cos(2.) / 0.2e-3, 1e-12 / 0.2e-3);
+  EXPECT_NEAR(g.y, -std::sin(2.) / 0.2e-3, 1e-12 / 0.2e-3);
+  EXPECT_EQ(circle.gradient({0.5e-3, 0.1e-3}).x, 0.);
+  EXPECT_FALSE(circle.in_support({1.4e-3, 0.}));
+
+  const QDomain rectangle = QDomain::make_rectangle("R", 1.2e-3, 0.8e-3, 1.6e-3, 1.4e-3);
+  // Half sides: x: 0.6 -> 0.8 mm, y: 0.4 -> 0.7 mm.
+  EXPECT_DOUBLE_EQ(rectangle.value({0.5e-3, -0.3e-3}), 1.);
+  EXPECT_NEAR(rectangle.value({-0.7e-3, 0.55e-3}), 0.5 * 0.5, 1e-12);
+  const Point2 gr = rectangle.gradient({-0.7e-3, 0.55e-3});
+  EXPECT_NEAR(gr.x, 0.5 / 0.2e-3, 1e-9);
+  EXPECT_NEAR(gr.y, -0.5 / 0.3e-3, 1e-9);
+  // Gradient against central differences inside the ramps (linear: round-off, 1e-6 relative).
+  const double h = 1e-9;
+  for (const Point2 p : {Point2{0.7e-3, 0.1e-3}, Point2{-0.2e-3, -0.6e-3}, Point2{0.75e-3, 0.5e-3}})
+    {
+      const Point2 grad = rectangle.gradient(p);
+      EXPECT_NEAR(grad.x,
+                  (rectangle.value(p + Point2{h, 0.}) - rectangle.value(p - Point2{h, 0.})) /
+                      (2. * h),
+                  1e-6 * 5e3);
+      EXPECT_NEAR(grad.y,
+                  (rectangle.value(p + Point2{0., h}) - rectangle.value(p - Point2{0., h})) /
+                      (2. * h),
+                  1e-6 * 5e3);
+    }
+  EXPECT_FALSE(rectangle.in_support({0.9e-3, 0.}));
+  EXPECT_TRUE(rectangle.in_support({0.79e-3, 0.69e-3}));
+}
+
+// -------------------------------------------------------- interaction integral
+
+TEST(InteractionIntegral, RecoversWilliamsK)
+{
+  // Exact Williams fields at the grid's Gauss points: the domain integral
+  // has a smooth integrand on every cell (the singularity is only in the
+  // q = 1 region, where q_,j = 0), so Gauss quadrature converges
+  // exponentially. Tolerance 1e-6 of |K| (the brief's; measured ~1e-12).
+  const std::vector<SifPair>  sifs   = {{1e6, 0.}, {0., 1e6}, {2.3e6, -1.1e6}, {-0.7e6, 1.9e6}};
+  const std::vector<TipFrame> frames = {TipFrame({0., 0.}, {1., 0.}),
+                                        TipFrame({5e-3, 5e-3}, {1., 1.}),
+                                        TipFrame({-3e-3, 2e-3}, {std::cos(3.5), std::sin(3.5)})};
+  double                      worst  = 0.;
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const QDomain &domain : test_domains())
+      for (const TipFrame &frame : frames)
+        for (const SifPair &sif : sifs)
+          {
+            const ElasticConstants   elastic = material(condition);
+            const Samples            samples = williams_samples(frame, domain, sif, elastic, true);
+            InteractionIntegralTerms terms;
+            const SifPair K    = interaction_integral(samples, frame, domain, elastic, &terms);
+            const double  size = std::hypot(sif.K_I, sif.K_II);
+            EXPECT_NEAR(K.K_I, sif.K_I, 1e-6 * size) << domain.name;
+            EXPECT_NEAR(K.K_II, sif.K_II, 1e-6 * size) << domain.name;
+            EXPECT_EQ(terms.n_used, samples.size());
+            EXPECT_EQ(terms.inertia.K_I, 0.);
+            worst = std::max(
+                {worst, std::abs(K.K_I - sif.K_I) / size, std::abs(K.K_II - sif.K_II) / size});
+          }
+  std::printf("[ measured ] worst relative K error on Williams fields: %.2e\n", worst);
+}
+
+TEST(InteractionIntegral, MismatchedPlaneConditionIsDetected)
+{
+  // A plane-strain Williams field read with plane-stress constants gives a
+  // wrong K (by more than 1 %): the auxiliary fields do follow the material.
+  const TipFrame frame({0., 0.}, {1., 0.});
+  const QDomain  domain = QDomain::make_circle("B", 1.2e-3, 1.4e-3);
+  const Samples  samples =
+      williams_samples(frame, domain, {1e6, 0.}, material(PlaneCondition::strain), false);
+  const SifPair K = interaction_integral(samples, frame, domain, material(PlaneCondition::stress));
+  EXPECT_GT(std::abs(K.K_I - 1e6), 1e-2 * 1e6);
+}
+
+TEST(InteractionIntegral, SamplesOutsideSupportAreSkipped)
+{
+  // Extra samples outside S2 (with garbage fields) and one exactly at the tip
+  // change nothing: the result is identical to round-off (1e-12 relative).
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const TipFrame         frame({1e-3, 0.}, {0., 1.});
+  const QDomain          domain    = QDomain::make_square("C", 1.5e-3, 1.7e-3);
+  Samples                samples   = williams_samples(frame, domain, {1e6, 2e6}, elastic, true);
+  const SifPair          reference = interaction_integral(samples, frame, domain, elastic);
+  for (const Point2 p : {frame.to_global({0.86e-3, 0.}), frame.to_global({0., -0.9e-3}), frame.tip})
+    {
+      samples.position.push_back(p);
+      samples.weight.push_back(1.);
+      samples.displacement_gradient.push_back({{1., 2., 3., 4.}});
+      samples.stress.push_back({{1e9, 1e9, 1e9, 1e9}});
+      samples.acceleration.push_back({1e9, 1e9});
+      samples.density.push_back(seed_rho);
+    }
+  InteractionIntegralTerms terms;
+  const SifPair            K = interaction_integral(samples, frame, domain, elastic, &terms);
+  EXPECT_NEAR(K.K_I, reference.K_I, 1e-12 * 2e6);
+  EXPECT_NEAR(K.K_II, reference.K_II, 1e-12 * 2e6);
+  EXPECT_EQ(terms.n_skipped_at_tip, 1u);
+  EXPECT_EQ(terms.n_used, samples.size() - 3);
+}
+
+TEST(InteractionIntegral, InertiaBalancedByBodyForce)
+{
+  // sigma_ij,j + b_i = rho a_i with div sigma = 0 (Williams) and b = rho a:
+  // the inertia and body-force terms cancel (tolerance 1e-12 of the inertia
+  // term: same products, opposite signs), and K stays the Williams K (1e-6).
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const Point2           acceleration{3e7, -5e7};
+  for (const QDomain &domain : test_domains())
+    {
+      const TipFrame frame({5e-3, 5e-3}, {1., 1.});
+      const SifPair  sif{1.2e6, 0.7e6};
+      Samples        samples = williams_samples(frame, domain, sif, elastic, true);
+      samples.body_force.resize(samples.size());
+      for (std::size_t p = 0; p < samples.size(); ++p)
+        {
+          samples.acceleration[p] = acceleration;
+          samples.body_force[p]   = acceleration * samples.density[p];
+        }
+      InteractionIntegralTerms terms;
+      const SifPair            K = interaction_integral(samples, frame, domain, elastic, &terms);
+      const double             inertia = std::hypot(terms.inertia.K_I, terms.inertia.K_II);
+      EXPECT_GT(inertia, 1e-3 * std::hypot(sif.K_I, sif.K_II)) << domain.name; // not trivially zero
+      EXPECT_NEAR(terms.inertia.K_I + terms.body_force.K_I, 0., 1e-12 * inertia);
+      EXPECT_NEAR(terms.inertia.K_II + terms.body_force.K_II, 0., 1e-12 * inertia);
+      EXPECT_NEAR(K.K_I, sif.K_I, 1e-6 * std::hypot(sif.K_I, sif.K_II));
+      EXPECT_NEAR(K.K_II, sif.K_II, 1e-6 * std::hypot(sif.K_I, sif.K_II));
+    }
+}
+
+TEST(InteractionIntegral, InertiaTermOfUniformAcceleration)
+{
+  // A uniform acceleration a' (tip frame) and no stress: the result is the
+  // inertia term (E* / 2) rho a'_i int u^aux_i,1 q dA alone. Two independent
+  // references:
+  //  - circles, analytic: u^aux_i,1 = (A/sqrt r) g_i(theta), so the integral is
+  //    A R Theta_i with R = int_0^r2 q r^(1/2) dr and
+  //    Theta = int_-pi^pi g dtheta = 2 kappa - 14/5 (mode I, i = 1) and
+  //    -(2 kappa - 6/5) (mode II, i = 2); the other components are odd in theta.
+  //  - any domain, integration by parts: int u^aux_i,1 q dA = -int u^aux_i q_,1 dA
+  //    (q = 0 on the outer boundary, n_1 = 0 on the crack faces); the right
+  //    side has no singularity and lives on the ramp only, integrated here
+  //    with a finer grid.
+  // Tolerances: 1e-11 relative for the circle (r = r1 s^2 makes the inner
+  // integrand polynomial in s and the angular part converges exponentially;
+  // what is left is the 4-point rule on the ring's (r2 - r) r^(1/2),
+  // measured 3.6e-12 on domain A); 1e-8 for the by-parts reference (the Duffy
+  // rule is polynomial in s and smooth in v; measured <= 4e-12).
+  const double rho = seed_rho;
+  const Point2 acceleration_local{4e7, -2.5e7};
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const QDomain &domain : test_domains())
+      {
+        const ElasticConstants  elastic = material(condition);
+        const TipFrame          frame({-1e-3, 3e-3}, {std::cos(-0.6), std::sin(-0.6)});
+        const IntegrationPoints grid = integration_grid(frame, domain);
+        Samples                 samples;
+        samples.resize(grid.position.size(), true);
+        for (std::size_t p = 0; p < samples.size(); ++p)
+          {
+            samples.position[p]              = grid.position[p];
+            samples.weight[p]                = grid.weight[p];
+            samples.displacement_gradient[p] = {{0., 0., 0., 0.}};
+            samples.stress[p]                = {{0., 0., 0., 0.}};
+            samples.acceleration[p]          = frame.vector_to_global(acceleration_local);
+            samples.density[p]               = rho;
+          }
+        InteractionIntegralTerms terms;
+        const SifPair            K = interaction_integral(samples, frame, domain, elastic, &terms);
+        EXPECT_EQ(terms.q_gradient.K_I, 0.);
+        EXPECT_NEAR(K.K_I, terms.inertia.K_I, 1e-15 * std::abs(K.K_I));
+
+        // By parts, on a finer grid.
+        IntegrationGridOrders fine;
+        fine.n_radial_ring                  = 12;
+        fine.n_angular                      = 96;
+        fine.n_rectangle                    = 24;
+        const IntegrationPoints fine_grid   = integration_grid(frame, domain, fine);
+        double                  by_parts[2] = {0., 0.}; // mode I, mode II
+        for (std::size_t p = 0; p < fine_grid.position.size(); ++p)
+          {
+            const Point2 x      = frame.to_local(fine_grid.position[p]);
+            const double dq_dx1 = domain.gradient(x).x;
+            for (unsigned int mode = 0; mode < 2; ++mode)
+              {
+                const Point2 u =
+                    williams_field_local(x, mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.}, elastic)
+                        .displacement;
+                by_parts[mode] -= fine_grid.weight[p] * dq_dx1 * rho * dot(acceleration_local, u);
+              }
+          }
+        const double factor = 0.5 * elastic.E_star();
+        EXPECT_NEAR(K.K_I / (factor * by_parts[0]), 1., 1e-8) << domain.name;
+        EXPECT_NEAR(K.K_II / (factor * by_parts[1]), 1., 1e-8) << domain.name;
+
+        if (domain.shape == QDomain::Shape::circle)
+          {
+            const double r1 = domain.inner, r2 = domain.outer;
+            const double R = 2. / 3. * std::pow(r1, 1.5) +
+                             (r2 * 2. / 3. * (std::pow(r2, 1.5) - std::pow(r1, 1.5)) -
+                              0.4 * (std::pow(r2, 2.5) - std::pow(r1, 2.5))) /
+                                 (r2 - r1);
+            const double A     = 1. / (2. * elastic.G() * std::sqrt(2. * M_PI));
+            const double kappa = elastic.kappa();
+            const double K_I_exact =
+                factor * rho * acceleration_local.x * A * R * (2. * kappa - 14. / 5.);
+            const double K_II_exact =
+                -factor * rho * acceleration_local.y * A * R * (2. * kappa - 6. / 5.);
+            EXPECT_NEAR(K.K_I / K_I_exact, 1., 1e-11) << domain.name;
+            EXPECT_NEAR(K.K_II / K_II_exact, 1., 1e-11) << domain.name;
+          }
+      }
+}
+
+// ------------------------------------------------------------------- analytic
+
+TEST(Analytic, WaveSpeeds)
+{
+  // THEORY.md sec. 4 values, rounded to 0.1 m/s (tolerance 0.06 m/s) and
+  // to 1 m/s for the L-plate (tolerance 0.6 m/s).
+  const WaveSpeeds seed = wave_speeds(material(PlaneCondition::strain), seed_rho);
+  EXPECT_NEAR(seed.dilatational, 7337.8, 0.06);
+  EXPECT_NEAR(seed.shear, 3922.2, 0.06);
+  EXPECT_NEAR(seed.rayleigh, 3637.5, 0.06);
+  const WaveSpeeds l_plate =
+      wave_speeds(ElasticConstants(200e9, 0.3, PlaneCondition::strain), 8000.);
+  EXPECT_NEAR(l_plate.dilatational, 5801., 0.6);
+  EXPECT_NEAR(l_plate.shear, 3101., 0.6);
+  // The Rayleigh speed solves the unsquared Rayleigh equation (round-off, 1e-12),
+  // also in plane stress, where c_d = sqrt(E / (rho (1 - nu^2))).
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    {
+      const WaveSpeeds c = wave_speeds(material(condition), seed_rho);
+      const double x = std::pow(c.rayleigh / c.shear, 2), k = std::pow(c.shear / c.dilatational, 2);
+      EXPECT_NEAR(std::pow(2. - x, 2), 4. * std::sqrt(1. - x) * std::sqrt(1. - k * x), 1e-12);
+      EXPECT_LT(c.rayleigh, c.shear);
+    }
+  const WaveSpeeds stress = wave_speeds(material(PlaneCondition::stress), seed_rho);
+  EXPECT_NEAR(stress.dilatational / std::sqrt(seed_E / (seed_rho * (1. - seed_nu * seed_nu))), 1.,
+              1e-14);
+}
+
+TEST(Analytic, Freund)
+{
+  // The code uses the wave-speed form; THEORY.md gives
+  // K_I = 2 p sqrt(c_d t (1 - 2 nu)/pi)/(1 - nu) for plane strain. Round-off, 1e-12.
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const double           c_d     = wave_speeds(elastic, seed_rho).dilatational;
+  const double           p       = 2e6;
+  for (const double t : {1e-7, 1e-6, 7.3e-6})
+    {
+      const double theory =
+          2. * p * std::sqrt(c_d * t * (1. - 2. * seed_nu) / M_PI) / (1. - seed_nu);
+      EXPECT_NEAR(freund_mode_I_sif(p, t, elastic, seed_rho) / theory, 1., 1e-12);
+    }
+  // Hand value: p = 1 MPa, t = 1 us: 2e6/0.7 sqrt(7337.8e-6 * 0.4 / pi) = 87332 Pa sqrt(m)
+  // (tolerance 2 Pa sqrt(m): c_d rounded to 0.1 m/s).
+  EXPECT_NEAR(freund_mode_I_sif(1e6, 1e-6, elastic, seed_rho), 87332., 2.);
+  EXPECT_EQ(freund_mode_I_sif(p, 0., elastic, seed_rho), 0.);
+  EXPECT_EQ(freund_mode_I_sif(p, -1e-6, elastic, seed_rho), 0.);
+}
+
+TEST(Analytic, TadaAndGriffith)
+{
+  // THEORY.md: F(0.24) = 1.0358 (4 decimals: tolerance 6e-5); F -> 1 as a/b -> 0.
+  EXPECT_NEAR(tada_centre_crack_factor(0.24), 1.0358, 6e-5);
+  EXPECT_NEAR(tada_centre_crack_factor(0.), 1., 1e-15);
+  // Edge crack: F(0) = 0.752 + 0.37 = 1.122 (exact limit); Tada's handbook
+  // tabulates F(0.5) = 2.83 (tolerance 0.01, the formula's stated 0.5 %).
+  EXPECT_NEAR(tada_edge_crack_factor(0.), 1.122, 1e-12);
+  EXPECT_NEAR(tada_edge_crack_factor(1e-9), 1.122, 1e-6);
+  EXPECT_NEAR(tada_edge_crack_factor(0.5), 2.83, 0.01);
+  // Griffith: beta = 45 deg gives K_I = K_II = sigma sqrt(pi a)/2 (round-off).
+  const double  a  = 7.07e-3;
+  const SifPair K  = inclined_griffith_sif(1e6, a, M_PI / 4.);
+  const double  K0 = 1e6 * std::sqrt(M_PI * a);
+  EXPECT_NEAR(K.K_I / K0, 0.5, 1e-15);
+  EXPECT_NEAR(K.K_II / K0, 0.5, 1e-15);
+  EXPECT_NEAR(inclined_griffith_sif(1e6, a, 0.).K_II, 0., 1e-9);
+  EXPECT_NEAR(inclined_griffith_sif(1e6, a, 0.).K_I / K0, 1., 1e-15);
+}
+
+// ------------------------------------------------------------------ bad input
+
+TEST(BadInput, Throws)
+{
+  EXPECT_THROW(ElasticConstants(200e9, 0.5, PlaneCondition::strain), Error);
+  EXPECT_THROW(ElasticConstants(200e9, 0.7, PlaneCondition::stress), Error);
+  EXPECT_THROW(ElasticConstants(200e9, -1., PlaneCondition::strain), Error);
+  EXPECT_THROW(ElasticConstants(0., 0.3, PlaneCondition::strain), Error);
+  EXPECT_THROW(ElasticConstants(-1e9, 0.3, PlaneCondition::strain), Error);
+  EXPECT_THROW(QDomain::make_circle("x", 1e-3, 1e-3), Error);
+  EXPECT_THROW(QDomain::make_circle("x", 1.2e-3, 1e-3), Error);
+  EXPECT_THROW(QDomain::make_circle("x", 0., 1e-3), Error);
+  EXPECT_THROW(QDomain::make_square("x", 1.7e-3, 1.5e-3), Error);
+  EXPECT_THROW(QDomain::make_rectangle("x", 1e-3, 2e-3, 1.5e-3, 1.5e-3), Error);
+  EXPECT_THROW(TipFrame({0., 0.}, {0., 0.}), Error);
+  EXPECT_THROW(TipFrame({0., 0.}, {NAN, 1.}), Error);
+  EXPECT_THROW(gauss_legendre(0), Error);
+  EXPECT_THROW(wave_speeds(material(PlaneCondition::strain), 0.), Error);
+  EXPECT_THROW(tada_centre_crack_factor(1.), Error);
+  EXPECT_THROW(tada_edge_crack_factor(-0.1), Error);
+
+  // Inconsistent samples.
+  Samples samples;
+  samples.resize(3, true);
+  samples.stress.pop_back();
+  const TipFrame frame({0., 0.}, {1., 0.});
+  const QDomain  domain = QDomain::make_circle("A", 0.8e-3, 1e-3);
+  EXPECT_THROW(interaction_integral(samples, frame, domain, material(PlaneCondition::strain)),
+               Error);
+  samples.resize(3, true);
+  samples.density.clear();
+  EXPECT_THROW(interaction_integral(samples, frame, domain, material(PlaneCondition::strain)),
+               Error);
+  // A domain edited into an invalid state after construction.
+  QDomain edited = domain;
+  edited.outer   = 0.5e-3;
+  samples.resize(3, false);
+  EXPECT_THROW(interaction_integral(samples, frame, edited, material(PlaneCondition::strain)),
+               Error);
+  IntegrationGridOrders zero;
+  zero.n_angular = 0;
+  EXPECT_THROW(integration_grid(frame, domain, zero), Error);
+}
