@@ -1,0 +1,108 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/geometry/domain.h>
+#include <peridsif/particles/domain_locator.h>
+#include <peridsif/particles/seeding.h>
+#include <peridsif/particles/voronoi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <sstream>
+#include <string>
+
+namespace peridsif::particles
+{
+  namespace
+  {
+    /// Uniform in [-1, 1) from the top 53 bits of one engine output: the
+    /// same on every platform (std::uniform_real_distribution is not).
+    double draw_symmetric_unit(std::mt19937_64 &engine)
+    {
+      const std::uint64_t bits = engine() >> 11;                // 53 random bits
+      return 2. * (static_cast<double>(bits) * 0x1.0p-53) - 1.; // exact in double
+    }
+
+    std::string to_string_precise(const double value)
+    {
+      std::ostringstream out;
+      out.precision(6);
+      out << value;
+      return out.str();
+    }
+  } // namespace
+
+  ParticleSet seed_particles(const geometry::Domain &domain, const SeedOptions &options)
+  {
+    const double d = options.spacing;
+    require(std::isfinite(d) && d > 0.,
+            "Particle spacing must be positive and finite (got " + to_string_precise(d) + " m)");
+    require(options.arrangement == Arrangement::regular ||
+                options.arrangement == Arrangement::irregular,
+            "Unknown particle arrangement");
+    const double beta = options.irregularity;
+    require(std::isfinite(beta) && beta >= 0. && beta < 0.5,
+            "Irregularity beta_irr must lie in [0, 0.5) (got " + to_string_precise(beta) + ")");
+
+    // Tiles of four spacings: containment and clipping stay local.
+    const DomainLocator locator(domain, 4. * d);
+    const auto [lower, upper] = locator.bounding_box();
+    const double n_x_real     = std::ceil((upper.x - lower.x) / d);
+    const double n_y_real     = std::ceil((upper.y - lower.y) / d);
+    require(n_x_real * n_y_real <= 2.e8, "Particle spacing " + to_string_precise(d) +
+                                             " m is too small for the domain: the "
+                                             "lattice would have " +
+                                             to_string_precise(n_x_real * n_y_real) +
+                                             " points (at most 2e8)");
+    const long n_x = std::max(1L, static_cast<long>(n_x_real));
+    const long n_y = std::max(1L, static_cast<long>(n_y_real));
+
+    // Regular lattice, row-major, cell centres inside the closed domain.
+    // Every row computes x the same way, so lattice squares are exact
+    // rectangles in floating point (which voronoi_volumes relies on to detect
+    // the cocircular points).
+    std::vector<Point2> positions;
+    for (long j = 0; j < n_y; ++j)
+      {
+        const double y = lower.y + (static_cast<double>(j) + 0.5) * d;
+        for (long i = 0; i < n_x; ++i)
+          {
+            const Point2 p{lower.x + (static_cast<double>(i) + 0.5) * d, y};
+            if (locator.contains(p))
+              positions.push_back(p);
+          }
+      }
+    require(!positions.empty(),
+            "Particle spacing " + to_string_precise(d) +
+                " m is too large for the domain: no lattice point lies inside it");
+
+    if (options.arrangement == Arrangement::irregular)
+      {
+        std::mt19937_64 engine(options.seed);
+        const double    amplitude    = d * beta;
+        const int       max_attempts = 16;
+        for (Point2 &p : positions)
+          for (int attempt = 0; attempt < max_attempts; ++attempt)
+            {
+              const double r_x = draw_symmetric_unit(engine);
+              const double r_y = draw_symmetric_unit(engine);
+              const Point2 moved{p.x + amplitude * r_x, p.y + amplitude * r_y};
+              if (locator.contains(moved))
+                {
+                  p = moved;
+                  break;
+                }
+              // else: draw again; after max_attempts keep the lattice point.
+            }
+      }
+
+    const std::vector<double> volumes = voronoi_volumes(positions, locator);
+
+    ParticleSet particles;
+    particles.spacing = d;
+    particles.reserve(positions.size());
+    for (std::size_t i = 0; i < positions.size(); ++i)
+      particles.add_owned_particle(positions[i], volumes[i], i);
+    return particles;
+  }
+} // namespace peridsif::particles

@@ -1,0 +1,221 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/geometry/domain.h>
+#include <peridsif/particles/domain_locator.h>
+#include <peridsif/particles/particle_set.h>
+#include <peridsif/particles/voronoi.h>
+
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_data_structure_2.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace peridsif::particles
+{
+  namespace
+  {
+    using Kernel        = CGAL::Exact_predicates_inexact_constructions_kernel;
+    using VertexBase    = CGAL::Triangulation_vertex_base_with_info_2<std::size_t, Kernel>;
+    using FaceBase      = CGAL::Triangulation_face_base_with_info_2<std::size_t, Kernel>;
+    using DataStructure = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
+    using Delaunay      = CGAL::Delaunay_triangulation_2<Kernel, DataStructure>;
+    using CgalPoint     = Kernel::Point_2;
+
+    /// Union-find over triangles, with path halving.
+    std::size_t find_root(std::vector<std::size_t> &parent, std::size_t f)
+    {
+      while (parent[f] != f)
+        {
+          parent[f] = parent[parent[f]];
+          f         = parent[f];
+        }
+      return f;
+    }
+
+    std::string format_point(const Point2 &p)
+    {
+      std::ostringstream out;
+      out.precision(17);
+      out << "(" << p.x << ", " << p.y << ")";
+      return out.str();
+    }
+
+    /// Name two coincident positions (called once the triangulation has
+    /// merged some points).
+    [[noreturn]] void report_coincident(const std::vector<Point2> &positions)
+    {
+      std::vector<std::size_t> order(positions.size());
+      std::iota(order.begin(), order.end(), std::size_t(0));
+      std::sort(order.begin(), order.end(), [&](const std::size_t a, const std::size_t b) {
+        return positions[a].x < positions[b].x ||
+               (positions[a].x == positions[b].x && positions[a].y < positions[b].y);
+      });
+      for (std::size_t k = 0; k + 1 < order.size(); ++k)
+        if (positions[order[k]] == positions[order[k + 1]])
+          throw Error("voronoi_volumes: particles " +
+                      std::to_string(std::min(order[k], order[k + 1])) + " and " +
+                      std::to_string(std::max(order[k], order[k + 1])) + " coincide at " +
+                      format_point(positions[order[k]]));
+      throw std::logic_error(
+          "voronoi_volumes: the triangulation lost points that are all distinct");
+    }
+  } // namespace
+
+  std::vector<double> voronoi_volumes(const std::vector<Point2> &positions,
+                                      const DomainLocator       &domain)
+  {
+    const std::size_t n = positions.size();
+    require(n > 0, "voronoi_volumes: no particles");
+
+    // Bounding box of the particles and the domain.
+    auto [lower, upper] = domain.bounding_box();
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        const Point2 &p = positions[i];
+        require(std::isfinite(p.x) && std::isfinite(p.y),
+                "voronoi_volumes: particle " + std::to_string(i) + " has a non-finite coordinate");
+        lower = {std::min(lower.x, p.x), std::min(lower.y, p.y)};
+        upper = {std::max(upper.x, p.x), std::max(upper.y, p.y)};
+      }
+
+    // Particles plus a ring of dummies on a square 1.5 diagonals outside the
+    // box: every particle is strictly inside the convex hull (bounded cell),
+    // and a point of the box is at most one diagonal from any particle but
+    // at least 1.5 from any dummy, so no dummy takes part of the domain.
+    std::vector<std::pair<CgalPoint, std::size_t>> points;
+    const int                                      n_per_side = 8;
+    points.reserve(n + 4 * n_per_side);
+    for (std::size_t i = 0; i < n; ++i)
+      points.emplace_back(CgalPoint(positions[i].x, positions[i].y), i);
+    const double diagonal = (upper - lower).norm();
+    const double offset   = 1.5 * diagonal;
+    const double dx0 = lower.x - offset, dx1 = upper.x + offset;
+    const double dy0 = lower.y - offset, dy1 = upper.y + offset;
+    for (int k = 0; k < n_per_side; ++k)
+      {
+        const double      s  = static_cast<double>(k) / n_per_side;
+        const std::size_t id = n + static_cast<std::size_t>(k);
+        points.emplace_back(CgalPoint(dx0 + s * (dx1 - dx0), dy0), id);
+        points.emplace_back(CgalPoint(dx1, dy0 + s * (dy1 - dy0)), id);
+        points.emplace_back(CgalPoint(dx1 - s * (dx1 - dx0), dy1), id);
+        points.emplace_back(CgalPoint(dx0, dy1 - s * (dy1 - dy0)), id);
+      }
+
+    Delaunay triangulation;
+    triangulation.insert(points.begin(), points.end()); // spatially sorted insertion
+    if (triangulation.number_of_vertices() != points.size())
+      report_coincident(positions);
+
+    // Number the triangles and compute their circumcentres.
+    std::vector<Point2> circumcentres;
+    circumcentres.reserve(triangulation.number_of_faces());
+    for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
+      {
+        f->info()         = circumcentres.size();
+        const CgalPoint c = triangulation.circumcenter(f);
+        circumcentres.push_back({c.x(), c.y()});
+      }
+
+    // Merge neighbouring triangles whose four points are exactly cocircular:
+    // they have one circumcentre, which they then share bit for bit.
+    std::vector<std::size_t> parent(circumcentres.size());
+    std::iota(parent.begin(), parent.end(), std::size_t(0));
+    const auto side_of_circle = Kernel().side_of_oriented_circle_2_object();
+    for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
+      for (int e = 0; e < 3; ++e)
+        {
+          const auto g = f->neighbor(e);
+          if (triangulation.is_infinite(g) || g->info() < f->info())
+            continue;
+          const CgalPoint &q = triangulation.mirror_vertex(f, e)->point();
+          if (side_of_circle(f->vertex(0)->point(), f->vertex(1)->point(), f->vertex(2)->point(),
+                             q) == CGAL::ON_ORIENTED_BOUNDARY)
+            {
+              const std::size_t a = find_root(parent, f->info());
+              const std::size_t b = find_root(parent, g->info());
+              if (a != b)
+                parent[std::max(a, b)] = std::min(a, b);
+            }
+        }
+    for (std::size_t f = 0; f < parent.size(); ++f)
+      parent[f] = find_root(parent, f);
+
+    // Each particle's cell: the representative circumcentres of its incident
+    // triangles, counter-clockwise, without repeats; then clip.
+    std::vector<double> volumes(n, 0.);
+    std::vector<Point2> cell;
+    for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end();
+         ++v)
+      {
+        const std::size_t i = v->info();
+        if (i >= n)
+          continue; // a dummy
+        cell.clear();
+        std::size_t previous = static_cast<std::size_t>(-1);
+        std::size_t first    = previous;
+        auto        face     = triangulation.incident_faces(v);
+        const auto  done     = face;
+        do
+          {
+            if (triangulation.is_infinite(face))
+              throw std::logic_error("voronoi_volumes: a particle lies on the convex hull");
+            const std::size_t root = parent[face->info()];
+            if (root != previous)
+              {
+                cell.push_back(circumcentres[root]);
+                if (first == static_cast<std::size_t>(-1))
+                  first = root;
+                previous = root;
+              }
+          }
+        while (++face != done);
+        if (cell.size() > 1 && previous == first)
+          cell.pop_back();
+        if (cell.size() < 3)
+          throw std::logic_error("voronoi_volumes: a degenerate Voronoi cell");
+        volumes[i] = domain.clipped_area(cell);
+      }
+    return volumes;
+  }
+
+  std::vector<double> voronoi_volumes(const std::vector<Point2> &positions,
+                                      const geometry::Domain    &domain)
+  {
+    require(!positions.empty(), "voronoi_volumes: no particles");
+    // Estimate the spacing from the bounding box of the domain: tiles of a few
+    // spacings keep clipping local.
+    // (The probe's single tile spans the outer ring's bounding box.)
+    double extent = 1.;
+    if (!domain.rings.empty() && !domain.rings[0].empty())
+      {
+        double x0 = domain.rings[0][0].x, x1 = x0, y0 = domain.rings[0][0].y, y1 = y0;
+        for (const Point2 &p : domain.rings[0])
+          {
+            x0 = std::min(x0, p.x);
+            x1 = std::max(x1, p.x);
+            y0 = std::min(y0, p.y);
+            y1 = std::max(y1, p.y);
+          }
+        const double size = std::max(x1 - x0, y1 - y0);
+        if (std::isfinite(size) && size > 0.)
+          extent = size;
+      }
+    const DomainLocator probe(domain, extent);
+    const double        spacing = std::sqrt(probe.area() / static_cast<double>(positions.size()));
+    const DomainLocator locator(domain, 4. * spacing);
+    return voronoi_volumes(positions, locator);
+  }
+
+  std::vector<double> voronoi_volumes(const ParticleSet &particles, const geometry::Domain &domain)
+  {
+    return voronoi_volumes(particles.positions(), domain);
+  }
+} // namespace peridsif::particles
