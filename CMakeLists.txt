@@ -37,6 +37,11 @@ find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 foreach(module ${PERIDSIF_MODULES})
   peridsif_module(${module})
 endforeach()
+# The bond kernels: vectorised loops (omp simd without the OpenMP runtime);
+# reassociation is allowed there, which changes no result between thread
+# counts since every particle's sum runs in one fixed order.
+set_source_files_properties(source/ospd/kernels.cc PROPERTIES COMPILE_OPTIONS
+  "-O3;-fopenmp-simd;-fno-math-errno;-fno-trapping-math")
 
 set(PERIDSIF_OBJECTS)
 foreach(target ${PERIDSIF_MODULE_TARGETS})

@@ -198,8 +198,7 @@ namespace peridsif::bonds
                               {
                                 const double dx = positions[2 * j] - positions[2 * i];
                                 const double dy = positions[2 * j + 1] - positions[2 * i + 1];
-                                const double r2 = dx * dx + dy * dy;
-                                const double r  = std::sqrt(r2);
+                                const double r = std::sqrt(dx * dx + dy * dy);
                                 const double c =
                                   influence(options.influence, r, options.horizon) *
                                   (options.partial_volumes ?
@@ -208,13 +207,85 @@ namespace peridsif::bonds
                                   volumes[j];
                                 bonds.neighbours[b]          = j;
                                 bonds.weight[b]              = static_cast<float>(c);
-                                bonds.weight_over_length2[b] = static_cast<float>(c / r2);
+                                bonds.weight_over_length2[b] = static_cast<float>(c / (r * r));
                                 ++b;
                               }
                             std::vector<std::uint32_t>().swap(rows[i]);
                           }
                       });
+    classify_families(bonds, positions, options);
     return bonds;
+  }
+
+  void classify_families(BondList &bonds, const std::vector<double> &positions,
+                         const BondOptions &options)
+  {
+    // The stencil: lattice offsets (kx, ky) within the cutoff, in row-major
+    // order (by ky, then kx), which is the order of a sorted row when the
+    // particles are numbered row by row.
+    const double d      = options.spacing;
+    const double cutoff = options.partial_volumes ? options.horizon + 0.5 * d : options.horizon;
+    auto        &st     = bonds.stencil;
+    st              = BondList::Stencil();
+    const long reach = static_cast<long>(std::ceil(cutoff / d));
+    for (long ky = -reach; ky <= reach; ++ky)
+      for (long kx = -reach; kx <= reach; ++kx)
+        {
+          const double dx = kx * d, dy = ky * d, r2 = dx * dx + dy * dy, r = std::sqrt(r2);
+          if ((kx == 0 && ky == 0) || r >= cutoff)
+            continue;
+          const double c = influence(options.influence, r, options.horizon) *
+                           (options.partial_volumes ? partial_volume(r, options.horizon, d) : 1.) *
+                           d * d;
+          if (c <= 0.)
+            continue;
+          st.xi.push_back(dx);
+          st.xi.push_back(dy);
+          st.weight.push_back(static_cast<float>(c));
+          st.weight_over_length2.push_back(static_cast<float>(c / r2));
+          st.weighted_volume += st.weight.back() * r2;
+        }
+    const std::size_t n = bonds.n_particles(), K = st.size();
+    bonds.on_stencil.assign(n, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                      [&](const tbb::blocked_range<std::size_t> &range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i)
+                          {
+                            const auto b0 = bonds.offsets[i];
+                            if (bonds.offsets[i + 1] - b0 != K)
+                              continue;
+                            bool         same = true;
+                            const double tol  = 1e-9 * d;
+                            for (std::size_t k = 0; k < K && same; ++k)
+                              {
+                                const auto j = bonds.neighbours[b0 + k];
+                                same = std::abs(positions[2 * j] - positions[2 * i] - st.xi[2 * k]) <= tol &&
+                                       std::abs(positions[2 * j + 1] - positions[2 * i + 1] -
+                                                st.xi[2 * k + 1]) <= tol &&
+                                       bonds.weight[b0 + k] == static_cast<float>(st.weight[k]) &&
+                                       bonds.weight_over_length2[b0 + k] ==
+                                         static_cast<float>(st.weight_over_length2[k]);
+                              }
+                            bonds.on_stencil[i] = same ? 1 : 0;
+                          }
+                      });
+    const unsigned int B        = BondList::block_size;
+    const std::size_t  n_blocks = n / B;
+    bonds.contiguous_block.assign(n_blocks, 0);
+    for (std::size_t block = 0; block < n_blocks; ++block)
+      {
+        const std::size_t i0 = block * B;
+        bool              ok = true;
+        for (unsigned int l = 0; l < B && ok; ++l)
+          ok = bonds.on_stencil[i0 + l] == 1;
+        for (std::size_t k = 0; k < K && ok; ++k)
+          {
+            const auto j0 = bonds.neighbours[bonds.offsets[i0] + k];
+            for (unsigned int l = 1; l < B && ok; ++l)
+              ok = bonds.neighbours[bonds.offsets[i0 + l] + k] == j0 + l;
+          }
+        bonds.contiguous_block[block] = ok ? 1 : 0;
+      }
   }
 
   std::vector<double> damage(const BondList &bonds)

@@ -7,16 +7,52 @@ namespace peridsif::ospd
 {
   namespace
   {
-    constexpr std::size_t grain = 2048;
+    constexpr unsigned int B = bonds::BondList::block_size;
 
+    /// Run body(block) over the aligned blocks of 8 particles, in parallel.
     template <typename Body>
-    void for_each_particle(const std::size_t n, const Body &body)
+    void for_each_block(const std::size_t n, const Body &body)
     {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
+      const std::size_t n_blocks = (n + B - 1) / B;
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 64),
                         [&](const tbb::blocked_range<std::size_t> &range) {
-                          for (std::size_t i = range.begin(); i != range.end(); ++i)
-                            body(i);
+                          for (std::size_t b = range.begin(); b != range.end(); ++b)
+                            body(b);
                         });
+    }
+
+    bool contiguous(const bonds::BondList &bonds, const std::size_t block)
+    {
+      return block < bonds.contiguous_block.size() && bonds.contiguous_block[block];
+    }
+
+    /// The bond geometry of particle i: from the stencil table or from the
+    /// positions and per-bond weights. Calls f(j, xi_x, xi_y, c, c / |xi|^2)
+    /// per bond.
+    template <typename F>
+    inline void for_each_bond(const bonds::BondList &bonds, const double *__restrict x,
+                              const std::size_t i, const F &f)
+    {
+      const auto begin = bonds.offsets[i], end = bonds.offsets[i + 1];
+      if (bonds.on_stencil[i])
+        {
+          const auto &st = bonds.stencil;
+          for (auto b = begin; b < end; ++b)
+            {
+              const auto k = b - begin;
+              f(bonds.neighbours[b], st.xi[2 * k], st.xi[2 * k + 1], st.weight[k],
+                st.weight_over_length2[k]);
+            }
+        }
+      else
+        {
+          const double xi = x[2 * i], yi = x[2 * i + 1];
+          for (auto b = begin; b < end; ++b)
+            {
+              const auto j = bonds.neighbours[b];
+              f(j, x[2 * j] - xi, x[2 * j + 1] - yi, bonds.weight[b], bonds.weight_over_length2[b]);
+            }
+        }
     }
   } // namespace
 
@@ -24,18 +60,18 @@ namespace peridsif::ospd
                                const std::vector<double> &positions,
                                std::vector<double>       &weighted_volume)
   {
+    const double *x = positions.data();
     const std::size_t n = bonds.n_particles();
     weighted_volume.resize(n);
-    for_each_particle(n, [&](const std::size_t i) {
-      const double xi = positions[2 * i], yi = positions[2 * i + 1];
-      double       m  = 0.;
-      for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
+    for_each_block(n, [&](const std::size_t block) {
+      for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
         {
-          const auto   j  = bonds.neighbours[b];
-          const double dx = positions[2 * j] - xi, dy = positions[2 * j + 1] - yi;
-          m += bonds.weight[b] * (dx * dx + dy * dy);
+          double m = 0.;
+          for_each_bond(bonds, x, i, [&](auto, double ex, double ey, double c, double) {
+            m += c * (ex * ex + ey * ey);
+          });
+          weighted_volume[i] = m;
         }
-      weighted_volume[i] = m;
     });
   }
 
@@ -47,23 +83,44 @@ namespace peridsif::ospd
   {
     const std::size_t n = bonds.n_particles();
     dilatation.resize(n);
-    const double *__restrict x = positions.data();
-    const double *__restrict u = displacement.data();
+    const double *__restrict x         = positions.data();
+    const double *__restrict u         = displacement.data();
     const std::uint32_t *__restrict nb = bonds.neighbours.data();
-    const float *__restrict c          = bonds.weight.data();
-    for_each_particle(n, [&](const std::size_t i) {
-      const double xi = x[2 * i], yi = x[2 * i + 1];
-      const double ui = u[2 * i], vi = u[2 * i + 1];
-      double       s  = 0.;
-      const auto   end = bonds.offsets[i + 1];
-      for (auto b = bonds.offsets[i]; b < end; ++b)
+    const auto  &st                    = bonds.stencil;
+    const std::size_t K                = st.size();
+    const double *__restrict sxi       = st.xi.data();
+    const double *__restrict sc        = st.weight.data();
+
+    for_each_block(n, [&](const std::size_t block) {
+      const std::size_t i0 = block * B;
+      if (contiguous(bonds, block))
         {
-          const auto j = nb[b];
-          // omega |xi| e V beta with e = xi . eta / |xi|
-          s += c[b] * ((x[2 * j] - xi) * (u[2 * j] - ui) + (x[2 * j + 1] - yi) * (u[2 * j + 1] - vi));
+          // theta_i = (2/m) sum_k c_k xi_k . (u_{j_k + l} - u_{i0 + l}), 8 lanes l
+          double       s[B] = {};
+          const double *ui  = u + 2 * i0;
+          const auto   b0   = bonds.offsets[i0];
+          for (std::size_t k = 0; k < K; ++k)
+            {
+              const double *uj = u + 2 * std::size_t(nb[b0 + k]);
+              const double  ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k];
+#pragma omp simd
+              for (unsigned int l = 0; l < B; ++l)
+                s[l] += c * (ex * (uj[2 * l] - ui[2 * l]) + ey * (uj[2 * l + 1] - ui[2 * l + 1]));
+            }
+          for (unsigned int l = 0; l < B; ++l)
+            dilatation[i0 + l] = 2. * s[l] / weighted_volume[i0 + l];
+          return;
         }
-      const double m = weighted_volume[i];
-      dilatation[i]  = m > 0. ? 2. * s / m : 0.;
+      for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
+        {
+          const double ui = u[2 * i], vi = u[2 * i + 1];
+          double       s  = 0.;
+          for_each_bond(bonds, x, i, [&](const std::uint32_t j, double ex, double ey, double c, double) {
+            s += c * (ex * (u[2 * j] - ui) + ey * (u[2 * j + 1] - vi));
+          });
+          const double m = weighted_volume[i];
+          dilatation[i]  = m > 0. ? 2. * s / m : 0.;
+        }
     });
   }
 
@@ -78,7 +135,7 @@ namespace peridsif::ospd
     const double lg = material.lambda_star() - G;
     for (std::size_t i = 0; i < n; ++i)
       {
-        const double m = weighted_volume[i];
+        const double m     = weighted_volume[i];
         factors[2 * i]     = m > 0. ? 2. * lg * dilatation[i] / m : 0.;
         factors[2 * i + 1] = m > 0. ? 8. * G / m : 0.;
       }
@@ -92,31 +149,60 @@ namespace peridsif::ospd
   {
     const std::size_t n = bonds.n_particles();
     force.resize(2 * n);
-    const double *__restrict x = positions.data();
-    const double *__restrict u = displacement.data();
-    const double *__restrict p = factors.data();
+    const double *__restrict x         = positions.data();
+    const double *__restrict u         = displacement.data();
+    const double *__restrict p         = factors.data();
     const std::uint32_t *__restrict nb = bonds.neighbours.data();
-    const float *__restrict c          = bonds.weight.data();
-    const float *__restrict c2         = bonds.weight_over_length2.data();
     double *__restrict f               = force.data();
-    for_each_particle(n, [&](const std::size_t i) {
-      const double xi = x[2 * i], yi = x[2 * i + 1];
-      const double ui = u[2 * i], vi = u[2 * i + 1];
-      const double ai = p[2 * i], bi = p[2 * i + 1];
-      double       fx = 0., fy = 0.;
-      const auto   end = bonds.offsets[i + 1];
-      for (auto b = bonds.offsets[i]; b < end; ++b)
+    const auto  &st                    = bonds.stencil;
+    const std::size_t K                = st.size();
+    const double *__restrict sxi       = st.xi.data();
+    const double *__restrict sc        = st.weight.data();
+    const double *__restrict sc2       = st.weight_over_length2.data();
+
+    for_each_block(n, [&](const std::size_t block) {
+      const std::size_t i0 = block * B;
+      if (contiguous(bonds, block))
         {
-          const auto   j   = nb[b];
-          const double dx  = x[2 * j] - xi, dy = x[2 * j + 1] - yi;
-          const double xe  = dx * (u[2 * j] - ui) + dy * (u[2 * j + 1] - vi); // |xi| e |xi|
           // (t_ij + t_ji) n V beta = c (a_i + a_j) xi + c/|xi|^2 (b_i + b_j) (xi.eta) xi
-          const double s = c[b] * (ai + p[2 * j]) + c2[b] * (bi + p[2 * j + 1]) * xe;
-          fx += s * dx;
-          fy += s * dy;
+          double        fx[B] = {}, fy[B] = {};
+          const double *ui = u + 2 * i0, *pi = p + 2 * i0;
+          const auto    b0 = bonds.offsets[i0];
+          for (std::size_t k = 0; k < K; ++k)
+            {
+              const std::size_t j0 = nb[b0 + k];
+              const double     *uj = u + 2 * j0, *pj = p + 2 * j0;
+              const double      ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k], c2 = sc2[k];
+#pragma omp simd
+              for (unsigned int l = 0; l < B; ++l)
+                {
+                  const double xe = ex * (uj[2 * l] - ui[2 * l]) + ey * (uj[2 * l + 1] - ui[2 * l + 1]);
+                  const double t  = c * (pi[2 * l] + pj[2 * l]) + c2 * (pi[2 * l + 1] + pj[2 * l + 1]) * xe;
+                  fx[l] += t * ex;
+                  fy[l] += t * ey;
+                }
+            }
+          for (unsigned int l = 0; l < B; ++l)
+            {
+              f[2 * (i0 + l)]     = fx[l];
+              f[2 * (i0 + l) + 1] = fy[l];
+            }
+          return;
         }
-      f[2 * i]     = fx;
-      f[2 * i + 1] = fy;
+      for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
+        {
+          const double ui = u[2 * i], vi = u[2 * i + 1], ai = p[2 * i], bi = p[2 * i + 1];
+          double       fx = 0., fy = 0.;
+          for_each_bond(bonds, x, i,
+                        [&](const std::uint32_t j, double ex, double ey, double c, double c2) {
+                          const double xe = ex * (u[2 * j] - ui) + ey * (u[2 * j + 1] - vi);
+                          const double t  = c * (ai + p[2 * j]) + c2 * (bi + p[2 * j + 1]) * xe;
+                          fx += t * ex;
+                          fy += t * ey;
+                        });
+          f[2 * i]     = fx;
+          f[2 * i + 1] = fy;
+        }
     });
   }
 
@@ -145,28 +231,27 @@ namespace peridsif::ospd
   {
     const std::size_t n = m_bonds.n_particles();
     stress.assign(4 * n, 0.);
-    const auto &x = m_positions;
     const auto &u = displacement;
-    for_each_particle(n, [&](const std::size_t i) {
-      const double xi = x[2 * i], yi = x[2 * i + 1];
-      const double ui = u[2 * i], vi = u[2 * i + 1];
-      double       s[4] = {0., 0., 0., 0.};
-      for (auto b = m_bonds.offsets[i]; b < m_bonds.offsets[i + 1]; ++b)
+    const auto &p = m_factors;
+    for_each_block(n, [&](const std::size_t block) {
+      for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
         {
-          const auto   j  = m_bonds.neighbours[b];
-          const double dx = x[2 * j] - xi, dy = x[2 * j + 1] - yi;
-          const double xe = dx * (u[2 * j] - ui) + dy * (u[2 * j + 1] - vi);
-          // 1/2 (T_ij - T_ji) V beta = 1/2 (t_ij + t_ji) n V beta  (T_ji = -t_ji n)
-          const double t = 0.5 * (m_bonds.weight[b] * (m_factors[2 * i] + m_factors[2 * j]) +
-                                  m_bonds.weight_over_length2[b] *
-                                    (m_factors[2 * i + 1] + m_factors[2 * j + 1]) * xe);
-          s[0] += t * dx * dx;
-          s[1] += t * dx * dy;
-          s[2] += t * dy * dx;
-          s[3] += t * dy * dy;
+          const double ui = u[2 * i], vi = u[2 * i + 1];
+          double       s[4] = {0., 0., 0., 0.};
+          for_each_bond(m_bonds, m_positions.data(), i,
+                        [&](const std::uint32_t j, double ex, double ey, double c, double c2) {
+                          const double xe = ex * (u[2 * j] - ui) + ey * (u[2 * j + 1] - vi);
+                          // 1/2 (T_ij - T_ji) V beta = 1/2 (t_ij + t_ji) n V beta
+                          const double t = 0.5 * (c * (p[2 * i] + p[2 * j]) +
+                                                  c2 * (p[2 * i + 1] + p[2 * j + 1]) * xe);
+                          s[0] += t * ex * ex;
+                          s[1] += t * ex * ey;
+                          s[2] += t * ey * ex;
+                          s[3] += t * ey * ey;
+                        });
+          for (int k = 0; k < 4; ++k)
+            stress[4 * i + k] = s[k];
         }
-      for (int k = 0; k < 4; ++k)
-        stress[4 * i + k] = s[k];
     });
   }
 } // namespace peridsif::ospd

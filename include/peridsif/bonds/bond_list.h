@@ -6,7 +6,16 @@
  *
  * Layout (compressed rows, as a later MPI decomposition needs): particle i
  * owns the directed bonds [offsets[i], offsets[i+1]); each bond stores the
- * neighbour's local index and two single-precision weights, 12 bytes in all.
+ * neighbour's local index and its weights omega beta V_j and
+ * omega beta V_j / |xi|^2 in single precision: 12 bytes in all. The bond
+ * vector xi = x_j - x_i is formed in double precision from the positions.
+ *
+ * On a regular lattice most families are identical: such a particle is
+ * marked `on_stencil`, and the kernels take its bond geometry from the
+ * double-precision Stencil table instead of the per-bond arrays. Aligned
+ * blocks of 8 stencil particles whose neighbours are 8 consecutive particles
+ * for every stencil bond are marked `contiguous_block`: their bonds need no
+ * gather at all.
  * Neighbour indices are local indices: with owned particles first and ghosts
  * after them (particles::ParticleSet's convention) the same list serves a
  * distributed run, rows being built for owned particles only.
@@ -58,11 +67,39 @@ namespace peridsif::bonds
     /// Bonds each particle lost to cracks (for the damage field).
     std::vector<std::uint32_t> n_cut;
 
+    /// The complete family of an interior lattice particle (spacing d,
+    /// volumes d^2), in the order of a row-major lattice.
+    struct Stencil
+    {
+      std::vector<double> xi;                  ///< interleaved bond vectors (m)
+      /// omega beta d^2 (m^2) and omega beta d^2 / |xi|^2, rounded to single
+      /// precision like the per-bond weights, so that a bond between a
+      /// stencil particle and another one is symmetric to round-off.
+      std::vector<double> weight;
+      std::vector<double> weight_over_length2;
+      double              weighted_volume = 0.; ///< m of a stencil particle
+      std::size_t         size() const { return weight.size(); }
+    } stencil;
+    /// 1 for particles whose family is exactly the stencil.
+    std::vector<std::uint8_t> on_stencil;
+    /// 1 for the blocks [8b, 8b + 8) of stencil particles with contiguous neighbours.
+    std::vector<std::uint8_t> contiguous_block;
+    static constexpr unsigned int block_size = 8;
+
     std::size_t n_particles() const { return offsets.empty() ? 0 : offsets.size() - 1; }
     std::size_t n_bonds() const { return neighbours.size(); }
     /// Bytes held per bond (all per-bond arrays).
     static constexpr std::size_t bytes_per_bond = 4 + 4 + 4;
   };
+
+  /**
+   * Mark the particles whose family equals the lattice stencil of
+   * @p options (same neighbours' offsets to 1e-9 d and the same single
+   * precision weights) and the contiguous blocks. build_bonds() calls it;
+   * call it again after changing weights (e.g. a surface correction).
+   */
+  void classify_families(BondList &bonds, const std::vector<double> &positions,
+                         const BondOptions &options);
 
   /**
    * Build the bonds of the particles at @p positions (interleaved x0 y0 x1

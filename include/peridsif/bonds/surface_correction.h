@@ -44,16 +44,19 @@ namespace peridsif::bonds
   /**
    * V0: the family volume of an interior particle of the square lattice of
    * spacing d (the seeder's regular arrangement), d^2 sum_{(k,l) != 0}
-   * beta(d |(k,l)|). For delta = 4d with partial volumes it is 50.27 d^2,
-   * i.e. pi delta^2 to 0.01 %. For an irregular arrangement of the same d it
-   * is the mean interior value.
+   * beta(d |(k,l)|) (the particle itself is not in its family). For
+   * delta = 4d with partial volumes it is 49.42 d^2: with the particle's own
+   * cell, pi delta^2 to 0.3 %. For an irregular arrangement of the same d it
+   * approximates the mean interior value.
    * @throws peridsif::Error unless horizon > 0 and spacing > 0
    */
   double lattice_family_volume(const BondOptions &options);
 
   /**
    * Scale every bond's weight and weight_over_length2 by
-   * lambda_ij = 2 V0 / (V_H(i) + V_H(j)) (both in float, as stored).
+   * lambda_ij = 2 V0 / (V_H(i) + V_H(j)) (both in float, as stored). The
+   * corrected families no longer use the lattice stencil of the kernels
+   * (every particle becomes a general one).
    * @param[in,out] bonds the bond list
    * @param[in] family_volume V_H per particle, from family_volumes()
    * @param[in] interior_family_volume V0 (m^2), > 0
