@@ -41,7 +41,7 @@ endforeach()
 # reassociation is allowed there, which changes no result between thread
 # counts since every particle's sum runs in one fixed order.
 set_source_files_properties(source/ospd/kernels.cc PROPERTIES COMPILE_OPTIONS
-  "-O3;-fopenmp-simd;-fno-math-errno;-fno-trapping-math")
+  "-O3;-fopenmp-simd;-fno-math-errno;-fno-trapping-math;-mprefer-vector-width=512")
 
 set(PERIDSIF_OBJECTS)
 foreach(target ${PERIDSIF_MODULE_TARGETS})

@@ -18,6 +18,7 @@
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -137,10 +138,17 @@ namespace
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::size_t n_particles = solver.volumes().size();
     const std::size_t n_bonds     = solver.bonds().n_bonds();
+    const auto &bl = solver.bonds();
+    const std::size_t n_stencil =
+      std::count(bl.on_stencil.begin(), bl.on_stencil.end(), std::uint8_t(1));
+    const std::size_t n_blocks =
+      std::count(bl.contiguous_block.begin(), bl.contiguous_block.end(), std::uint8_t(1));
     std::cout << "benchmark: " << case_file << ": " << n_particles << " particles, " << n_bonds
               << " bonds (" << c.peridynamics.arrangement << ", d = "
               << c.peridynamics.particle_spacing << " m), " << bonds::BondList::bytes_per_bond
-              << " bytes per bond, set up in " << setup_time << " s" << std::endl;
+              << " bytes per bond, set up in " << setup_time << " s; " << n_stencil
+              << " particles on the lattice stencil, " << n_blocks * bonds::BondList::block_size
+              << " in contiguous blocks" << std::endl;
 
     // A smooth displacement field, so that every bond does real work.
     std::vector<double> u(2 * n_particles), f, f_reference;

@@ -64,6 +64,7 @@ TEST(Ospd, DilatationOfHomogeneousDeformationIsTraceOfStrain)
 {
   // Identity: on a complete symmetric family sum_j c xi (x) xi = (m/2) I, so
   // theta = tr(grad u) exactly; only round-off remains (1e-10 relative).
+  // The centre particle runs through the lattice-block kernel.
   const double d = 1e-4;
   Lattice      lattice(21, d);
   for (const auto w : {bonds::Influence::gaussian, bonds::Influence::constant,
@@ -72,10 +73,12 @@ TEST(Ospd, DilatationOfHomogeneousDeformationIsTraceOfStrain)
       const auto bonds = bonds::build_bonds(lattice.positions, lattice.volumes, {}, options(d, 4., w));
       const Tensor2 grad = {1.3e-6, 0.4e-6, -0.7e-6, -0.5e-6};
       const auto    u    = homogeneous(lattice.positions, grad);
-      std::vector<double> m, theta;
-      ospd::compute_weighted_volume(bonds, lattice.positions, m);
-      ospd::compute_dilatation(bonds, lattice.positions, u, m, theta);
-      EXPECT_NEAR(theta[lattice.centre] / (grad[0] + grad[3]), 1., 1e-10);
+      const ospd::Material material(E, nu, rho, PlaneCondition::strain);
+      ospd::ForceEvaluator forces(bonds, lattice.positions, material);
+      std::vector<double>  f;
+      forces.evaluate(u, f);
+      EXPECT_NEAR(forces.dilatation()[lattice.centre] / (grad[0] + grad[3]), 1., 1e-10);
+      EXPECT_EQ(bonds.on_stencil[lattice.centre], 1);
     }
 }
 

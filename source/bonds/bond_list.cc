@@ -47,6 +47,9 @@ namespace peridsif::bonds
 
   namespace
   {
+    /// omega beta below this makes no bond.
+    constexpr double min_weight = 1e-12;
+
     /// A uniform grid of cells of side >= cutoff over the particles.
     struct CellGrid
     {
@@ -162,7 +165,9 @@ namespace peridsif::bonds
                                         (options.partial_volumes ?
                                            partial_volume(r, options.horizon, options.spacing) :
                                            1.);
-                                      if (w <= 0.)
+                                      // Negligible weights (e.g. the conical omega at
+                                      // |xi| = delta up to round-off) make no bond.
+                                      if (w <= min_weight)
                                         continue;
                                       if (!cracks.empty() &&
                                           crosses_a_crack(xi,
@@ -237,7 +242,7 @@ namespace peridsif::bonds
           const double c = influence(options.influence, r, options.horizon) *
                            (options.partial_volumes ? partial_volume(r, options.horizon, d) : 1.) *
                            d * d;
-          if (c <= 0.)
+          if (c <= min_weight * d * d)
             continue;
           st.xi.push_back(dx);
           st.xi.push_back(dy);
@@ -262,9 +267,11 @@ namespace peridsif::bonds
                                 same = std::abs(positions[2 * j] - positions[2 * i] - st.xi[2 * k]) <= tol &&
                                        std::abs(positions[2 * j + 1] - positions[2 * i + 1] -
                                                 st.xi[2 * k + 1]) <= tol &&
-                                       bonds.weight[b0 + k] == static_cast<float>(st.weight[k]) &&
-                                       bonds.weight_over_length2[b0 + k] ==
-                                         static_cast<float>(st.weight_over_length2[k]);
+                                       std::abs(bonds.weight[b0 + k] - st.weight[k]) <=
+                                         1e-6 * st.weight[k] &&
+                                       std::abs(bonds.weight_over_length2[b0 + k] -
+                                                st.weight_over_length2[k]) <=
+                                         1e-6 * st.weight_over_length2[k];
                               }
                             bonds.on_stencil[i] = same ? 1 : 0;
                           }

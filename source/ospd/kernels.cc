@@ -77,14 +77,16 @@ namespace peridsif::ospd
 
   void compute_dilatation(const bonds::BondList     &bonds,
                           const std::vector<double> &positions,
-                          const std::vector<double> &displacement,
+                          const std::vector<double> &ux,
+                          const std::vector<double> &uy,
                           const std::vector<double> &weighted_volume,
                           std::vector<double>       &dilatation)
   {
     const std::size_t n = bonds.n_particles();
     dilatation.resize(n);
     const double *__restrict x         = positions.data();
-    const double *__restrict u         = displacement.data();
+    const double *__restrict u         = ux.data();
+    const double *__restrict v         = uy.data();
     const std::uint32_t *__restrict nb = bonds.neighbours.data();
     const auto  &st                    = bonds.stencil;
     const std::size_t K                = st.size();
@@ -96,16 +98,17 @@ namespace peridsif::ospd
       if (contiguous(bonds, block))
         {
           // theta_i = (2/m) sum_k c_k xi_k . (u_{j_k + l} - u_{i0 + l}), 8 lanes l
-          double       s[B] = {};
-          const double *ui  = u + 2 * i0;
-          const auto   b0   = bonds.offsets[i0];
+          double        s[B] = {};
+          const double *ui = u + i0, *vi = v + i0;
+          const auto    b0 = bonds.offsets[i0];
           for (std::size_t k = 0; k < K; ++k)
             {
-              const double *uj = u + 2 * std::size_t(nb[b0 + k]);
-              const double  ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k];
+              const std::size_t j0 = nb[b0 + k];
+              const double     *uj = u + j0, *vj = v + j0;
+              const double      ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k];
 #pragma omp simd
               for (unsigned int l = 0; l < B; ++l)
-                s[l] += c * (ex * (uj[2 * l] - ui[2 * l]) + ey * (uj[2 * l + 1] - ui[2 * l + 1]));
+                s[l] += c * (ex * (uj[l] - ui[l]) + ey * (vj[l] - vi[l]));
             }
           for (unsigned int l = 0; l < B; ++l)
             dilatation[i0 + l] = 2. * s[l] / weighted_volume[i0 + l];
@@ -113,11 +116,26 @@ namespace peridsif::ospd
         }
       for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
         {
-          const double ui = u[2 * i], vi = u[2 * i + 1];
+          const double ui = u[i], vi = v[i];
           double       s  = 0.;
-          for_each_bond(bonds, x, i, [&](const std::uint32_t j, double ex, double ey, double c, double) {
-            s += c * (ex * (u[2 * j] - ui) + ey * (u[2 * j + 1] - vi));
-          });
+          if (bonds.on_stencil[i])
+            for_each_bond(bonds, x, i,
+                          [&](const std::uint32_t j, double ex, double ey, double c, double) {
+                            s += c * (ex * (u[j] - ui) + ey * (v[j] - vi));
+                          });
+          else
+            {
+              // general family: neighbours gathered one by one
+              const double xi = x[2 * i], yi = x[2 * i + 1];
+              const auto   begin = bonds.offsets[i], end = bonds.offsets[i + 1];
+              const float *__restrict w = bonds.weight.data();
+              // (scalar: measured faster here than an omp simd loop with gathers)
+              for (auto b = begin; b < end; ++b)
+                {
+                  const std::size_t j = nb[b];
+                  s += w[b] * ((x[2 * j] - xi) * (u[j] - ui) + (x[2 * j + 1] - yi) * (v[j] - vi));
+                }
+            }
           const double m = weighted_volume[i];
           dilatation[i]  = m > 0. ? 2. * s / m : 0.;
         }
@@ -127,31 +145,37 @@ namespace peridsif::ospd
   void compute_force_factors(const Material            &material,
                              const std::vector<double> &weighted_volume,
                              const std::vector<double> &dilatation,
-                             std::vector<double>       &factors)
+                             std::vector<double>       &a,
+                             std::vector<double>       &b)
   {
     const std::size_t n = weighted_volume.size();
-    factors.resize(2 * n);
+    a.resize(n);
+    b.resize(n);
     const double G  = material.shear_modulus();
     const double lg = material.lambda_star() - G;
     for (std::size_t i = 0; i < n; ++i)
       {
         const double m     = weighted_volume[i];
-        factors[2 * i]     = m > 0. ? 2. * lg * dilatation[i] / m : 0.;
-        factors[2 * i + 1] = m > 0. ? 8. * G / m : 0.;
+        a[i]           = m > 0. ? 2. * lg * dilatation[i] / m : 0.;
+        b[i]           = m > 0. ? 8. * G / m : 0.;
       }
   }
 
   void compute_force(const bonds::BondList     &bonds,
                      const std::vector<double> &positions,
-                     const std::vector<double> &displacement,
-                     const std::vector<double> &factors,
+                     const std::vector<double> &ux,
+                     const std::vector<double> &uy,
+                     const std::vector<double> &a,
+                     const std::vector<double> &b,
                      std::vector<double>       &force)
   {
     const std::size_t n = bonds.n_particles();
     force.resize(2 * n);
     const double *__restrict x         = positions.data();
-    const double *__restrict u         = displacement.data();
-    const double *__restrict p         = factors.data();
+    const double *__restrict u         = ux.data();
+    const double *__restrict v         = uy.data();
+    const double *__restrict pa        = a.data();
+    const double *__restrict pb        = b.data();
     const std::uint32_t *__restrict nb = bonds.neighbours.data();
     double *__restrict f               = force.data();
     const auto  &st                    = bonds.stencil;
@@ -166,18 +190,18 @@ namespace peridsif::ospd
         {
           // (t_ij + t_ji) n V beta = c (a_i + a_j) xi + c/|xi|^2 (b_i + b_j) (xi.eta) xi
           double        fx[B] = {}, fy[B] = {};
-          const double *ui = u + 2 * i0, *pi = p + 2 * i0;
+          const double *ui = u + i0, *vi = v + i0, *ai = pa + i0, *bi = pb + i0;
           const auto    b0 = bonds.offsets[i0];
           for (std::size_t k = 0; k < K; ++k)
             {
               const std::size_t j0 = nb[b0 + k];
-              const double     *uj = u + 2 * j0, *pj = p + 2 * j0;
-              const double      ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k], c2 = sc2[k];
+              const double *uj = u + j0, *vj = v + j0, *aj = pa + j0, *bj = pb + j0;
+              const double  ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k], c2 = sc2[k];
 #pragma omp simd
               for (unsigned int l = 0; l < B; ++l)
                 {
-                  const double xe = ex * (uj[2 * l] - ui[2 * l]) + ey * (uj[2 * l + 1] - ui[2 * l + 1]);
-                  const double t  = c * (pi[2 * l] + pj[2 * l]) + c2 * (pi[2 * l + 1] + pj[2 * l + 1]) * xe;
+                  const double xe = ex * (uj[l] - ui[l]) + ey * (vj[l] - vi[l]);
+                  const double t  = c * (ai[l] + aj[l]) + c2 * (bi[l] + bj[l]) * xe;
                   fx[l] += t * ex;
                   fy[l] += t * ey;
                 }
@@ -191,15 +215,34 @@ namespace peridsif::ospd
         }
       for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
         {
-          const double ui = u[2 * i], vi = u[2 * i + 1], ai = p[2 * i], bi = p[2 * i + 1];
+          const double ui = u[i], vi = v[i], ai = pa[i], bi = pb[i];
           double       fx = 0., fy = 0.;
-          for_each_bond(bonds, x, i,
-                        [&](const std::uint32_t j, double ex, double ey, double c, double c2) {
-                          const double xe = ex * (u[2 * j] - ui) + ey * (u[2 * j + 1] - vi);
-                          const double t  = c * (ai + p[2 * j]) + c2 * (bi + p[2 * j + 1]) * xe;
-                          fx += t * ex;
-                          fy += t * ey;
-                        });
+          if (bonds.on_stencil[i])
+            for_each_bond(bonds, x, i,
+                          [&](const std::uint32_t j, double ex, double ey, double c, double c2) {
+                            const double xe = ex * (u[j] - ui) + ey * (v[j] - vi);
+                            const double t  = c * (ai + pa[j]) + c2 * (bi + pb[j]) * xe;
+                            fx += t * ex;
+                            fy += t * ey;
+                          });
+          else
+            {
+              // general family: neighbours gathered one by one
+              const double xi = x[2 * i], yi = x[2 * i + 1];
+              const auto   begin = bonds.offsets[i], end = bonds.offsets[i + 1];
+              const float *__restrict w  = bonds.weight.data();
+              const float *__restrict w2 = bonds.weight_over_length2.data();
+              // (scalar: measured faster here than an omp simd loop with gathers)
+              for (auto b = begin; b < end; ++b)
+                {
+                  const std::size_t j  = nb[b];
+                  const double      ex = x[2 * j] - xi, ey = x[2 * j + 1] - yi;
+                  const double      xe = ex * (u[j] - ui) + ey * (v[j] - vi);
+                  const double      t  = w[b] * (ai + pa[j]) + w2[b] * (bi + pb[j]) * xe;
+                  fx += t * ex;
+                  fy += t * ey;
+                }
+            }
           f[2 * i]     = fx;
           f[2 * i + 1] = fy;
         }
@@ -214,16 +257,26 @@ namespace peridsif::ospd
     , m_material(material)
   {
     compute_weighted_volume(bonds, positions, m_weighted_volume);
-    m_dilatation.assign(bonds.n_particles(), 0.);
-    m_factors.assign(2 * bonds.n_particles(), 0.);
+    const std::size_t n = bonds.n_particles();
+    m_dilatation.assign(n, 0.);
+    m_ux.assign(n, 0.);
+    m_uy.assign(n, 0.);
+    m_a.assign(n, 0.);
+    m_b.assign(n, 0.);
   }
 
   void ForceEvaluator::evaluate(const std::vector<double> &displacement,
                                 std::vector<double>       &force)
   {
-    compute_dilatation(m_bonds, m_positions, displacement, m_weighted_volume, m_dilatation);
-    compute_force_factors(m_material, m_weighted_volume, m_dilatation, m_factors);
-    compute_force(m_bonds, m_positions, displacement, m_factors, force);
+    const std::size_t n = m_bonds.n_particles();
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        m_ux[i] = displacement[2 * i];
+        m_uy[i] = displacement[2 * i + 1];
+      }
+    compute_dilatation(m_bonds, m_positions, m_ux, m_uy, m_weighted_volume, m_dilatation);
+    compute_force_factors(m_material, m_weighted_volume, m_dilatation, m_a, m_b);
+    compute_force(m_bonds, m_positions, m_ux, m_uy, m_a, m_b, force);
   }
 
   void ForceEvaluator::collapsed_stress(const std::vector<double> &displacement,
@@ -232,7 +285,8 @@ namespace peridsif::ospd
     const std::size_t n = m_bonds.n_particles();
     stress.assign(4 * n, 0.);
     const auto &u = displacement;
-    const auto &p = m_factors;
+    const auto &pa = m_a;
+    const auto &pb = m_b;
     for_each_block(n, [&](const std::size_t block) {
       for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
         {
@@ -242,8 +296,8 @@ namespace peridsif::ospd
                         [&](const std::uint32_t j, double ex, double ey, double c, double c2) {
                           const double xe = ex * (u[2 * j] - ui) + ey * (u[2 * j + 1] - vi);
                           // 1/2 (T_ij - T_ji) V beta = 1/2 (t_ij + t_ji) n V beta
-                          const double t = 0.5 * (c * (p[2 * i] + p[2 * j]) +
-                                                  c2 * (p[2 * i + 1] + p[2 * j + 1]) * xe);
+                          const double t =
+                            0.5 * (c * (pa[i] + pa[j]) + c2 * (pb[i] + pb[j]) * xe);
                           s[0] += t * ex * ex;
                           s[1] += t * ex * ey;
                           s[2] += t * ey * ex;

@@ -94,8 +94,8 @@ namespace peridsif::bonds
 
   /**
    * Mark the particles whose family equals the lattice stencil of
-   * @p options (same neighbours' offsets to 1e-9 d and the same single
-   * precision weights) and the contiguous blocks. build_bonds() calls it;
+   * @p options (same neighbours' offsets to 1e-9 d, weights equal to
+   * single-precision round-off, 1e-6 relative) and the contiguous blocks. build_bonds() calls it;
    * call it again after changing weights (e.g. a surface correction).
    */
   void classify_families(BondList &bonds, const std::vector<double> &positions,

@@ -2,7 +2,9 @@
 /**
  * @file kernels.h
  * The loops over bonds of the OSPD model (formulas in ospd/material.h).
- * Fields are interleaved per particle (x0 y0 x1 y1 ...). Every kernel writes
+ * Positions, displacements and forces are interleaved per particle (x0 y0
+ * x1 y1 ...) at the interface; the two bond passes read the displacement
+ * split by component (ux, uy). Every kernel writes
  * only the rows of its own particles (gather form), so results do not depend
  * on the number of threads, and none allocates.
  */
@@ -19,25 +21,31 @@ namespace peridsif::ospd
                                const std::vector<double> &positions,
                                std::vector<double>       &weighted_volume);
 
-  /// theta_i = (2/m_i) sum_j omega V_j beta_j (xi . eta)  (in-plane dilatation).
+  /// theta_i = (2/m_i) sum_j omega V_j beta_j (xi . eta)  (in-plane dilatation),
+  /// for the displacement components @p ux, @p uy (one value per particle).
   void compute_dilatation(const bonds::BondList     &bonds,
                           const std::vector<double> &positions,
-                          const std::vector<double> &displacement,
+                          const std::vector<double> &ux,
+                          const std::vector<double> &uy,
                           const std::vector<double> &weighted_volume,
                           std::vector<double>       &dilatation);
 
-  /// Per-particle factors of the force pass: (2 (lambda*-G) theta_i / m_i, 8 G / m_i).
+  /// Per-particle factors of the force pass: a_i = 2 (lambda*-G) theta_i / m_i
+  /// and b_i = 8 G / m_i.
   void compute_force_factors(const Material            &material,
                              const std::vector<double> &weighted_volume,
                              const std::vector<double> &dilatation,
-                             std::vector<double>       &factors);
+                             std::vector<double>       &a,
+                             std::vector<double>       &b);
 
-  /// Force density f_i (N/m^3 per unit thickness, i.e. N/m^2 / m) from the
-  /// factors of compute_force_factors().
+  /// Force density f_i (N/m^3 per unit thickness), interleaved, from the
+  /// displacement components and the factors of compute_force_factors().
   void compute_force(const bonds::BondList     &bonds,
                      const std::vector<double> &positions,
-                     const std::vector<double> &displacement,
-                     const std::vector<double> &factors,
+                     const std::vector<double> &ux,
+                     const std::vector<double> &uy,
+                     const std::vector<double> &a,
+                     const std::vector<double> &b,
                      std::vector<double>       &force);
 
   /// Scratch space and the two passes together.
@@ -65,6 +73,8 @@ namespace peridsif::ospd
     Material                   m_material;
     std::vector<double>        m_weighted_volume;
     std::vector<double>        m_dilatation;
-    std::vector<double>        m_factors;
+    // the displacement split by component, and the force factors, so that
+    // the lattice blocks load them with plain vector loads
+    std::vector<double> m_ux, m_uy, m_a, m_b;
   };
 } // namespace peridsif::ospd
