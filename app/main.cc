@@ -15,6 +15,9 @@
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/parameter_handler.h>
 
+#include <boost/property_tree/json_parser.hpp>
+#include <boost/property_tree/ptree.hpp>
+
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
@@ -50,7 +53,7 @@ namespace
   Arguments parse_arguments(const int argc, char **argv)
   {
     Arguments args;
-    require(argc >= 2, std::string("no command given\n") + usage);
+    require(argc >= 2, "no command given (see peridsif --help)");
     args.command = argv[1];
     for (int k = 2; k < argc; ++k)
       {
@@ -109,7 +112,7 @@ namespace
 
   int run_pd(const Arguments &args)
   {
-    require(!args.case_file.empty(), std::string("pd needs a case file\n") + usage);
+    require(!args.case_file.empty(), "pd needs a case file (see peridsif --help)");
     dealii::ParameterHandler prm;
     parameters::Case::declare_parameters(prm);
     const auto c = parameters::read_case(prm, args.case_file, args.overrides);
@@ -200,11 +203,55 @@ namespace
     return 0;
   }
 
+  /// deal.II's tree keys escape every character but letters and digits as _XX.
+  std::string demangle(const std::string &key)
+  {
+    std::string name;
+    for (std::size_t k = 0; k < key.size(); ++k)
+      if (key[k] == '_' && k + 2 < key.size() + 0 && std::isxdigit(key[k + 1]) &&
+          std::isxdigit(key[k + 2]))
+        {
+          name += static_cast<char>(std::stoi(key.substr(k + 1, 2), nullptr, 16));
+          k += 2;
+        }
+      else
+        name += key[k];
+    return name;
+  }
+
+  void print_tree(const boost::property_tree::ptree &tree, const std::string &indent)
+  {
+    for (const auto &[key, child] : tree)
+      {
+        if (child.count("value") && child.count("documentation"))
+          {
+            std::cout << indent << "# " << child.get<std::string>("documentation") << "\n"
+                      << indent << "# range: " << child.get<std::string>("pattern_description")
+                      << "\n"
+                      << indent << "set " << demangle(key) << " = "
+                      << child.get<std::string>("default_value") << "\n\n";
+          }
+        else
+          {
+            std::cout << indent << "subsection " << demangle(key) << "\n";
+            print_tree(child, indent + "  ");
+            std::cout << indent << "end\n\n";
+          }
+      }
+  }
+
+  /// Every entry with its default, range and documentation (units in the
+  /// documentation), as a case file a user can start from.
   int print_parameters()
   {
     dealii::ParameterHandler prm;
     parameters::Case::declare_parameters(prm);
-    prm.print_parameters(std::cout, dealii::ParameterHandler::PRM);
+    std::stringstream json;
+    prm.print_parameters(json, dealii::ParameterHandler::JSON);
+    boost::property_tree::ptree tree;
+    boost::property_tree::read_json(json, tree);
+    std::cout << "# PeriDSIF case-file entries: default, range and meaning of each.\n\n";
+    print_tree(tree, "");
     return 0;
   }
 } // namespace
@@ -229,7 +276,7 @@ int main(int argc, char **argv)
         return run_pd(args);
       if (args.command == "benchmark")
         return run_benchmark(args);
-      throw Error("unknown command '" + args.command + "'\n" + usage);
+      throw Error("unknown command '" + args.command + "' (see peridsif --help)");
     }
   catch (const peridsif::InstabilityError &e)
     {

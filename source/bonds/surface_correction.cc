@@ -71,5 +71,8 @@ namespace peridsif::bonds
           bonds.weight[b]              = static_cast<float>(bonds.weight[b] * lambda);
           bonds.weight_over_length2[b] = static_cast<float>(bonds.weight_over_length2[b] * lambda);
         }
+    // Corrected families no longer match the lattice stencil.
+    bonds.on_stencil.assign(n, 0);
+    bonds.contiguous_block.assign(bonds.contiguous_block.size(), 0);
   }
 } // namespace peridsif::bonds

@@ -1,0 +1,139 @@
+// The command-line program: bad input gives one clear line and a non-zero
+// exit; a run writes its parameters and readable fields, also when killed.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace
+{
+  const std::string cli    = PERIDSIF_CLI;
+  const std::string source = PERIDSIF_SOURCE_DIR;
+  const std::string work   = std::filesystem::temp_directory_path() / "peridsif_test_cli";
+
+  struct Result
+  {
+    int         status;
+    std::string out, err;
+  };
+
+  std::string slurp(const std::string &file)
+  {
+    std::ifstream      in(file);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+
+  Result run(const std::string &arguments)
+  {
+    std::filesystem::create_directories(work);
+    const std::string out = work + "/stdout", err = work + "/stderr";
+    const std::string command = cli + " " + arguments + " > " + out + " 2> " + err;
+    const int         raw     = std::system(command.c_str());
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
+  }
+
+  std::string write_case(const std::string &name, const std::string &text)
+  {
+    std::filesystem::create_directories(work);
+    const std::string file = work + "/" + name;
+    std::ofstream(file) << text;
+    return file;
+  }
+
+  // A small, fast case: Chen's plate at a coarse spacing.
+  const std::string chen = source + "/cross_check/chen.prm";
+  const std::string quick =
+    " --set \"Peridynamics/Particle spacing=4e-4\" --set \"Time/End time=2e-6\" ";
+
+  /// Expect exit status 1 and exactly one line on stderr containing @p fragment.
+  void expect_error(const std::string &arguments, const std::string &fragment)
+  {
+    const auto r = run(arguments);
+    EXPECT_EQ(r.status, 1) << arguments << "\n" << r.err;
+    EXPECT_NE(r.err.find(fragment), std::string::npos)
+      << "stderr of '" << arguments << "' lacks '" << fragment << "':\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+} // namespace
+
+TEST(Cli, PrintParametersListsEveryRequiredEntry)
+{
+  const auto r = run("--print-parameters");
+  ASSERT_EQ(r.status, 0);
+  for (const char *entry : {"Particle spacing", "Horizon factor", "Arrangement", "Irregularity",
+                            "Random seed", "End time", "Directory", "Mesh file", "Tractions"})
+    EXPECT_NE(r.out.find(entry), std::string::npos) << entry;
+  EXPECT_NE(r.out.find("[Double 0"), std::string::npos); // ranges are printed
+}
+
+TEST(Cli, BadInputGivesOneClearLine)
+{
+  expect_error("pd /nonexistent/case.prm", "cannot open the case file");
+  expect_error("pd " + chen + " --set \"Peridynamics/No such entry=1\"", "No such entry");
+  expect_error("pd " + chen + " --set \"Peridynamics/Particle spacing=-1\"", "Particle spacing");
+  expect_error("pd " + chen + " --set \"Peridynamics/Horizon factor=1\"", "horizon must be larger");
+  expect_error("pd " + chen + " --set \"Material/Poisson's ratio=0.5\"", "Poisson's ratio");
+  expect_error("pd " + chen + " --set \"Geometry/Mesh file=/nonexistent/plate.geo\"", "plate.geo");
+  expect_error("pd " + chen + quick + " --set \"Loads/Tractions=nowhere: 0 1e6\"", "nowhere");
+  expect_error("pd " + chen + quick + " --set \"Loads/Clamped edges=nowhere\"", "nowhere");
+  expect_error("pd " + chen + quick + " --set \"Time/Time step=1e-6\"", "above the stable step");
+  expect_error("pd " + chen + " --bogus", "unknown option");
+  expect_error("frobnicate", "unknown command");
+  // A case file with an entry the program does not know.
+  const auto unknown = write_case("unknown.prm", "subsection Peridynamics\n  set Spacing = 1\nend\n");
+  expect_error("pd " + unknown, "Spacing");
+  // A crack outside the plate (moved by the geometry's own parameter).
+  expect_error("pd " + chen + quick + " --set \"Geometry/Mesh parameters=a=0.03\"", "crack");
+}
+
+TEST(Cli, RunWritesParametersAndFields)
+{
+  const std::string dir = work + "/run";
+  std::filesystem::remove_all(dir);
+  const auto r = run("pd " + chen + quick + " --set \"Output/Field interval=5e-7\" -o " + dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/used_parameters.prm"));
+  // The used parameters record the override.
+  EXPECT_NE(slurp(dir + "/used_parameters.prm").find("4e-4"), std::string::npos);
+  const std::string xdmf = slurp(dir + "/fields.xdmf");
+  EXPECT_NE(xdmf.find("CollectionType=\"Temporal\""), std::string::npos);
+  // every HDF5 file the index names exists and h5ls can read it
+  std::regex  file(R"((fields_\d+\.h5):/displacement)");
+  std::size_t n = 0;
+  for (auto it = std::sregex_iterator(xdmf.begin(), xdmf.end(), file); it != std::sregex_iterator();
+       ++it, ++n)
+    {
+      const std::string h5 = dir + "/" + (*it)[1].str();
+      ASSERT_TRUE(std::filesystem::exists(h5)) << h5;
+      EXPECT_EQ(std::system(("h5ls " + h5 + " > /dev/null").c_str()), 0) << h5;
+    }
+  EXPECT_GE(n, 4u); // t = 0, 0.5, 1, 1.5 us and the end
+  EXPECT_NE(r.out.find("done:"), std::string::npos);
+}
+
+TEST(Cli, KilledRunLeavesReadableResults)
+{
+  // Kill a longer run after a few seconds: the index must name only
+  // complete files.
+  const std::string dir = work + "/killed";
+  std::filesystem::remove_all(dir);
+  const std::string command = "timeout -s KILL 6 " + cli + " pd " + chen +
+                              " --set \"Peridynamics/Particle spacing=2e-4\""
+                              " --set \"Output/Field interval=1e-7\" -o " + dir +
+                              " > /dev/null 2>&1";
+  std::system(command.c_str());
+  ASSERT_TRUE(std::filesystem::exists(dir + "/used_parameters.prm"));
+  if (!std::filesystem::exists(dir + "/fields.xdmf"))
+    GTEST_SKIP() << "the machine was too slow to write a first field in 6 s";
+  const std::string xdmf = slurp(dir + "/fields.xdmf");
+  EXPECT_NE(xdmf.find("</Xdmf>"), std::string::npos); // complete index
+  std::regex file(R"((fields_\d+\.h5):/displacement)");
+  for (auto it = std::sregex_iterator(xdmf.begin(), xdmf.end(), file); it != std::sregex_iterator(); ++it)
+    EXPECT_EQ(std::system(("h5ls " + dir + "/" + (*it)[1].str() + " > /dev/null").c_str()), 0);
+}
