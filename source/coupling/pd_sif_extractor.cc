@@ -1,0 +1,491 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/coupling/pd_sif_extractor.h>
+#include <peridsif/fracture/integration_grid.h>
+#include <peridsif/meshfree/mls.h>
+#include <peridsif/solver/pd_solver.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <sstream>
+
+namespace peridsif::coupling
+{
+  namespace
+  {
+    std::string point_text(const Point2 &p)
+    {
+      std::ostringstream text;
+      text << std::setprecision(6) << "(" << p.x << ", " << p.y << ")";
+      return text.str();
+    }
+
+    /// Whether @p p lies exactly on one of @p segments (exact orientation test).
+    bool on_segments(const Point2 &p, const std::vector<Segment2> &segments)
+    {
+      for (const auto &s : segments)
+        if (p.x >= std::min(s.a.x, s.b.x) && p.x <= std::max(s.a.x, s.b.x) &&
+            p.y >= std::min(s.a.y, s.b.y) && p.y <= std::max(s.a.y, s.b.y) &&
+            geometry::orientation(s.a, s.b, p) == 0)
+          return true;
+      return false;
+    }
+
+    /**
+     * The position at which a particle enters the MLS construction. A particle
+     * on a crack segment (exact test) gets no bonds in the PD model and is
+     * left out (returns false). A particle within 1e-8 d of a segment, on the
+     * side that the exact bond test gives it, is moved 1e-6 d further to that
+     * side: the MLS crossing test (meshfree::segments_cross) uses
+     * floating-point cross products, which call such a particle "touching"
+     * the crack and hide it from both faces, unlike the exact bond test
+     * (regular lattices put whole rows within 1e-18 m of a crack at 45
+     * degrees). The move is far below the MLS resolution.
+     */
+    bool mls_position(const Point2 &x, const std::vector<Segment2> &segments, const double spacing,
+                      Point2 &position)
+    {
+      position = x;
+      for (const auto &s : segments)
+        {
+          const Point2 t      = s.b - s.a;
+          const double length = t.norm();
+          if (length == 0.)
+            continue;
+          const Point2 unit      = t * (1. / length);
+          const double along     = dot(x - s.a, unit);
+          const double off       = cross(unit, x - s.a);
+          const double threshold = 1e-8 * spacing;
+          if (along < -threshold || along > length + threshold || std::abs(off) > threshold)
+            continue;
+          const int side = geometry::orientation(s.a, s.b, x);
+          if (side == 0)
+            {
+              if (along >= 0. && along <= length)
+                return false;
+              continue;
+            }
+          position = position + Point2{-unit.y, unit.x} * (side * 1e-6 * spacing);
+        }
+      return true;
+    }
+
+    fracture::PlaneCondition to_fracture(const PlaneCondition plane)
+    {
+      return plane == PlaneCondition::strain ? fracture::PlaneCondition::strain :
+                                               fracture::PlaneCondition::stress;
+    }
+  } // namespace
+
+  std::vector<fracture::TipFrame> tip_frames(const geometry::Domain &domain)
+  {
+    std::vector<fracture::TipFrame> frames;
+    for (const auto &crack : domain.cracks)
+      {
+        require(crack.tip_directions.size() == crack.tips.size(),
+                "crack '" + crack.name + "' has " + std::to_string(crack.tips.size()) +
+                  " tips but " + std::to_string(crack.tip_directions.size()) + " tip directions");
+        for (std::size_t k = 0; k < crack.tips.size(); ++k)
+          frames.emplace_back(crack.tips[k], crack.tip_directions[k]);
+      }
+    return frames;
+  }
+
+  std::vector<std::string> check_q_domains(const geometry::Domain                &domain,
+                                           const std::vector<fracture::TipFrame> &frames,
+                                           const std::vector<fracture::QDomain>  &q_domains,
+                                           const double                           horizon,
+                                           const double                           spacing)
+  {
+    std::vector<std::string> warnings;
+    for (std::size_t t = 0; t < frames.size(); ++t)
+      {
+        const auto       &frame = frames[t];
+        const std::string where = " at tip " + std::to_string(t) + " " + point_text(frame.tip);
+        require(domain.contains(frame.tip), "DSIF: the crack tip" + where + " lies outside the plate");
+        for (const auto &q : q_domains)
+          {
+            q.validate();
+            const std::string name = "DSIF: q-domain '" + q.name + "'" + where;
+            std::ostringstream message;
+            message << std::setprecision(4);
+            if (q.shape == fracture::QDomain::Shape::circle)
+              {
+                const double distance = domain.distance_to_boundary(frame.tip);
+                if (distance < q.outer)
+                  {
+                    message << name << " leaves the plate: its outer radius " << q.outer
+                            << " m exceeds the tip's distance to the boundary, " << distance
+                            << " m; use a smaller domain";
+                    throw Error(message.str());
+                  }
+                if (q.inner < horizon)
+                  {
+                    message << name << ": the inner radius r1 = " << q.inner
+                            << " m is less than the horizon " << horizon
+                            << " m, so the q-ramp samples the PD skin layer around the tip "
+                               "(seed Sec. 3.3); K may be inaccurate";
+                    warnings.push_back(message.str());
+                    message.str("");
+                  }
+                if (spacing > 0. && q.outer - q.inner < 1.98 * spacing)
+                  {
+                    message << name << ": the ramp r2 - r1 = " << q.outer - q.inner
+                            << " m is less than two particle spacings (" << spacing << " m)";
+                    warnings.push_back(message.str());
+                  }
+              }
+            else
+              {
+                const double  w = 0.5 * q.outer, h = 0.5 * q.outer_height;
+                const Point2  local[4] = {{-w, -h}, {w, -h}, {w, h}, {-w, h}};
+                Point2        corner[4];
+                for (int k = 0; k < 4; ++k)
+                  corner[k] = frame.to_global(local[k]);
+                bool leaves = false;
+                for (int k = 0; k < 4; ++k)
+                  leaves = leaves || !domain.contains(corner[k]);
+                for (const auto &ring : domain.rings)
+                  for (std::size_t v = 0; v < ring.size() && !leaves; ++v)
+                    {
+                      const Point2 &a = ring[v], &b = ring[(v + 1) % ring.size()];
+                      const Point2  la = frame.to_local(a);
+                      if (std::abs(la.x) < w && std::abs(la.y) < h)
+                        leaves = true;
+                      for (int k = 0; k < 4 && !leaves; ++k)
+                        leaves = geometry::segments_intersect(corner[k], corner[(k + 1) % 4], a, b);
+                    }
+                if (leaves)
+                  {
+                    message << name << " leaves the plate: its outer rectangle " << q.outer
+                            << " x " << q.outer_height
+                            << " m meets the boundary; use a smaller domain";
+                    throw Error(message.str());
+                  }
+                const double half_inner = 0.5 * std::min(q.inner, q.inner_height);
+                if (half_inner < horizon)
+                  {
+                    message << name << ": half the inner side, " << half_inner
+                            << " m, is less than the horizon " << horizon
+                            << " m, so the q-ramp samples the PD skin layer around the tip "
+                               "(seed Sec. 3.3); K may be inaccurate";
+                    warnings.push_back(message.str());
+                    message.str("");
+                  }
+                const double ramp =
+                  0.5 * std::min(q.outer - q.inner, q.outer_height - q.inner_height);
+                if (spacing > 0. && ramp < 1.98 * spacing)
+                  {
+                    message << name << ": the ramp (outer - inner)/2 = " << ramp
+                            << " m is less than two particle spacings (" << spacing << " m)";
+                    warnings.push_back(message.str());
+                  }
+              }
+          }
+      }
+    return warnings;
+  }
+
+  /// The precomputed samples of one tip and one q-domain.
+  struct PdSifExtractor::Block
+  {
+    std::size_t               tip = 0;
+    fracture::QDomain         q_domain;
+    fracture::Samples         samples;
+    std::vector<unsigned int> particle; // nodal integration: the particle of each sample
+    meshfree::ShapeFunctions  shape;    // columns: particle indices of the whole set
+  };
+
+  PdSifExtractor::~PdSifExtractor() = default;
+  PdSifExtractor::PdSifExtractor(PdSifExtractor &&) noexcept = default;
+
+  PdSifExtractor::PdSifExtractor(const std::vector<double>        &positions,
+                                 const std::vector<double>        &volumes,
+                                 const geometry::Domain           &domain,
+                                 const fracture::ElasticConstants &material,
+                                 const double                      density,
+                                 const double                      horizon,
+                                 const DsifParameters             &parameters)
+    : m_n_particles(volumes.size())
+    , m_material(material)
+    , m_density(density)
+    , m_parameters(parameters)
+  {
+    const auto start = std::chrono::steady_clock::now();
+    require(m_n_particles > 0 && positions.size() == 2 * m_n_particles,
+            "DSIF: the positions (2 per particle) and volumes do not match");
+    require(density > 0., "DSIF: the density must be > 0");
+    require(horizon > 0., "DSIF: the horizon must be > 0");
+    require(!parameters.domains.empty(), "DSIF: no q-domain is given (DSIF/Domains)");
+    require(parameters.mls_support > 0., "DSIF/MLS support must be > 0");
+    material.validate();
+
+    m_frames = tip_frames(domain);
+    require(!m_frames.empty(), "DSIF: the plate has no crack tip to extract K at");
+
+    // Nominal spacing from the median particle volume (for the ramp-width warning).
+    std::vector<double> sorted(volumes);
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double spacing = std::sqrt(std::max(sorted[sorted.size() / 2], 0.));
+    m_warnings = check_q_domains(domain, m_frames, parameters.domains, horizon, spacing);
+    for (const auto &w : m_warnings)
+      std::cerr << "warning: " << w << std::endl;
+
+    std::vector<meshfree::MlsCrack> cracks;
+    const auto                      crack_segments = domain.crack_segments();
+    for (const auto &crack : domain.cracks)
+      cracks.push_back({crack.segments(), crack.tips});
+    meshfree::MlsOptions options;
+    options.support_radius     = parameters.mls_support * horizon;
+    options.diffraction        = parameters.diffraction;
+    options.diffraction_lambda = parameters.diffraction_exponent;
+    const double R             = options.support_radius;
+
+    for (std::size_t t = 0; t < m_frames.size(); ++t)
+      for (const auto &q : parameters.domains)
+        {
+          const auto &frame = m_frames[t];
+          Block       block;
+          block.tip      = t;
+          block.q_domain = q;
+          // The MLS cloud: the particles that can reach a sample, less those on a crack.
+          const double              reach = q.support_radius() + R * (1. + 1e-9);
+          std::vector<Point2>       cloud;
+          std::vector<unsigned int> cloud_particle;
+          for (std::size_t i = 0; i < m_n_particles; ++i)
+            {
+              const Point2 x{positions[2 * i], positions[2 * i + 1]};
+              Point2       position;
+              if ((x - frame.tip).norm() > reach ||
+                  !mls_position(x, crack_segments, spacing, position))
+                continue;
+              cloud.push_back(position);
+              cloud_particle.push_back(static_cast<unsigned int>(i));
+            }
+          std::vector<Point2> points;
+          auto               &s = block.samples;
+          if (parameters.integration == DsifParameters::Integration::particles)
+            for (std::size_t c = 0; c < cloud.size(); ++c)
+              {
+                if (!q.in_support(frame.to_local(cloud[c])))
+                  continue;
+                points.push_back(cloud[c]);
+                s.weight.push_back(volumes[cloud_particle[c]]);
+                block.particle.push_back(cloud_particle[c]);
+              }
+          else
+            {
+              const auto grid = fracture::integration_grid(frame, q, parameters.grid_orders);
+              for (std::size_t p = 0; p < grid.position.size(); ++p)
+                if (!on_segments(grid.position[p], crack_segments))
+                  {
+                    points.push_back(grid.position[p]);
+                    s.weight.push_back(grid.weight[p]);
+                  }
+            }
+          require(!points.empty(), "DSIF: q-domain '" + q.name + "' at tip " + std::to_string(t) +
+                                     " holds no particle");
+          block.shape = meshfree::mls_shape_functions(cloud, points, cracks, options);
+          for (auto &column : block.shape.particle)
+            column = cloud_particle[column];
+          block.shape.n_particles = m_n_particles;
+          s.position              = points;
+          s.resize(points.size(), true, false);
+          if (parameters.integration == DsifParameters::Integration::particles)
+            m_stress_particles.insert(m_stress_particles.end(), block.particle.begin(),
+                                      block.particle.end());
+          else
+            m_stress_particles.insert(m_stress_particles.end(), cloud_particle.begin(),
+                                      cloud_particle.end());
+          m_blocks.push_back(std::move(block));
+        }
+    std::sort(m_stress_particles.begin(), m_stress_particles.end());
+    m_stress_particles.erase(std::unique(m_stress_particles.begin(), m_stress_particles.end()),
+                             m_stress_particles.end());
+    m_setup_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  bool PdSifExtractor::needs_collapsed_stress() const
+  {
+    return m_parameters.stress == DsifParameters::StressSource::collapsed;
+  }
+
+  std::size_t PdSifExtractor::n_samples(const std::size_t tip, const std::size_t domain) const
+  {
+    const std::size_t k = tip * m_parameters.domains.size() + domain;
+    require(tip < m_frames.size() && domain < m_parameters.domains.size(),
+            "DSIF: no such tip or domain");
+    return m_blocks[k].samples.size();
+  }
+
+  std::vector<SifRow> PdSifExtractor::extract(const double               time,
+                                              const std::vector<double> &u,
+                                              const std::vector<double> &acceleration,
+                                              const std::vector<double> &collapsed_stress)
+  {
+    const auto start = std::chrono::steady_clock::now();
+    const std::size_t n = m_n_particles;
+    require(u.size() == 2 * n, "DSIF: the displacement needs 2 values per particle");
+    const bool dynamic = !acceleration.empty();
+    require(!dynamic || acceleration.size() == 2 * n,
+            "DSIF: the acceleration needs 2 values per particle (or none for a static field)");
+    const bool collapsed = needs_collapsed_stress();
+    require(!collapsed || collapsed_stress.size() == 4 * n,
+            "DSIF: Stress = collapsed needs the collapsed stress, 4 values per particle");
+    const bool   nodal = m_parameters.integration == DsifParameters::Integration::particles;
+    const double norm  = m_parameters.reference_stress *
+                        std::sqrt(M_PI * m_parameters.normalisation_length);
+
+    std::vector<SifRow> rows;
+    rows.reserve(m_blocks.size());
+    for (auto &block : m_blocks)
+      {
+        auto             &s     = block.samples;
+        const auto       &shape = block.shape;
+        const std::size_t m     = s.size();
+        if (dynamic)
+          {
+            s.acceleration.resize(m);
+            s.density.assign(m, m_density);
+          }
+        else
+          {
+            s.acceleration.clear();
+            s.density.clear();
+          }
+        for (std::size_t p = 0; p < m; ++p)
+          {
+            // grad u = sum_I u_I (x) grad phi_I; sigma, a = sum_I phi_I (.)_I
+            double g[4] = {0., 0., 0., 0.}, sigma[4] = {0., 0., 0., 0.}, a[2] = {0., 0.};
+            for (std::size_t e = shape.offsets[p]; e < shape.offsets[p + 1]; ++e)
+              {
+                const std::size_t I  = shape.particle[e];
+                const double      ux = u[2 * I], uy = u[2 * I + 1];
+                g[0] += ux * shape.dx[e];
+                g[1] += ux * shape.dy[e];
+                g[2] += uy * shape.dx[e];
+                g[3] += uy * shape.dy[e];
+                if (!nodal)
+                  {
+                    const double phi = shape.value[e];
+                    if (collapsed)
+                      for (int k = 0; k < 4; ++k)
+                        sigma[k] += phi * collapsed_stress[4 * I + k];
+                    if (dynamic)
+                      {
+                        a[0] += phi * acceleration[2 * I];
+                        a[1] += phi * acceleration[2 * I + 1];
+                      }
+                  }
+              }
+            if (nodal)
+              {
+                const std::size_t i = block.particle[p];
+                if (collapsed)
+                  for (int k = 0; k < 4; ++k)
+                    sigma[k] = collapsed_stress[4 * i + k];
+                if (dynamic)
+                  a[0] = acceleration[2 * i], a[1] = acceleration[2 * i + 1];
+              }
+            s.displacement_gradient[p] = {{g[0], g[1], g[2], g[3]}};
+            s.stress[p] = collapsed ? Tensor2{{sigma[0], sigma[1], sigma[2], sigma[3]}} :
+                                      m_material.stress(s.displacement_gradient[p]);
+            if (dynamic)
+              s.acceleration[p] = {a[0], a[1]};
+          }
+        const auto K = fracture::interaction_integral(s, m_frames[block.tip], block.q_domain,
+                                                      m_material);
+        SifRow row;
+        row.time      = time;
+        row.tip       = static_cast<unsigned int>(block.tip);
+        row.domain    = block.q_domain.name;
+        row.K_I       = K.K_I;
+        row.K_II      = K.K_II;
+        row.K_I_norm  = K.K_I / norm;
+        row.K_II_norm = K.K_II / norm;
+        rows.push_back(row);
+      }
+    m_extraction_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ++m_n_extractions;
+    return rows;
+  }
+
+  // ------------------------------------------------------------ SifCsvWriter
+  const char *SifCsvWriter::header()
+  {
+    return "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm";
+  }
+
+  SifCsvWriter::SifCsvWriter(const std::string &file_name)
+    : m_file_name(file_name)
+    , m_stream(file_name, std::ios::out | std::ios::trunc)
+  {
+    require(m_stream.good(), "cannot open '" + file_name + "' for writing");
+    m_stream << header() << '\n';
+    m_stream.flush();
+  }
+
+  void SifCsvWriter::write(const std::vector<SifRow> &rows)
+  {
+    m_stream << std::setprecision(10);
+    for (const auto &r : rows)
+      m_stream << r.time << ',' << r.tip << ',' << r.domain << ',' << r.K_I << ',' << r.K_II << ','
+               << r.K_I_norm << ',' << r.K_II_norm << '\n';
+    m_stream.flush();
+    require(m_stream.good(), "cannot write to '" + m_file_name + "'");
+  }
+
+  // --------------------------------------------------------- attach_to_solver
+  std::shared_ptr<PdSifExtractor> attach_to_solver(solver::PdSolver     &solver,
+                                                   const DsifParameters &parameters,
+                                                   const double          horizon,
+                                                   const std::string    &output_directory)
+  {
+    solver.setup();
+    const auto                      &pd = solver.material();
+    const fracture::ElasticConstants material(pd.youngs_modulus, pd.poissons_ratio,
+                                              to_fracture(pd.plane_condition));
+    auto extractor = std::make_shared<PdSifExtractor>(solver.positions(), solver.volumes(),
+                                                      solver.domain(), material, pd.density,
+                                                      horizon, parameters);
+    if (!output_directory.empty())
+      {
+        std::error_code error;
+        std::filesystem::create_directories(output_directory, error);
+        require(!error, "cannot create the output folder '" + output_directory + "'");
+      }
+    const std::string file =
+      (std::filesystem::path(output_directory.empty() ? "." : output_directory) / "pd_dsif.csv")
+        .string();
+    auto         writer    = std::make_shared<SifCsvWriter>(file);
+    auto         stress    = std::make_shared<std::vector<double>>();
+    auto         next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
+    const double interval  = parameters.output_interval;
+    solver.on_step = [&solver, extractor, writer, stress, next_time, interval,
+                      previous = solver.on_step](const dynamics::State &state) {
+      if (previous)
+        previous(state);
+      const double tolerance = 1e-3 * solver.time_step();
+      if (state.time + tolerance < *next_time)
+        return;
+      if (extractor->needs_collapsed_stress())
+        solver.forces().collapsed_stress(state.displacement, *stress);
+      writer->write(
+        extractor->extract(state.time, state.displacement, state.acceleration, *stress));
+      if (interval > 0.)
+        {
+          if (*next_time < 0.)
+            *next_time = 0.;
+          while (*next_time <= state.time + tolerance)
+            *next_time += interval;
+        }
+    };
+    return extractor;
+  }
+} // namespace peridsif::coupling
