@@ -10,6 +10,8 @@
  */
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/parameters.h>
+#include <peridsif/coupling/dsif_parameters.h>
+#include <peridsif/coupling/pd_sif_extractor.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <deal.II/base/exceptions.h>
@@ -110,17 +112,44 @@ namespace
     prm.print_parameters(out, dealii::ParameterHandler::PRM);
   }
 
+  /// Every subsection a case file may hold.
+  void declare_all(dealii::ParameterHandler &prm)
+  {
+    parameters::Case::declare_parameters(prm);
+    coupling::DsifParameters::declare_parameters(prm);
+  }
+
+  coupling::DsifParameters parse_dsif(dealii::ParameterHandler &prm, const std::string &case_file)
+  {
+    coupling::DsifParameters dsif;
+    try
+      {
+        dsif.parse_parameters(prm);
+      }
+    catch (const dealii::ExceptionBase &e)
+      {
+        throw Error("case file '" + case_file + "': DSIF: " + e.get_exc_name());
+      }
+    return dsif;
+  }
+
   int run_pd(const Arguments &args)
   {
     require(!args.case_file.empty(), "pd needs a case file (see peridsif --help)");
     dealii::ParameterHandler prm;
-    parameters::Case::declare_parameters(prm);
-    const auto c = parameters::read_case(prm, args.case_file, args.overrides);
+    declare_all(prm);
+    const auto        c    = parameters::read_case(prm, args.case_file, args.overrides);
+    const auto        dsif = parse_dsif(prm, args.case_file);
     const std::string directory =
       args.output_directory.empty() ? c.output.directory : args.output_directory;
     write_used_parameters(prm, directory);
     solver::PdSolver solver(c, directory);
+    const auto       extractor =
+      coupling::attach_to_solver(solver, dsif, c.peridynamics.horizon(), directory);
     solver.run();
+    std::cout << "DSIF: " << extractor->n_extractions() << " extractions, "
+              << extractor->extraction_seconds() << " s (set-up "
+              << extractor->setup_seconds() << " s); pd_dsif.csv" << std::endl;
     std::cout << "results in " << directory << std::endl;
     return 0;
   }
@@ -132,7 +161,7 @@ namespace
         (std::filesystem::path(data_directory()) / "cross_check" / "inclined_crack.prm").string() :
         args.case_file;
     dealii::ParameterHandler prm;
-    parameters::Case::declare_parameters(prm);
+    declare_all(prm);
     const auto       c = parameters::read_case(prm, case_file, args.overrides);
     solver::PdSolver solver(c, "");
     const auto       t0 = std::chrono::steady_clock::now();
@@ -245,7 +274,7 @@ namespace
   int print_parameters()
   {
     dealii::ParameterHandler prm;
-    parameters::Case::declare_parameters(prm);
+    declare_all(prm);
     std::stringstream json;
     prm.print_parameters(json, dealii::ParameterHandler::JSON);
     boost::property_tree::ptree tree;

@@ -186,6 +186,11 @@ namespace peridsif::parameters
     prm.declare_entry("Partial volumes", "true", Bool(),
                       "Scale bonds near the horizon by the fraction of the neighbour's cell "
                       "inside it: beta = 1/2 + (delta - |xi|)/d.");
+    prm.declare_entry("Surface correction", "none", Selection("none|volume"),
+                      "Correction of the PD skin effect near free surfaces and crack faces: "
+                      "none, or volume (Le & Bobaru 2018): every bond weight scaled by "
+                      "2 V0 / (V_H(x) + V_H(x')), V_H a particle's family volume and V0 that of "
+                      "an interior particle.");
     prm.leave_subsection();
   }
 
@@ -199,6 +204,7 @@ namespace peridsif::parameters
     random_seed      = prm.get_integer("Random seed");
     influence        = prm.get("Influence function");
     partial_volumes  = prm.get_bool("Partial volumes");
+    surface_correction = prm.get("Surface correction");
     prm.leave_subsection();
     require(particle_spacing > 0., "Peridynamics/Particle spacing must be > 0");
     require(horizon_factor > 1.,

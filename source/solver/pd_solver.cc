@@ -1,4 +1,5 @@
 #include <peridsif/base/exceptions.h>
+#include <peridsif/bonds/surface_correction.h>
 #include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/io/field_writer.h>
 #include <peridsif/particles/seeding.h>
@@ -87,6 +88,10 @@ namespace peridsif::solver
     options.influence       = bonds::influence_from_string(p.influence);
     options.partial_volumes = p.partial_volumes;
     m_bonds = bonds::build_bonds(m_positions, m_volumes, m_domain.crack_segments(), options);
+    if (p.surface_correction == "volume")
+      bonds::apply_volume_correction(m_bonds,
+                                     bonds::family_volumes(m_bonds, m_positions, m_volumes, options),
+                                     bonds::lattice_family_volume(options));
     // A crack that cuts no bond lies off the particles: say so rather than
     // silently computing an uncracked plate.
     std::size_t n_cut = 0;

@@ -61,6 +61,7 @@ namespace peridsif
       unsigned int random_seed      = 1;
       std::string  influence        = "gaussian";
       bool         partial_volumes  = true;
+      std::string  surface_correction = "none"; ///< none|volume
 
       double horizon() const { return horizon_factor * particle_spacing; }
 
