@@ -1,6 +1,7 @@
 #include <peridsif/ospd/kernels.h>
 
 #include <tbb/blocked_range.h>
+#include <numeric>
 #include <tbb/parallel_for.h>
 
 namespace peridsif::ospd
@@ -282,16 +283,27 @@ namespace peridsif::ospd
   void ForceEvaluator::collapsed_stress(const std::vector<double> &displacement,
                                         std::vector<double>       &stress) const
   {
-    const std::size_t n = m_bonds.n_particles();
-    stress.assign(4 * n, 0.);
-    const auto &u = displacement;
+    std::vector<unsigned int> all(m_bonds.n_particles());
+    std::iota(all.begin(), all.end(), 0u);
+    stress.assign(4 * all.size(), 0.);
+    collapsed_stress(displacement, all, stress);
+  }
+
+  void ForceEvaluator::collapsed_stress(const std::vector<double>       &displacement,
+                                        const std::vector<unsigned int> &particles,
+                                        std::vector<double>             &stress) const
+  {
+    stress.resize(4 * m_bonds.n_particles());
+    const auto &u  = displacement;
     const auto &pa = m_a;
     const auto &pb = m_b;
-    for_each_block(n, [&](const std::size_t block) {
-      for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, particles.size(), 256),
+                      [&](const tbb::blocked_range<std::size_t> &range) {
+      for (std::size_t k = range.begin(); k != range.end(); ++k)
         {
-          const double ui = u[2 * i], vi = u[2 * i + 1];
-          double       s[4] = {0., 0., 0., 0.};
+          const std::size_t i  = particles[k];
+          const double      ui = u[2 * i], vi = u[2 * i + 1];
+          double            s[4] = {0., 0., 0., 0.};
           for_each_bond(m_bonds, m_positions.data(), i,
                         [&](const std::uint32_t j, double ex, double ey, double c, double c2) {
                           const double xe = ex * (u[2 * j] - ui) + ey * (u[2 * j + 1] - vi);
@@ -303,8 +315,8 @@ namespace peridsif::ospd
                           s[2] += t * ey * ex;
                           s[3] += t * ey * ey;
                         });
-          for (int k = 0; k < 4; ++k)
-            stress[4 * i + k] = s[k];
+          for (int c = 0; c < 4; ++c)
+            stress[4 * i + c] = s[c];
         }
     });
   }

@@ -38,11 +38,14 @@ namespace peridsif::solver
   {
     if (m_set_up)
       return;
+    const auto start = std::chrono::steady_clock::now();
     setup_geometry();
     setup_particles();
     setup_bonds();
     setup_loads();
     choose_time_step();
+    m_setup_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     m_set_up = true;
   }
 
@@ -138,7 +141,6 @@ namespace peridsif::solver
 
   void PdSolver::run()
   {
-    const auto start = std::chrono::steady_clock::now();
     setup();
     {
       std::ostringstream line;
@@ -148,9 +150,7 @@ namespace peridsif::solver
            << m_domain.cracks.size() << " crack(s), " << m_bc.n_loaded << " loaded and "
            << m_bc.n_constrained << " constrained particles; stable step "
            << m_critical_time_step << " s, step " << m_time_step << " s, " << m_n_steps
-           << " steps (set up in "
-           << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
-           << " s)";
+           << " steps (set up in " << m_setup_seconds << " s)";
       log(line.str());
     }
     if (m_parameters.output.write_fields)

@@ -67,6 +67,12 @@ namespace peridsif::ospd
     void collapsed_stress(const std::vector<double> &displacement,
                           std::vector<double>       &stress) const;
 
+    /// The same for the listed @p particles only (the other entries of
+    /// @p stress, sized 4 per particle, are left as they are).
+    void collapsed_stress(const std::vector<double>       &displacement,
+                          const std::vector<unsigned int> &particles,
+                          std::vector<double>             &stress) const;
+
   private:
     const bonds::BondList     &m_bonds;
     const std::vector<double> &m_positions;

@@ -73,6 +73,7 @@ namespace peridsif::solver
     double                                m_critical_time_step = 0.;
     double                                m_time_step          = 0.;
     std::size_t                           m_n_steps            = 0;
+    double                                m_setup_seconds      = 0.;
     struct Output;
     std::unique_ptr<Output> m_output;
   };
