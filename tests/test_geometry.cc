@@ -219,6 +219,114 @@ TEST(SegmentsIntersect, SymmetricAndTimed)
 }
 
 // ---------------------------------------------------------------------------
+// crack_separates: the one crack-crossing rule (exact, no tolerance: every
+// answer below is a boolean decided exactly)
+// ---------------------------------------------------------------------------
+
+TEST(CrackSeparates, CrossingAndDisjoint)
+{
+  const Point2 a{0, 0}, b{1, 1};
+  // Proper crossing, both orders of p and q and of the crack's ends.
+  EXPECT_TRUE(crack_separates({0, 1}, {1, 0}, a, b));
+  EXPECT_TRUE(crack_separates({1, 0}, {0, 1}, a, b));
+  EXPECT_TRUE(crack_separates({0, 1}, {1, 0}, b, a));
+  // Same side.
+  EXPECT_FALSE(crack_separates({0, 0.5}, {0.4, 0.9}, a, b));
+  // Opposite sides, but the segment passes beyond the tip (line x + y = 3.5).
+  EXPECT_FALSE(crack_separates({1.5, 2}, {2, 1.5}, a, b));
+  // Bounding boxes apart.
+  EXPECT_FALSE(crack_separates({3, 4}, {4, 3}, a, b));
+  // Degenerate crack: separates nothing.
+  EXPECT_FALSE(crack_separates({0, 1}, {1, 0}, {0.5, 0.5}, {0.5, 0.5}));
+}
+
+TEST(CrackSeparates, TipOnTheSegmentCountsAsMeeting)
+{
+  const Point2 a{0, 0}, b{1, 0};
+  // The tip b on the interior of [p, q], p and q on opposite sides.
+  EXPECT_TRUE(crack_separates({1, -1}, {1, 1}, a, b));
+  EXPECT_TRUE(crack_separates({2, -1}, {0, 1}, a, b));
+  EXPECT_TRUE(crack_separates({-1, 1}, {1, -1}, a, b)); // through the tip a
+  // Just beyond the tip: not separated (1 + 2^-40 is exact).
+  EXPECT_FALSE(crack_separates({1 + 0x1p-40, -1}, {1 + 0x1p-40, 1}, a, b));
+}
+
+TEST(CrackSeparates, PointOnTheCrackLineLiesOnTheLeft)
+{
+  // Crack along +x: its left side is y > 0.
+  const Point2 a{0, 0}, b{1, 0}, on{0.5, 0};
+  EXPECT_EQ(orientation(a, b, {0.5, 0.1}), 1);
+  for (const bool swap : {false, true})
+    {
+      auto separates = [&](const Point2 &p, const Point2 &q) {
+        return swap ? crack_separates(q, p, a, b) : crack_separates(p, q, a, b);
+      };
+      EXPECT_FALSE(separates(on, {0.5, 0.1}));  // to the left side: kept
+      EXPECT_TRUE(separates(on, {0.5, -0.1}));  // to the right side: cut
+      EXPECT_TRUE(separates(on, {0.9, -1e-300})); // right by the least amount
+      EXPECT_FALSE(separates(on, {0.9, 1e-300}));
+      // On the line beyond the tip: the segment to the right side misses the crack.
+      EXPECT_FALSE(separates({1.5, 0}, {1.5, -0.1}));
+      // On the line at the tip: the closed crack meets the segment at p.
+      EXPECT_TRUE(separates({1, 0}, {1, -0.1}));
+      EXPECT_FALSE(separates({1, 0}, {1, 0.1}));
+    }
+  // Reversing the crack's direction moves the line's points to the other side.
+  EXPECT_TRUE(crack_separates(on, {0.5, 0.1}, b, a));
+  EXPECT_FALSE(crack_separates(on, {0.5, -0.1}, b, a));
+}
+
+TEST(CrackSeparates, CollinearSegmentAlongTheCrackIsNotSeparated)
+{
+  const Point2 a{0, 0}, b{1, 0};
+  EXPECT_FALSE(crack_separates({0.2, 0}, {0.8, 0}, a, b)); // inside the crack
+  EXPECT_FALSE(crack_separates({-1, 0}, {2, 0}, a, b));    // over all of it
+  EXPECT_FALSE(crack_separates({0.5, 0}, {0.5, 0}, a, b)); // a point on it
+  // Case 1's crack at 45 degrees, a lattice row on its line: the lattice
+  // points with x == y have orientation exactly 0.
+  const Point2 c{-5e-3, -5e-3}, e{5e-3, 5e-3};
+  const double d = 2e-4, x = -15e-3 + (70 + 0.5) * d;
+  ASSERT_EQ(orientation(c, e, {x, x}), 0);
+  EXPECT_FALSE(crack_separates({x, x}, {x + d, x + d}, c, e));
+  EXPECT_FALSE(crack_separates({x, x}, {x, x + d}, c, e)); // to the upper-left side
+  EXPECT_TRUE(crack_separates({x, x}, {x + d, x}, c, e));  // to the lower-right side
+}
+
+TEST(CrackSeparates, AgreesWithSegmentsIntersectOffTheLineAndIsSymmetric)
+{
+  // Where no end lies on the other segment's line, separation is the plain
+  // intersection of the closed segments; always symmetric in p and q.
+  // Integer coordinates on a small grid make ties frequent: the points on
+  // the crack line are checked against the tie-break: p on the line is
+  // separated from q iff q is strictly right of the crack and the crack
+  // meets [p, q].
+  std::mt19937                       gen(7);
+  std::uniform_int_distribution<int> u(0, 6);
+  unsigned int                       n_ties = 0, n_generic = 0;
+  for (unsigned int k = 0; k < 20000; ++k)
+    {
+      const Point2 p{double(u(gen)), double(u(gen))}, q{double(u(gen)), double(u(gen))};
+      const Point2 a{double(u(gen)), double(u(gen))}, b{double(u(gen)), double(u(gen))};
+      const bool   result = crack_separates(p, q, a, b);
+      ASSERT_EQ(result, crack_separates(q, p, a, b));
+      const int op = orientation(a, b, p), oq = orientation(a, b, q);
+      if (op != 0 && oq != 0 && orientation(p, q, a) != 0 && orientation(p, q, b) != 0)
+        {
+          ++n_generic;
+          ASSERT_EQ(result, segments_intersect(p, q, a, b)) << k;
+        }
+      else if (!(a == b) && (op == 0) != (oq == 0))
+        {
+          ++n_ties;
+          const int other = op == 0 ? oq : op;
+          ASSERT_EQ(result, other < 0 && segments_intersect(p, q, a, b)) << k;
+        }
+    }
+  EXPECT_GT(n_generic, 5000u);
+  EXPECT_GT(n_ties, 1000u);
+}
+
+// ---------------------------------------------------------------------------
 // Domain on hand-made polygons
 // ---------------------------------------------------------------------------
 

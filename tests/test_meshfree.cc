@@ -3,6 +3,7 @@
  * Tests of the MLS shape functions with diffraction (THEORY.md section 3).
  */
 #include <peridsif/base/exceptions.h>
+#include <peridsif/geometry/domain.h>
 #include <peridsif/meshfree/mls.h>
 
 #include <gtest/gtest.h>
@@ -105,33 +106,6 @@ namespace
 
 // ---------------------------------------------------------------------------
 // Geometric predicates and the weight.
-
-TEST(MlsGeometry, SegmentsCross)
-{
-  Point2 c;
-  // Proper crossing; the crossing point is exact here (tolerance 1e-15:
-  // one rounding in p + (q - p) t with t = 1/2).
-  EXPECT_TRUE(segments_cross({-1., -1.}, {1., 1.}, {-1., 1.}, {1., -1.}, &c));
-  EXPECT_NEAR(c.x, 0., 1e-15);
-  EXPECT_NEAR(c.y, 0., 1e-15);
-  // Disjoint, parallel, and one that would cross only if extended.
-  EXPECT_FALSE(segments_cross({0., 0.}, {1., 0.}, {0., 1.}, {1., 1.}));
-  EXPECT_FALSE(segments_cross({0., 0.}, {1., 1.}, {2., 0.}, {2., 5.}));
-  // Touching: an end on the other segment (T junction) counts.
-  EXPECT_TRUE(segments_cross({0., 0.}, {0., 1.}, {-1., 1.}, {1., 1.}, &c));
-  EXPECT_EQ(c.x, 0.);
-  EXPECT_EQ(c.y, 1.);
-  EXPECT_TRUE(segments_cross({0., 0.}, {1., 0.}, {1., 0.}, {2., 3.}));
-  // Collinear: overlapping counts (crossing = overlap end nearest p),
-  // end-to-end touching counts, a gap does not.
-  EXPECT_TRUE(segments_cross({0., 0.}, {2., 0.}, {1., 0.}, {3., 0.}, &c));
-  EXPECT_EQ(c.x, 1.);
-  EXPECT_TRUE(segments_cross({0., 0.}, {1., 0.}, {1., 0.}, {2., 0.}));
-  EXPECT_FALSE(segments_cross({0., 0.}, {1., 0.}, {1.5, 0.}, {2., 0.}));
-  // Degenerate (point) segments.
-  EXPECT_TRUE(segments_cross({0.5, 0.}, {0.5, 0.}, {0., 0.}, {1., 0.}));
-  EXPECT_FALSE(segments_cross({0.5, 0.1}, {0.5, 0.1}, {0., 0.}, {1., 0.}));
-}
 
 TEST(MlsGeometry, WeightAndDiffractedDistance)
 {
@@ -447,6 +421,117 @@ TEST(MlsDiffraction, JumpAcrossTheCrackFaces)
     }
 }
 
+TEST(MlsDiffraction, JumpWithParticlesOnTheCrackLine)
+{
+  // Particles at (i d, j d), d = 1/16 (exact in binary), so a row lies
+  // exactly on the crack line y = 0 (crack from x = -10 to the tip at the
+  // origin, direction +x: its left side is y > 0). By the crack rule
+  // (geometry::crack_separates) the particles and evaluation points on the
+  // line belong to the upper face. The field: x + 1 on the upper face and
+  // the line, x - 1 below. Evaluation points at least R behind the tip, on
+  // the line and near it on both sides: each sees exactly the nodes of its
+  // face (nodes across are hidden, or diffracted beyond R), so the linear
+  // field of its face is reproduced to rounding (tolerance 1e-10, values of
+  // order one, as in JumpAcrossTheCrackFaces). Under a rule that hid the
+  // line particles from both faces, the points on the line would see no
+  // node (Error) and the line particles would carry no weight.
+  const double        d = 0.0625;
+  std::vector<Point2> particles;
+  for (int j = -16; j <= 16; ++j)
+    for (int i = -16; i <= 16; ++i)
+      particles.push_back({i * d, j * d});
+  const std::vector<MlsCrack> cracks = {MlsCrack{{Segment2{{-10., 0.}, {0., 0.}}}, {Point2{0., 0.}}}};
+  auto field = [](const Point2 &p) { return p.y >= 0. ? p.x + 1. : p.x - 1. + 0.5 * p.y; };
+  std::vector<double> nodal;
+  for (const Point2 &p : particles)
+    nodal.push_back(field(p));
+  MlsOptions options;
+  options.support_radius = 5. * d;
+  const double        R  = options.support_radius;
+  std::vector<Point2> points;
+  for (double x = -0.9; x <= -R; x += 0.05)
+    for (const double y : {0., 0.1 * d, -0.1 * d, 1e-300, -1e-300, 0.5 * d, -0.5 * d})
+      points.push_back({x, y});
+  for (int mode = 0; mode < 2; ++mode)
+    {
+      options.diffraction = mode == 1;
+      const ShapeFunctions sf = mls_shape_functions(particles, points, cracks, options);
+      std::vector<double>  values;
+      interpolate_scalar(sf, nodal, values);
+      double error = 0.;
+      for (std::size_t i = 0; i < points.size(); ++i)
+        {
+          error = std::max(error, std::abs(values[i] - field(points[i])));
+          // The line particles are in the rows of the points on the line and
+          // above it, absent from those below.
+          bool has_line_particle = false;
+          for (std::size_t k = sf.offsets[i]; k < sf.offsets[i + 1]; ++k)
+            has_line_particle = has_line_particle || particles[sf.particle[k]].y == 0.;
+          EXPECT_EQ(has_line_particle, points[i].y >= 0.) << points[i].x << " " << points[i].y;
+        }
+      std::printf("[ measured ] jump field, particles on the crack line, %s: max error %.2e\n",
+                  mode == 0 ? "visibility" : "diffraction", error);
+      EXPECT_LT(error, 1e-10);
+    }
+}
+
+TEST(MlsDiffraction, JumpWithParticlesWithinRoundOffOfA45DegreeCrack)
+{
+  // Case 1's lattice (x = -15 mm + (i + 1/2) d, y = -30 mm + (j + 1/2) d,
+  // d = 0.2 mm) near the middle of its crack from (-5, -5) to (5, 5) mm:
+  // the lattice points with x = y lie on the crack line up to round-off
+  // (exactly on it or about 1e-18 m off). Field: 1 + x/L on the crack's
+  // left side (exact orientation >= 0, the crack rule's tie-break), -1 + y/L
+  // on its right side, L = 1 mm. Evaluated at the particles near the line
+  // (at least R from the tips and from the cloud's edge): each must see the
+  // nodes of its own side only, as the exact rule assigns them, so the
+  // linear field is reproduced to rounding (tolerance 1e-10, values of order
+  // one). Inexact side tests would mix the faces for the on-line particles.
+  const double        d = 2e-4, L = 1e-3;
+  const Point2        a{-5e-3, -5e-3}, b{5e-3, 5e-3};
+  std::vector<Point2> particles;
+  for (int j = 135; j < 165; ++j)
+    for (int i = 60; i < 90; ++i)
+      particles.push_back({-15e-3 + (i + 0.5) * d, -30e-3 + (j + 0.5) * d});
+  auto field = [&](const Point2 &p) {
+    return geometry::orientation(a, b, p) >= 0 ? 1. + p.x / L : -1. + p.y / L;
+  };
+  std::vector<double> nodal;
+  std::size_t         n_exact = 0, n_near = 0;
+  for (const Point2 &p : particles)
+    {
+      nodal.push_back(field(p));
+      n_exact += geometry::orientation(a, b, p) == 0;
+      n_near += std::abs(p.x - p.y) < 1e-15;
+    }
+  std::printf("[ measured ] case-1 lattice patch: %zu particles within 1e-15 m of the crack line, "
+              "%zu of them exactly on it\n",
+              n_near, n_exact);
+  EXPECT_EQ(n_near, 30u); // the situation tested: a full diagonal of the patch
+  MlsOptions options;
+  options.support_radius = 4. * d;
+  const double        R  = options.support_radius;
+  std::vector<Point2> points;
+  for (const Point2 &p : particles)
+    if (std::abs(p.x - p.y) < 2.5 * d && std::abs(p.x) < 3e-3 - R && std::abs(p.y) < 3e-3 - R)
+      points.push_back(p);
+  ASSERT_GT(points.size(), 50u);
+  for (int mode = 0; mode < 2; ++mode)
+    {
+      options.diffraction = mode == 1;
+      const std::vector<MlsCrack> cracks = {MlsCrack{{Segment2{a, b}}, {a, b}}};
+      const ShapeFunctions        sf     = mls_shape_functions(particles, points, cracks, options);
+      std::vector<double> values;
+      interpolate_scalar(sf, nodal, values);
+      double error = 0.;
+      for (std::size_t i = 0; i < points.size(); ++i)
+        error = std::max(error, std::abs(values[i] - field(points[i])));
+      std::printf("[ measured ] jump field on the case-1 lattice patch, %s: max error %.2e\n",
+                  mode == 0 ? "visibility" : "diffraction", error);
+      EXPECT_LT(error, 1e-10);
+    }
+}
+
 TEST(MlsDiffraction, ContinuityAheadOfTheTip)
 {
   // For a node I below the crack, behind the tip, the visibility criterion
@@ -651,12 +736,14 @@ TEST(MlsErrors, TooFewOrBadlyPlacedParticles)
   options.support_radius           = 0.16;
   EXPECT_THROW(mls_shape_functions(cloud, {{0.14, 0.5}}, wall, options), Error);
 
-  // A point on the crack face, with the visibility criterion: every
-  // segment [x_I, x] touches the crack, so no node is seen.
+  // A point on the crack face is no error: by the crack rule it lies on the
+  // crack's left (here upper) face and sees that face's nodes, with the
+  // visibility criterion too (values checked in
+  // MlsDiffraction.JumpWithParticlesOnTheCrackLine).
   options.support_radius                = 0.3;
   options.diffraction                   = false;
   const std::vector<MlsCrack> to_middle = {{{Segment2{{-1., 0.5}, {0.5, 0.5}}}, {Point2{0.5, 0.5}}}};
-  EXPECT_THROW(mls_shape_functions(cloud, {{0.3, 0.5}}, to_middle, options), Error);
+  EXPECT_NO_THROW(mls_shape_functions(cloud, {{0.3, 0.5}}, to_middle, options));
   options.diffraction = true;
 
   // Bad options and bad sizes.

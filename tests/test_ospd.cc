@@ -254,61 +254,167 @@ TEST(Ospd, NativeFormEqualsLeForm)
     }
 }
 
+namespace
+{
+  /**
+   * Reference of the crack rule (geometry::crack_separates), written
+   * independently: sides from long double cross products, a point on the
+   * crack line counting as left (cross > 0), then the parametric
+   * intersection of [p, q] with the closed crack [a, b], compared without
+   * division. Exact where the coordinates are small multiples of 1/2 (the
+   * products are then exact in long double); elsewhere it is used only on
+   * generic configurations, far from every tie.
+   */
+  bool separated_reference(const Point2 &p, const Point2 &q, const Segment2 &crack)
+  {
+    using L      = long double;
+    const L sx   = L(crack.b.x) - crack.a.x, sy = L(crack.b.y) - crack.a.y;
+    auto    side = [&](const Point2 &z) {
+      const L c = sx * (L(z.y) - crack.a.y) - sy * (L(z.x) - crack.a.x);
+      return c < 0 ? -1 : 1;
+    };
+    if (side(p) == side(q))
+      return false;
+    const L rx = L(q.x) - p.x, ry = L(q.y) - p.y;
+    L       den = rx * sy - ry * sx; // nonzero: q is off the crack line or p is
+    L       t   = (L(crack.a.x) - p.x) * sy - (L(crack.a.y) - p.y) * sx; // t den
+    L       v   = (L(crack.a.x) - p.x) * ry - (L(crack.a.y) - p.y) * rx; // v den
+    if (den < 0)
+      {
+        den = -den;
+        t   = -t;
+        v   = -v;
+      }
+    return t >= 0 && t <= den && v >= 0 && v <= den;
+  }
+
+  /**
+   * Check build_bonds() against brute force over all pairs with
+   * separated_reference(): the kept neighbours and n_cut of every particle.
+   * Returns the total number of cut bonds.
+   */
+  std::size_t check_cut_bonds(const Lattice &lattice, const std::vector<Segment2> &cracks,
+                              const bonds::BondOptions &o, const bonds::BondList &bonds)
+  {
+    const std::size_t n      = lattice.volumes.size();
+    const double      cutoff = o.horizon + 0.5 * o.spacing;
+    std::size_t       n_cut  = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        const Point2            xi{lattice.positions[2 * i], lattice.positions[2 * i + 1]};
+        std::set<std::uint32_t> expected;
+        std::uint32_t           cut = 0;
+        for (std::size_t j = 0; j < n; ++j)
+          {
+            const Point2 xj{lattice.positions[2 * j], lattice.positions[2 * j + 1]};
+            const double r = std::hypot(xj.x - xi.x, xj.y - xi.y);
+            if (j == i || r >= cutoff)
+              continue;
+            bool separated = false;
+            for (const auto &s : cracks)
+              separated = separated || separated_reference(xi, xj, s);
+            if (separated)
+              ++cut;
+            else
+              expected.insert(j);
+          }
+        const std::set<std::uint32_t> got(bonds.neighbours.begin() + bonds.offsets[i],
+                                          bonds.neighbours.begin() + bonds.offsets[i + 1]);
+        EXPECT_EQ(got, expected) << "particle " << i;
+        EXPECT_EQ(bonds.n_cut[i], cut) << "particle " << i;
+        if (got != expected || bonds.n_cut[i] != cut)
+          return n_cut;
+        n_cut += cut;
+      }
+    return n_cut;
+  }
+} // namespace
+
 TEST(Bonds, EveryBondCrossingACrackIsCutAndNoOther)
 {
-  // Reference: brute force over all pairs with an independent crossing test
-  // in long double (parametric intersection, strict interior crossings; the
-  // configuration is generic, no particle lies on a crack line).
+  // Reference: brute force over all pairs with an independent
+  // implementation of the crack rule (separated_reference). The
+  // configuration is generic (jittered lattice): no particle lies on a crack
+  // line, so the long double reference is far from every tie.
   const double d = 1e-4;
   Lattice      lattice(30, d, 0.3, 13);
   const std::vector<Segment2> cracks = {{{0.8e-3, 1.1e-3}, {2.2e-3, 1.9e-3}},
                                         {{0.3e-3, 2.5e-3}, {1.4e-3, 2.5e-3 + 1e-9}}};
   const auto o     = options(d, 3.);
   const auto bonds = bonds::build_bonds(lattice.positions, lattice.volumes, cracks, o);
-  auto crosses = [&](std::size_t i, std::size_t j) {
-    for (const auto &s : cracks)
-      {
-        using L = long double;
-        const L px = lattice.positions[2 * i], py = lattice.positions[2 * i + 1];
-        const L rx = L(lattice.positions[2 * j]) - px, ry = L(lattice.positions[2 * j + 1]) - py;
-        const L sx = L(s.b.x) - s.a.x, sy = L(s.b.y) - s.a.y;
-        const L den = rx * sy - ry * sx;
-        if (den == 0)
-          continue;
-        const L t = ((L(s.a.x) - px) * sy - (L(s.a.y) - py) * sx) / den;
-        const L v = ((L(s.a.x) - px) * ry - (L(s.a.y) - py) * rx) / den;
-        if (t >= 0 && t <= 1 && v >= 0 && v <= 1)
-          return true;
-      }
-    return false;
-  };
-  const std::size_t n      = lattice.volumes.size();
-  const double      cutoff = o.horizon + 0.5 * d;
-  std::size_t       n_cut  = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    {
-      std::set<std::uint32_t> expected;
-      std::uint32_t           cut = 0;
-      for (std::size_t j = 0; j < n; ++j)
-        {
-          const double r = std::hypot(lattice.positions[2 * j] - lattice.positions[2 * i],
-                                      lattice.positions[2 * j + 1] - lattice.positions[2 * i + 1]);
-          if (j == i || r >= cutoff)
-            continue;
-          if (crosses(i, j))
-            ++cut;
-          else
-            expected.insert(j);
-        }
-      const std::set<std::uint32_t> got(bonds.neighbours.begin() + bonds.offsets[i],
-                                        bonds.neighbours.begin() + bonds.offsets[i + 1]);
-      ASSERT_EQ(got, expected) << "particle " << i;
-      ASSERT_EQ(bonds.n_cut[i], cut) << "particle " << i;
-      n_cut += cut;
-    }
-  EXPECT_GT(n_cut, 100u); // the cracks do cut bonds
+  EXPECT_GT(check_cut_bonds(lattice, cracks, o, bonds), 100u); // the cracks do cut bonds
   const auto damage = bonds::damage(bonds);
   EXPECT_GT(*std::max_element(damage.begin(), damage.end()), 0.3);
+}
+
+TEST(Bonds, ParticlesOnACrackLineKeepTheBondsToTheirSide)
+{
+  // A regular lattice (spacing 1, coordinates k + 1/2, so every cross
+  // product is exact and the reference decides the ties exactly) with cracks
+  // through lattice points: along the diagonal y = x (particles on it,
+  // tips on particles), along the row y = 12.5 (left side: below, since it
+  // runs towards -x), and one along the column x = 20.5 ending between
+  // particles. Checks: (1) brute force against the reference rule; (2) no
+  // particle is isolated; (3) a particle on a crack (inside its segment)
+  // keeps every bond to the crack's left side and to the crack line, and
+  // loses every bond to the right side that meets the crack (for the
+  // particles at a tip, where the crack ends on them, that is every bond to
+  // the right side: the crack segment is closed).
+  const double d = 1.;
+  Lattice      lattice(26, d);
+  const std::vector<Segment2> cracks = {{{3.5, 3.5}, {11.5, 11.5}},
+                                        {{22.5, 12.5}, {14.5, 12.5}},
+                                        {{20.5, 16.}, {20.5, 23.}}};
+  const auto o     = options(d, 3.);
+  const auto bonds = bonds::build_bonds(lattice.positions, lattice.volumes, cracks, o);
+  EXPECT_GT(check_cut_bonds(lattice, cracks, o, bonds), 300u);
+
+  const std::size_t n           = lattice.volumes.size();
+  const double      cutoff      = o.horizon + 0.5 * d;
+  std::size_t       n_on_crack  = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    {
+      const Point2 xi{lattice.positions[2 * i], lattice.positions[2 * i + 1]};
+      ASSERT_GT(bonds.offsets[i + 1], bonds.offsets[i]) << "particle " << i << " isolated";
+      for (std::size_t c = 0; c < cracks.size(); ++c)
+        {
+          const auto &s = cracks[c];
+          if (geometry::orientation(s.a, s.b, xi) != 0 ||
+              dot(xi - s.a, s.b - s.a) < 0. || dot(xi - s.b, s.a - s.b) < 0.)
+            continue; // not on this crack segment
+          ++n_on_crack;
+          const std::set<std::uint32_t> kept(bonds.neighbours.begin() + bonds.offsets[i],
+                                             bonds.neighbours.begin() + bonds.offsets[i + 1]);
+          std::size_t n_left = 0, n_right = 0;
+          for (std::size_t j = 0; j < n; ++j)
+            {
+              const Point2 xj{lattice.positions[2 * j], lattice.positions[2 * j + 1]};
+              if (j == i || (xj - xi).norm() >= cutoff)
+                continue;
+              bool other_crack = false; // another crack between them decides otherwise
+              for (std::size_t k = 0; k < cracks.size(); ++k)
+                other_crack = other_crack ||
+                              (k != c && geometry::segments_intersect(xi, xj, cracks[k].a, cracks[k].b));
+              if (other_crack)
+                continue;
+              if (geometry::orientation(s.a, s.b, xj) >= 0)
+                {
+                  EXPECT_EQ(kept.count(j), 1u) << "particle " << i << " lost its bond to " << j;
+                  ++n_left;
+                }
+              else if (geometry::segments_intersect(xi, xj, s.a, s.b))
+                {
+                  EXPECT_EQ(kept.count(j), 0u) << "particle " << i << " kept its bond to " << j;
+                  ++n_right;
+                }
+            }
+          EXPECT_GT(n_left, 10u);
+          EXPECT_GT(n_right, 3u);
+        }
+    }
+  // 9 particles on the diagonal crack (3.5 ... 11.5), 9 on the row crack
+  // (x = 14.5 ... 22.5) and 7 on the column crack (y = 16.5 ... 22.5).
+  EXPECT_EQ(n_on_crack, 9u + 9u + 7u);
 }
 
 TEST(Bonds, BadInput)

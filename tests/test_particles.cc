@@ -2,6 +2,7 @@
 // seeding, domain location and Voronoi volumes clipped to the domain.
 #include <peridsif/base/exceptions.h>
 #include <peridsif/geometry/domain.h>
+#include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/particles/domain_locator.h>
 #include <peridsif/particles/particle_set.h>
 #include <peridsif/particles/seeding.h>
@@ -385,6 +386,100 @@ TEST(DomainLocator, ContainsMatchesReference)
       // Boundary points count as inside.
       EXPECT_TRUE(locator.contains(domain.rings[0][0]));
       EXPECT_TRUE(locator.contains((domain.rings[0][0] + domain.rings[0][1]) * 0.5));
+    }
+}
+
+namespace
+{
+  /// Distance from @p p to the nearest of @p segments.
+  double distance_to_edge(const Point2 &p, const std::vector<peridsif::Segment2> &segments)
+  {
+    double d2 = std::numeric_limits<double>::infinity();
+    for (const auto &s : segments)
+      {
+        const Point2 ab = s.b - s.a, ap = p - s.a;
+        const double t = std::clamp(peridsif::dot(ap, ab) / ab.norm_square(), 0., 1.);
+        d2             = std::min(d2, (ap - ab * t).norm_square());
+      }
+    return std::sqrt(d2);
+  }
+
+  const std::string mesh_dir = std::string(PERIDSIF_SOURCE_DIR) + "/meshes/";
+} // namespace
+
+TEST(DomainLocator, LatticePointsOnTileEdgesAreInside)
+{
+  // Chen's plate as gmsh gives it (20 x 40 mm; 240 boundary vertices, those
+  // along each side off the exact subdivision by round-off), lattices of
+  // d = 0.2 and 1 mm, tiles of 3 ... 15 spacings: the tile edges, at a fixed
+  // fraction of a tile from the bounding box, fall on lattice points (cell
+  // centres) for some of these sizes, and such a point, on the boundary of
+  // two tiles' pieces, must not be dropped by the tile that floor() gives
+  // it (before the fix: 3 of 20 000 points dropped with 4 d tiles; with the
+  // present tile offset and no edge test, 2 of 800 with 5 d tiles at d = 1 mm,
+  // 11 with 15 d). Every cell centre lies d/2 or more inside the plate, so
+  // all (20/d) (40/d) must be inside (an exact count: no tolerance).
+  const Domain domain = peridsif::geometry::read_domain({mesh_dir + "chen.geo", {}, 0, {}});
+  for (const double d : {0.2 * mm, 1. * mm})
+    for (const double tiles : {3., 4., 5., 6., 8., 10., 15.})
+      {
+        const DomainLocator locator(domain, tiles * d);
+        const auto [lower, upper] = locator.bounding_box();
+        const long  n_x = std::lround(20 * mm / d), n_y = std::lround(40 * mm / d);
+        std::size_t n_inside = 0;
+        for (long j = 0; j < n_y; ++j)
+          for (long i = 0; i < n_x; ++i)
+            n_inside += locator.contains({lower.x + (i + 0.5) * d, lower.y + (j + 0.5) * d});
+        EXPECT_EQ(n_inside, static_cast<std::size_t>(n_x * n_y))
+            << "d " << d << ", tiles of " << tiles << " spacings";
+      }
+}
+
+TEST(Seeding, CaseRectanglesGetFullLattices)
+{
+  // The rectangular plates of CASES.md, read from their .geo files (cases 1
+  // and 4; the boundary comes from the gmsh mesh, so its vertices carry
+  // gmsh's round-off), seeded on lattices whose spacing divides both sides:
+  // exactly (B/d)(H/d) particles, regular and irregular (same particles), and
+  // the layer within d of each named edge (the loaded layer of a traction)
+  // holds exactly one full row or column. Exact counts: no tolerance.
+  struct Case
+  {
+    std::string         file;
+    double              width, height, mesh_size;
+    std::vector<double> spacings;
+  };
+  const std::vector<Case> cases = {
+      {"inclined_crack.geo", 30 * mm, 60 * mm, 0., {0.2 * mm, 0.25 * mm, 0.5 * mm}},
+      {"chen.geo", 20 * mm, 40 * mm, 0., {0.1 * mm, 0.2 * mm, 0.25 * mm, 0.5 * mm}},
+      {"chen.geo", 20 * mm, 40 * mm, 0.7 * mm, {0.2 * mm}}};
+  for (const Case &c : cases)
+    {
+      const Domain domain =
+          peridsif::geometry::read_domain({mesh_dir + c.file, {}, c.mesh_size, {}});
+      for (const double d : c.spacings)
+        {
+          const long n_x = std::lround(c.width / d), n_y = std::lround(c.height / d);
+          SCOPED_TRACE(c.file + " lc " + std::to_string(c.mesh_size) + " d " + std::to_string(d));
+          SeedOptions options;
+          options.spacing = d;
+          for (const Arrangement arrangement : {Arrangement::regular, Arrangement::irregular})
+            {
+              options.arrangement   = arrangement;
+              const ParticleSet set = seed_particles(domain, options);
+              EXPECT_EQ(set.size(), static_cast<std::size_t>(n_x * n_y));
+              if (arrangement == Arrangement::irregular)
+                continue;
+              for (const auto &[name, count] : std::vector<std::pair<std::string, long>>{
+                       {"top", n_x}, {"bottom", n_x}, {"left", n_y}, {"right", n_y}})
+                {
+                  long n_layer = 0;
+                  for (std::size_t i = 0; i < set.size(); ++i)
+                    n_layer += distance_to_edge({set.x[i], set.y[i]}, domain.edge(name)) < d;
+                  EXPECT_EQ(n_layer, count) << name;
+                }
+            }
+        }
     }
 }
 

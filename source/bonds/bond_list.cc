@@ -102,6 +102,8 @@ namespace peridsif::bonds
       }
     };
 
+    /// Whether a crack separates @p p from @p q (geometry::crack_separates:
+    /// a particle on a crack line belongs to the crack's left side).
     bool crosses_a_crack(const Point2 &p, const Point2 &q, const std::vector<Segment2> &cracks)
     {
       const double bx0 = std::min(p.x, q.x), bx1 = std::max(p.x, q.x);
@@ -111,7 +113,7 @@ namespace peridsif::bonds
           if (std::max(s.a.x, s.b.x) < bx0 || std::min(s.a.x, s.b.x) > bx1 ||
               std::max(s.a.y, s.b.y) < by0 || std::min(s.a.y, s.b.y) > by1)
             continue;
-          if (geometry::segments_intersect(p, q, s.a, s.b))
+          if (geometry::crack_separates(p, q, s.a, s.b))
             return true;
         }
       return false;

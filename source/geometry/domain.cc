@@ -462,4 +462,25 @@ namespace peridsif::geometry
     // and then the overlapping bounding boxes mean the segments share a point.
     return true;
   }
+
+  bool crack_separates(const Point2 &p, const Point2 &q, const Point2 &a, const Point2 &b)
+  {
+    // Bounding-box reject (closed boxes: a segment meeting [a, b] meets its box).
+    if (std::max(p.x, q.x) < std::min(a.x, b.x) || std::max(a.x, b.x) < std::min(p.x, q.x) ||
+        std::max(p.y, q.y) < std::min(a.y, b.y) || std::max(a.y, b.y) < std::min(p.y, q.y))
+      return false;
+    // Sides of line (a, b), a point on the line counting as left (+1).
+    const int side_p = exact_orientation(a, b, p) < 0 ? -1 : 1;
+    const int side_q = exact_orientation(a, b, q) < 0 ? -1 : 1;
+    if (side_p == side_q)
+      return false;
+    // Now one end is strictly right of the line and the other left of it or on
+    // it, so p != q, a != b and line (p, q) is not parallel to line (a, b):
+    // the two lines meet in one point X, which lies on [p, q]. X lies on the
+    // closed segment [a, b] iff a and b are not strictly on one side of
+    // line (p, q) (they cannot both lie on it).
+    const int o_a = exact_orientation(p, q, a);
+    const int o_b = exact_orientation(p, q, b);
+    return !(o_a == o_b && o_a != 0);
+  }
 } // namespace peridsif::geometry

@@ -3,6 +3,7 @@
  * MLS shape functions with diffraction (see mls.h for the formulas).
  */
 #include <peridsif/base/exceptions.h>
+#include <peridsif/geometry/domain.h>
 #include <peridsif/meshfree/mls.h>
 
 #include <tbb/blocked_range.h>
@@ -35,7 +36,6 @@ namespace peridsif::meshfree
       return s.str();
     }
 
-    int sign(const double v) { return (v > 0.) - (v < 0.); }
 
     /// The scaled quadratic basis at offset (X, Y).
     Vector6 basis(const double X, const double Y) { return {{1., X, Y, X * X, X * Y, Y * Y}}; }
@@ -252,7 +252,7 @@ namespace peridsif::meshfree
       std::size_t           crossed = none;
       for (const NearSegment &near : near_segments)
         {
-          if (!segments_cross(node, x, near.segment.a, near.segment.b))
+          if (!geometry::crack_separates(node, x, near.segment.a, near.segment.b))
             continue;
           if (crossed != none && crossed != near.crack)
             return false; // crosses two different cracks: hidden
@@ -301,7 +301,9 @@ namespace peridsif::meshfree
       scratch.near_segments.clear();
       for (std::size_t c = 0; c < cracks.size(); ++c)
         for (const Segment2 &segment : cracks[c].segments)
-          if (distance_to_segment(x, segment) < R)
+          // A segment that separates x from a node within R meets [x, x_I], so
+          // lies closer than R; the margin covers the round-off of the distance.
+          if (distance_to_segment(x, segment) < R * (1. + 1e-9))
             scratch.near_segments.push_back({c, segment});
 
       scratch.neighbours.clear();
@@ -415,69 +417,6 @@ namespace peridsif::meshfree
                 " particles");
     }
   } // namespace
-
-  bool segments_cross(const Point2 &p, const Point2 &q, const Point2 &a, const Point2 &b,
-                      Point2 *crossing)
-  {
-    const double o1 = cross(q - p, a - p); // side of a relative to line pq
-    const double o2 = cross(q - p, b - p);
-    const double o3 = cross(b - a, p - a); // side of p relative to line ab
-    const double o4 = cross(b - a, q - a);
-    const bool   pq_degenerate = (p == q), ab_degenerate = (a == b);
-
-    if (!(o1 == 0. && o2 == 0. && o3 == 0. && o4 == 0.))
-      {
-        // Not all four points on one line (or one segment is a point off the
-        // other's line): the usual straddle test.
-        if (sign(o1) * sign(o2) > 0 || sign(o3) * sign(o4) > 0)
-          return false;
-        if (pq_degenerate || ab_degenerate)
-          {
-            // A point segment with a nonzero orientation cannot touch.
-            return false;
-          }
-        if (crossing != nullptr)
-          {
-            if (o3 != o4)
-              *crossing = p + (q - p) * (o3 / (o3 - o4));
-            else
-              *crossing = a + (b - a) * (o1 / (o1 - o2));
-          }
-        return true;
-      }
-
-    // Collinear (or degenerate): overlap of the parameter intervals along
-    // the longer of the two segments.
-    const bool   along_pq = !pq_degenerate && ((q - p).norm_square() >= (b - a).norm_square() ||
-                                             ab_degenerate);
-    const Point2 origin   = along_pq ? p : a;
-    const Point2 axis     = along_pq ? q - p : b - a;
-    const double length2  = axis.norm_square();
-    if (length2 == 0.)
-      {
-        // Both segments are points.
-        if (p == a)
-          {
-            if (crossing != nullptr)
-              *crossing = p;
-            return true;
-          }
-        return false;
-      }
-    const auto   t      = [&](const Point2 &z) { return dot(z - origin, axis) / length2; };
-    const double tp = t(p), tq = t(q), ta = t(a), tb = t(b);
-    const double lo = std::max(std::min(tp, tq), std::min(ta, tb));
-    const double hi = std::min(std::max(tp, tq), std::max(ta, tb));
-    if (lo > hi)
-      return false;
-    if (crossing != nullptr)
-      {
-        // The end of the overlap nearest p.
-        const double tc = (std::abs(lo - tp) <= std::abs(hi - tp)) ? lo : hi;
-        *crossing       = origin + axis * tc;
-      }
-    return true;
-  }
 
   double cubic_spline_weight(const double s, double &derivative)
   {

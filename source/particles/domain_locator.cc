@@ -158,6 +158,10 @@ namespace peridsif::particles
                          origin.y + (j + 1) * tile);
     }
 
+    /// Whether @p p lies in the closed part of the domain in tile (i, j)
+    /// (false for a tile outside the grid).
+    bool tile_contains(long i, long j, const Point2 &p) const;
+
     void build_polygon(const geometry::Domain &domain);
     void build_tiles(double tile_size);
     void cut_pieces(long i0, long i1, long j0, long j1, const BoostMultiPolygon &part);
@@ -250,10 +254,15 @@ namespace peridsif::particles
     const double max_tiles = 4.e6;
     while ((width / tile + 2.) * (height / tile + 2.) > max_tiles)
       tile *= 2.;
-    // Shift the grid by an eighth of a tile so that tile edges do not fall on
-    // the sides of an axis-aligned domain (or of lattice cells, whose edges
-    // are at multiples of the spacing from the bounding box).
-    origin = {lower.x - 0.125 * tile, lower.y - 0.125 * tile};
+    // Shift the grid by a tenth of a tile so that tile edges do not fall on
+    // the sides of an axis-aligned domain, nor on the lattice points or cell
+    // edges of seed_particles() (at (k + 1/2) d and k d from the bounding
+    // box) for the tile sizes it uses, 4 d times a power of two: the edges
+    // are then at (4 m 2^p - 0.4 2^p) d, at least 0.1 d from every half
+    // integer multiple of d. (An eighth, 0.5 d for 4 d tiles, put the tile
+    // edges on lattice points.) contains() does not rely on this: it is
+    // consistent for points on tile edges too.
+    origin = {lower.x - 0.1 * tile, lower.y - 0.1 * tile};
     n_x    = tile_x(upper.x) + 1;
     n_y    = tile_y(upper.y) + 1;
     state.assign(static_cast<std::size_t>(n_x * n_y), unknown);
@@ -330,15 +339,12 @@ namespace peridsif::particles
   DomainLocator::DomainLocator(DomainLocator &&) noexcept            = default;
   DomainLocator &DomainLocator::operator=(DomainLocator &&) noexcept = default;
 
-  bool DomainLocator::contains(const Point2 &p) const
+  bool DomainLocator::Implementation::tile_contains(const long i, const long j,
+                                                    const Point2 &p) const
   {
-    const Implementation &m = *implementation;
-    if (!(p.x >= m.lower.x && p.x <= m.upper.x && p.y >= m.lower.y && p.y <= m.upper.y))
+    if (i < 0 || i >= n_x || j < 0 || j >= n_y)
       return false;
-    const long i = m.tile_x(p.x), j = m.tile_y(p.y);
-    if (i < 0 || i >= m.n_x || j < 0 || j >= m.n_y)
-      return false;
-    switch (m.state[m.index(i, j)])
+    switch (state[index(i, j)])
       {
       case inside:
         return true;
@@ -350,8 +356,31 @@ namespace peridsif::particles
         // them, so a point within round-off (~1e-16 of the coordinates) of
         // a boundary edge may fall either way; ring vertices and points on
         // axis-aligned edges are inside.
-        return bg::covered_by(BoostPoint(p.x, p.y), m.pieces[m.piece_index[m.index(i, j)]]);
+        return bg::covered_by(BoostPoint(p.x, p.y), pieces[piece_index[index(i, j)]]);
       }
+  }
+
+  bool DomainLocator::contains(const Point2 &p) const
+  {
+    const Implementation &m = *implementation;
+    if (!(p.x >= m.lower.x && p.x <= m.upper.x && p.y >= m.lower.y && p.y <= m.upper.y))
+      return false;
+    // The tile of p by floor(), and, for a point on or near a tile edge, the
+    // tiles across it: floor((x - origin) / tile) and the pieces' cut edges
+    // (at origin + k tile) round differently, so a point on a tile edge can
+    // be given a tile whose closed piece misses it by round-off (in a
+    // boundary tile, the point then fell outside the domain). The tiles
+    // partition the plane, so p is in the closed domain iff it is in one of
+    // the closed pieces (or inside tiles) around it. The slack, 1e-9 tile,
+    // is far above the round-off and far below any particle spacing.
+    const double slack = 1e-9 * m.tile;
+    const long   i0 = m.tile_x(p.x - slack), i1 = m.tile_x(p.x + slack);
+    const long   j0 = m.tile_y(p.y - slack), j1 = m.tile_y(p.y + slack);
+    for (long j = j0; j <= j1; ++j)
+      for (long i = i0; i <= i1; ++i)
+        if (m.tile_contains(i, j, p))
+          return true;
+    return false;
   }
 
   double DomainLocator::area() const

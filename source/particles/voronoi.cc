@@ -114,6 +114,39 @@ namespace peridsif::particles
     if (triangulation.number_of_vertices() != points.size())
       report_coincident(positions);
 
+    // Near dummies bound the cells of the particles that border an empty
+    // region (outside a concave boundary, in a hole): without them such a
+    // cell reaches far across the empty region as a long thin wedge, which
+    // the polygon clipping cannot cut reliably. A dummy goes on a grid of
+    // spacing 2h (h the mean particle spacing) wherever the nearest particle
+    // is between 4h and 10h away. It takes no part of the domain: a point of
+    // the domain lies within r < 2h of some particle p (the lattice leaves no
+    // gap wider than about h, irregularity adds at most 0.5 h), so a dummy q
+    // closer to it than p would be within 4h of p.
+    {
+      const double h       = std::sqrt(domain.area() / static_cast<double>(n));
+      const double spacing = 2. * h, reach = 10. * h;
+      std::vector<std::pair<CgalPoint, std::size_t>> near;
+      const long   nx = static_cast<long>((upper.x - lower.x + 2. * reach) / spacing) + 1;
+      const long   ny = static_cast<long>((upper.y - lower.y + 2. * reach) / spacing) + 1;
+      Delaunay::Vertex_handle hint;
+      for (long j = 0; j < ny; ++j)
+        for (long i = 0; i < nx; ++i)
+          {
+            const CgalPoint q(lower.x - reach + (i + 0.5) * spacing,
+                              lower.y - reach + (j + 0.5) * spacing);
+            hint = triangulation.nearest_vertex(q, hint == Delaunay::Vertex_handle() ?
+                                                     Delaunay::Face_handle() :
+                                                     hint->face());
+            if (hint->info() >= n)
+              continue; // nearer to a far dummy: far from every particle
+            const double r = std::sqrt(CGAL::to_double(CGAL::squared_distance(q, hint->point())));
+            if (r >= 4. * h && r <= reach)
+              near.emplace_back(q, n + n_per_side);
+          }
+      triangulation.insert(near.begin(), near.end());
+    }
+
     // Number the triangles and compute their circumcentres.
     std::vector<Point2> circumcentres;
     circumcentres.reserve(triangulation.number_of_faces());
@@ -179,6 +212,30 @@ namespace peridsif::particles
         while (++face != done);
         if (cell.size() > 1 && previous == first)
           cell.pop_back();
+        // Nearly cocircular points (a lattice up to round-off) give
+        // circumcentres a few ulps apart: such slivers of edges make the
+        // polygon clipping fail, so vertices closer than 1e-9 of the cell's
+        // size are merged (the area changes by less than 1e-18 of d^2).
+        {
+          double x0 = cell[0].x, x1 = x0, y0 = cell[0].y, y1 = y0;
+          for (const auto &p : cell)
+            {
+              x0 = std::min(x0, p.x);
+              x1 = std::max(x1, p.x);
+              y0 = std::min(y0, p.y);
+              y1 = std::max(y1, p.y);
+            }
+          const double tol = 1e-9 * std::max(x1 - x0, y1 - y0);
+          std::size_t  kept = 1;
+          for (std::size_t k = 1; k < cell.size(); ++k)
+            if (std::abs(cell[k].x - cell[kept - 1].x) > tol ||
+                std::abs(cell[k].y - cell[kept - 1].y) > tol)
+              cell[kept++] = cell[k];
+          cell.resize(kept);
+          while (cell.size() > 1 && std::abs(cell.back().x - cell[0].x) <= tol &&
+                 std::abs(cell.back().y - cell[0].y) <= tol)
+            cell.pop_back();
+        }
         if (cell.size() < 3)
           throw std::logic_error("voronoi_volumes: a degenerate Voronoi cell");
         volumes[i] = domain.clipped_area(cell);

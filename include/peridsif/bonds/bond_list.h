@@ -104,8 +104,9 @@ namespace peridsif::bonds
   /**
    * Build the bonds of the particles at @p positions (interleaved x0 y0 x1
    * y1 ..., m) with cell volumes @p volumes (m^2): every pair closer than the
-   * horizon (delta + d/2 with partial volumes) whose segment does not cross
-   * one of @p cracks. Rows are sorted by neighbour index. Runs in parallel;
+   * horizon (delta + d/2 with partial volumes) that no crack segment of
+   * @p cracks separates (geometry::crack_separates: exact, a particle on a
+   * crack line belongs to the crack's left side). Rows are sorted by neighbour index. Runs in parallel;
    * the result does not depend on the number of threads.
    */
   BondList build_bonds(const std::vector<double>   &positions,

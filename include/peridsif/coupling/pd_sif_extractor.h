@@ -16,16 +16,11 @@
  *  - acceleration: the integrator's, at the particle or MLS-interpolated;
  * followed by fracture::interaction_integral().
  *
- * Particles lying exactly on a crack segment (exact orientation test) are
- * left out of the MLS cloud and of the samples: their bonds all touch the
- * crack, so the PD model leaves them without bonds, and MLS cannot evaluate
- * there. Particles within 1e-8 d of a crack segment enter the MLS
- * construction (and the nodal samples) moved 1e-6 d away from it, to the
- * side the exact bond test puts them on: the MLS crossing test uses
- * floating-point orientations and would otherwise hide them from both faces
- * (a regular lattice with a crack at 45 degrees through its lattice points,
- * as in case 1, has whole rows within 1e-18 m of the crack; without the
- * move the K of one tip was off by up to 29 %).
+ * Particles on or within round-off of a crack line keep their positions:
+ * geometry::crack_separates, used by the bond cut and the MLS alike, puts a
+ * point exactly on a crack's line on the crack's left side
+ * (orientation(a, b, .) > 0). Integration-grid points exactly on a crack
+ * segment are left out of the samples.
  */
 #include <peridsif/coupling/dsif_parameters.h>
 #include <peridsif/fracture/elastic_constants.h>

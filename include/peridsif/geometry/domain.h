@@ -115,15 +115,51 @@ namespace peridsif::geometry
    * orientation test; touching counts as intersecting; collinear
    * overlapping counts as intersecting).
    *
-   * Decision for the degenerate cases, so that a bond that merely touches a
-   * crack is cut: an endpoint of one segment lying on the other (T or L
-   * contact), a shared endpoint, and collinear segments sharing at least one
-   * point all count as intersecting; collinear segments with a gap do not.
+   * A plain geometric test (used e.g. for q-domain edges); bonds and MLS
+   * decide crack crossing with crack_separates(), which gives points on a
+   * crack line a side. Decision for the degenerate cases: an endpoint of
+   * one segment lying on the other (T or L contact), a shared endpoint, and
+   * collinear segments sharing at least one point all count as
+   * intersecting; collinear segments with a gap do not.
    * A zero-length segment is a point and intersects iff it lies on the other
    * segment. The test rejects on bounding boxes first, then uses CGAL's exact
    * (statically filtered) orientation predicate on the doubles as given.
    */
   bool segments_intersect(const Point2 &p, const Point2 &q, const Point2 &a, const Point2 &b);
+
+  /**
+   * Whether the crack segment [@p a, @p b] separates the points @p p and
+   * @p q: the one crack-crossing rule of the library (bonds are cut by it,
+   * MLS nodes are hidden or diffracted by it).
+   *
+   * Tie-break for points on the crack's line: a point exactly on the line
+   * through a and b (orientation(a, b, .) == 0) is taken to lie on the
+   * crack's left side, the side where orientation(a, b, .) > 0; symbolically,
+   * the crack is moved an infinitesimal amount to its right. With that,
+   * p and q are separated iff
+   * - they lie on opposite sides of the line (a, b) after the tie-break, and
+   * - the segment [p, q] meets the closed segment [a, b] (a crack tip lying
+   *   exactly on [p, q] counts as meeting).
+   *
+   * Consequences: a particle on the crack keeps its bonds to the left side
+   * and loses those to the right side that meet the crack; a segment [p, q]
+   * along the crack (collinear with it) is never separated; a degenerate
+   * crack (a == b) separates nothing; the result is symmetric in p and q.
+   * A point exactly at a tip is separated from every point strictly right of
+   * the line (the closed crack meets the segment at the tip itself), so a
+   * particle sitting on a tip loses all its bonds to the right side, also
+   * those ahead of the tip.
+   * Reversing the crack's direction moves the points on its line to the
+   * other side. Exact: CGAL's orientation predicate on the doubles as given
+   * (no tolerance), after a bounding-box reject.
+   *
+   * @param[in] p first end of the segment tested (m)
+   * @param[in] q second end of the segment tested (m)
+   * @param[in] a first end of the crack segment (m)
+   * @param[in] b second end of the crack segment (m)
+   * @return true iff the crack separates p from q.
+   */
+  bool crack_separates(const Point2 &p, const Point2 &q, const Point2 &a, const Point2 &b);
 
   /**
    * Exact orientation of the triangle (@p a, @p b, @p c): +1 if c lies to the

@@ -25,7 +25,8 @@
  * of seed Eq. (26), w(s) = 1 - 3/2 s^2 + 3/4 s^3 (s <= 1), 1/4 (2 - s)^3
  * (1 <= s < 2), 0 beyond, of s = 2 d_I / R, so its support radius is R; its
  * constant cancels and is left out. d_I is the distance |x - x_I|, or the
- * diffracted distance for a node whose segment [x_I, x] crosses a crack.
+ * diffracted distance for a node that a crack hides from x (see
+ * mls_shape_functions()).
  */
 #include <peridsif/base/point.h>
 
@@ -94,18 +95,18 @@ namespace peridsif::meshfree
    * @p evaluation_points. Work is split over evaluation points in fixed
    * blocks (TBB); the result does not depend on the number of threads.
    *
-   * Crack crossing: the segment [x_I, x] crosses a crack when it meets a
-   * closed crack segment (touching and collinear overlap count, as in bond
-   * cutting; see segments_cross()). Such a node is hidden. With diffraction
-   * it is seen instead through x_c, the tip of that crack that gives the
+   * Crack crossing: a crack hides node I from x when one of its segments
+   * separates x_I from x by geometry::crack_separates(), the rule that cuts
+   * bonds too (exact; a point exactly on a crack's line, node or evaluation
+   * point, lies on the crack's left side, where orientation(a, b, .) > 0; a
+   * crack tip on [x_I, x] counts as meeting the crack). With diffraction
+   * a hidden node is seen instead through x_c, the tip of that crack that gives the
    * shortest bent path |x_I - x_c| + |x - x_c| (for a crack with one tip
    * near, that is the tip nearest the crossing; choosing by path length
-   * keeps d_I continuous where a two-tip crack switches tips); a node whose
-   * segment crosses two or more different cracks, or a crack without tips,
-   * stays hidden. An evaluation point lying on a crack touches it with
-   * every segment [x_I, x]: with diffraction it sees every node through a
-   * tip (both faces mixed), with the visibility criterion none (Error).
-   * Keep evaluation points off the crack faces. Since the
+   * keeps d_I continuous where a two-tip crack switches tips); a node
+   * separated from x by two or more different cracks, or by a crack without
+   * tips, stays hidden. So an evaluation point on a crack face interpolates
+   * the field of the crack's left face, like the particles on that line. Since the
    * diffracted distance is never less than |x - x_I|, only particles within
    * R of x are candidates.
    *
@@ -122,19 +123,6 @@ namespace peridsif::meshfree
                                      const std::vector<Point2>  &evaluation_points,
                                      const std::vector<MlsCrack> &cracks,
                                      const MlsOptions           &options);
-
-  /**
-   * Whether the closed segments [p, q] and [a, b] have a point in common,
-   * by orientation signs of cross products with no tolerance: touching (an
-   * end on the other segment) and collinear overlap count as crossing.
-   * If so and @p crossing is not null, *crossing is set to a common point
-   * (for collinear overlap: the end of the overlap nearest @p p).
-   */
-  bool segments_cross(const Point2 &p,
-                      const Point2 &q,
-                      const Point2 &a,
-                      const Point2 &b,
-                      Point2       *crossing = nullptr);
 
   /**
    * The cubic spline weight of seed Eq. (26) without its constant, and its

@@ -65,7 +65,11 @@ namespace peridsif::particles
      * rings' edges cut where they cross tile edges. So ring vertices and
      * points on axis-aligned edges are inside exactly; a point on a slanted
      * edge, or within round-off (about 1e-16 of its coordinates) of one, may
-     * fall either way.
+     * fall either way. A point on or within 1e-9 tile of a tile edge is
+     * tested against the tiles on both sides of it (it is inside if one of
+     * them holds it), so that the rounding of its tile index cannot drop it;
+     * hence a point within 1e-9 tile of both a tile edge and the boundary
+     * may count as inside.
      */
     bool contains(const Point2 &p) const;
     /// Area of the domain (m^2): outer ring minus holes.
