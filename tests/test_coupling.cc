@@ -463,57 +463,79 @@ TEST(PdPipeline, ImposedWilliamsField)
       }
 }
 
-TEST(PdPipeline, ParticlesWithinRoundOffOfTheCrack)
+TEST(PdPipeline, ParticlesOnTheCrackLine)
 {
-  // Case 1's regular lattice at d = 0.2 mm puts a row of particles on the
-  // crack line y = x, each 1e-18 m off it after rounding (the exact bond test
-  // gives them to the upper-left face). The extractor moves them 1e-6 d to
-  // that face before the MLS construction, whose crossing test is inexact
-  // (see pd_sif_extractor.h); without the move K at the (5, 5) mm tip was off
-  // by 7 to 29 % on this test. Imposed Williams field of each tip in turn,
-  // K_I = K_II = 1 MPa sqrt(m), Gauss + MLS stress: tolerance 0.5 %, as in
-  // ImposedWilliamsField.
-  auto domain = rectangle(-15e-3, -30e-3, 15e-3, 30e-3);
-  domain.cracks.push_back(crack({-5e-3, -5e-3}, {5e-3, 5e-3}, true, true));
-  particles::SeedOptions o;
-  o.spacing           = 2e-4;
-  const auto          set = particles::seed_particles(domain, o);
-  std::vector<double> positions, volumes;
-  std::size_t         n_near = 0;
-  for (std::size_t i = 0; i < set.size(); ++i)
+  // Particles on the crack line, given a side by the crack rule
+  // (geometry::crack_separates, the crack's left face, here the upper-left
+  // one) in the bonds and the MLS alike, and kept by the extractor at their
+  // own positions. Two lattices at d = 0.2 mm with case 1's crack from
+  // (-5, -5) to (5, 5) mm: case 1's plate (30 x 60 mm), whose lattice row
+  // along the crack lies within about 1e-18 m of its line (x and y are
+  // computed from different origins), and a 30 x 30 mm plate whose lattice
+  // has x == y exactly on the diagonal, so that row lies exactly on the
+  // line. Imposed Williams field of each tip in turn, K_I = K_II = 1 MPa
+  // sqrt(m), on each particle's face as the rule assigns it (a particle
+  // within 1e-12 m of the line takes the field of its side's face: the
+  // displacement is continuous up to the face, and the imposed field must
+  // not depend on how the field function rounds the polar angle there).
+  // Gauss + MLS stress: tolerance 0.5 %, as in ImposedWilliamsField.
+  const Point2 a{-5e-3, -5e-3}, b{5e-3, 5e-3};
+  const Point2 left_normal{-std::sqrt(0.5), std::sqrt(0.5)};
+  for (const double y0 : {-30e-3, -15e-3})
     {
-      positions.push_back(set.x[i]);
-      positions.push_back(set.y[i]);
-      volumes.push_back(set.volume[i]);
-      if (std::abs(set.x[i] - set.y[i]) < 1e-15 && std::abs(set.x[i]) < 5e-3)
-        ++n_near;
-    }
-  EXPECT_EQ(n_near, 50u); // the row along the crack: the situation tested
-  const auto     frames = coupling::tip_frames(domain);
-  DsifParameters parameters;
-  parameters.stress  = DsifParameters::StressSource::mls;
-  parameters.domains = DsifParameters::parse_domains(
-    "A: circle 1.6e-3 2.4e-3; B: circle 2.4e-3 3.2e-3; C: square 3.2e-3 4.8e-3");
-  coupling::PdSifExtractor extractor(positions, volumes, domain, elastic(), rho, 8e-4, parameters);
-  for (std::size_t t = 0; t < 2; ++t)
-    {
-      std::vector<double> u(positions.size());
-      for (std::size_t i = 0; i < volumes.size(); ++i)
+      auto domain = rectangle(-15e-3, y0, 15e-3, -y0);
+      domain.cracks.push_back(crack(a, b, true, true));
+      particles::SeedOptions o;
+      o.spacing           = 2e-4;
+      const auto          set = particles::seed_particles(domain, o);
+      std::vector<double> positions, volumes;
+      std::size_t         n_near = 0, n_exact = 0;
+      for (std::size_t i = 0; i < set.size(); ++i)
         {
-          const auto w = fracture::williams_field({positions[2 * i], positions[2 * i + 1]},
-                                                  frames[t], {1e6, 1e6}, elastic());
-          u[2 * i]     = w.displacement.x;
-          u[2 * i + 1] = w.displacement.y;
+          positions.push_back(set.x[i]);
+          positions.push_back(set.y[i]);
+          volumes.push_back(set.volume[i]);
+          if (std::abs(set.x[i] - set.y[i]) < 1e-15 && std::abs(set.x[i]) < 5e-3)
+            {
+              ++n_near;
+              n_exact += geometry::orientation(a, b, {set.x[i], set.y[i]}) == 0;
+            }
         }
-      for (const auto &row : extractor.extract(0., u, {}, {}))
-        if (row.tip == t)
-          {
-            std::printf("row on the crack: tip %u %s: K_I %+.3f %%, K_II %+.3f %%\n", row.tip,
-                        row.domain.c_str(), 100. * (row.K_I / 1e6 - 1.),
-                        100. * (row.K_II / 1e6 - 1.));
-            EXPECT_NEAR(row.K_I / 1e6, 1., 5e-3);
-            EXPECT_NEAR(row.K_II / 1e6, 1., 5e-3);
-          }
+      std::printf("plate y0 = %g mm: %zu particles within 1e-15 m of the crack, %zu exactly on it\n",
+                  1e3 * y0, n_near, n_exact);
+      EXPECT_EQ(n_near, 50u); // the row along the crack: the situation tested
+      if (y0 == -15e-3)
+        EXPECT_EQ(n_exact, 50u);
+      const auto     frames = coupling::tip_frames(domain);
+      DsifParameters parameters;
+      parameters.stress  = DsifParameters::StressSource::mls;
+      parameters.domains = DsifParameters::parse_domains(
+        "A: circle 1.6e-3 2.4e-3; B: circle 2.4e-3 3.2e-3; C: square 3.2e-3 4.8e-3");
+      coupling::PdSifExtractor extractor(positions, volumes, domain, elastic(), rho, 8e-4,
+                                         parameters);
+      for (std::size_t t = 0; t < 2; ++t)
+        {
+          std::vector<double> u(positions.size());
+          for (std::size_t i = 0; i < volumes.size(); ++i)
+            {
+              Point2       x{positions[2 * i], positions[2 * i + 1]};
+              const double off = cross(b - a, x - a) / (b - a).norm();
+              if (std::abs(off) < 1e-12)
+                x = x + left_normal * ((geometry::orientation(a, b, x) >= 0 ? 1. : -1.) * 1e-12);
+              const auto w = fracture::williams_field(x, frames[t], {1e6, 1e6}, elastic());
+              u[2 * i]     = w.displacement.x;
+              u[2 * i + 1] = w.displacement.y;
+            }
+          for (const auto &row : extractor.extract(0., u, {}, {}))
+            if (row.tip == t)
+              {
+                std::printf("  row on the crack: tip %u %s: K_I %+.3f %%, K_II %+.3f %%\n",
+                            row.tip, row.domain.c_str(), 100. * (row.K_I / 1e6 - 1.),
+                            100. * (row.K_II / 1e6 - 1.));
+                EXPECT_NEAR(row.K_I / 1e6, 1., 5e-3);
+                EXPECT_NEAR(row.K_II / 1e6, 1., 5e-3);
+              }
+        }
     }
 }
 

@@ -35,45 +35,6 @@ namespace peridsif::coupling
       return false;
     }
 
-    /**
-     * The position at which a particle enters the MLS construction. A particle
-     * on a crack segment (exact test) gets no bonds in the PD model and is
-     * left out (returns false). A particle within 1e-8 d of a segment, on the
-     * side that the exact bond test gives it, is moved 1e-6 d further to that
-     * side: the MLS crossing test (meshfree::segments_cross) uses
-     * floating-point cross products, which call such a particle "touching"
-     * the crack and hide it from both faces, unlike the exact bond test
-     * (regular lattices put whole rows within 1e-18 m of a crack at 45
-     * degrees). The move is far below the MLS resolution.
-     */
-    bool mls_position(const Point2 &x, const std::vector<Segment2> &segments, const double spacing,
-                      Point2 &position)
-    {
-      position = x;
-      for (const auto &s : segments)
-        {
-          const Point2 t      = s.b - s.a;
-          const double length = t.norm();
-          if (length == 0.)
-            continue;
-          const Point2 unit      = t * (1. / length);
-          const double along     = dot(x - s.a, unit);
-          const double off       = cross(unit, x - s.a);
-          const double threshold = 1e-8 * spacing;
-          if (along < -threshold || along > length + threshold || std::abs(off) > threshold)
-            continue;
-          const int side = geometry::orientation(s.a, s.b, x);
-          if (side == 0)
-            {
-              if (along >= 0. && along <= length)
-                return false;
-              continue;
-            }
-          position = position + Point2{-unit.y, unit.x} * (side * 1e-6 * spacing);
-        }
-      return true;
-    }
-
     fracture::PlaneCondition to_fracture(const PlaneCondition plane)
     {
       return plane == PlaneCondition::strain ? fracture::PlaneCondition::strain :
@@ -252,18 +213,19 @@ namespace peridsif::coupling
           Block       block;
           block.tip      = t;
           block.q_domain = q;
-          // The MLS cloud: the particles that can reach a sample, less those on a crack.
+          // The MLS cloud: the particles that can reach a sample. A particle
+          // on a crack line stays, at its own position: the crack rule
+          // (geometry::crack_separates), shared by the bonds and the MLS,
+          // puts it on the crack's left face in both.
           const double              reach = q.support_radius() + R * (1. + 1e-9);
           std::vector<Point2>       cloud;
           std::vector<unsigned int> cloud_particle;
           for (std::size_t i = 0; i < m_n_particles; ++i)
             {
               const Point2 x{positions[2 * i], positions[2 * i + 1]};
-              Point2       position;
-              if ((x - frame.tip).norm() > reach ||
-                  !mls_position(x, crack_segments, spacing, position))
+              if ((x - frame.tip).norm() > reach)
                 continue;
-              cloud.push_back(position);
+              cloud.push_back(x);
               cloud_particle.push_back(static_cast<unsigned int>(i));
             }
           std::vector<Point2> points;
@@ -475,7 +437,8 @@ namespace peridsif::coupling
       if (state.time + tolerance < *next_time)
         return;
       if (extractor->needs_collapsed_stress())
-        solver.forces().collapsed_stress(state.displacement, *stress);
+        solver.forces().collapsed_stress(state.displacement, extractor->stress_particles(),
+                                         *stress);
       writer->write(
         extractor->extract(state.time, state.displacement, state.acceleration, *stress));
       if (interval > 0.)
