@@ -24,8 +24,9 @@ endfunction()
 
 peridsif_test(test_geometry peridsif_geometry peridsif_base)
 peridsif_test(test_particles peridsif_particles peridsif_geometry peridsif_base)
+peridsif_test(test_plates peridsif_particles peridsif_geometry peridsif_base)
 peridsif_test(test_fracture peridsif_fracture peridsif_base)
-peridsif_test(test_meshfree peridsif_meshfree peridsif_base)
+peridsif_test(test_meshfree peridsif_meshfree peridsif_geometry peridsif_base)
 peridsif_test(test_ospd peridsif_ospd peridsif_bonds peridsif_geometry peridsif_base)
 peridsif_test(test_dynamics peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_geometry peridsif_base)
 peridsif_test(test_coupling peridsif_coupling peridsif_solver peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_meshfree peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
@@ -35,3 +36,9 @@ if(TARGET test_cli)
   add_dependencies(test_cli peridsif-cli)
 endif()
 peridsif_test(test_fem peridsif_fem peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
+
+# The installed package works from another deal.II project.
+add_test(NAME install_and_find_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/consumer)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
