@@ -1,0 +1,249 @@
+#pragma once
+/**
+ * @file elastic_model.h
+ * The deal.II elastodynamic model of a cracked plate (step-8 shape):
+ * FE_Q(degree)^2 displacements, plane strain or plane stress, consistent
+ * mass, Newmark average acceleration (beta = 1/4, gamma = 1/2) with a fixed
+ * step (the effective matrix M + beta dt^2 K factorised once), tractions on
+ * boundary ids times a load factor, Dirichlet constraints on boundary ids,
+ * and a static solve. Stress intensity factors come from
+ * fracture::interaction_integral() fed with the fields at quadrature points.
+ *
+ * This header includes deal.II finite-element headers: only the fem module
+ * and its test include it.
+ */
+#include <peridsif/base/point.h>
+#include <peridsif/fracture/elastic_constants.h>
+#include <peridsif/fracture/interaction_integral.h>
+#include <peridsif/fracture/q_domain.h>
+#include <peridsif/fracture/tip_frame.h>
+
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/fe/fe_system.h>
+#include <deal.II/fe/mapping_q.h>
+#include <deal.II/grid/tria.h>
+#include <deal.II/lac/affine_constraints.h>
+#include <deal.II/lac/sparse_direct.h>
+#include <deal.II/lac/sparse_matrix.h>
+#include <deal.II/lac/sparsity_pattern.h>
+#include <deal.II/lac/vector.h>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace peridsif::fem
+{
+  namespace internal
+  {
+    struct AmgSolver;
+    class CholeskySolver;
+  }
+
+  /**
+   * Linear elastic (dynamic or static) model on a fixed 2D triangulation.
+   *
+   * Use: construct, add loads and constraints, setup_system(),
+   * assemble_system(), then either solve_static() or run() (or
+   * initialise_dynamics() + do_timestep()). SIFs at the current state by
+   * interaction_integral().
+   */
+  template <int dim>
+  class ElasticModel
+  {
+  public:
+    /// A prescribed boundary displacement u(x) (m); empty = zero.
+    using BoundaryDisplacement = std::function<Point2(const Point2 &point)>;
+
+    /**
+     * @param[in] triangulation the mesh (kept by reference; must outlive the model)
+     * @param[in] material E, nu and the plane condition
+     * @param[in] density rho (kg/m^3), > 0
+     * @param[in] degree polynomial degree of FE_Q, 1 or 2
+     * @param[in] solver "direct" (sparse Cholesky, CHOLMOD), "umfpack" (deal.II's
+     *   SparseDirectUMFPACK, LU) or "cg-amg" (CG + Trilinos ML)
+     * @param[in] solver_tolerance relative residual of cg-amg
+     * @throws peridsif::Error on a degree other than 1 or 2, a bad density or solver
+     */
+    ElasticModel(const dealii::Triangulation<dim> &triangulation,
+                 const fracture::ElasticConstants &material, double density, unsigned int degree,
+                 const std::string &solver = "direct", double solver_tolerance = 1e-10);
+    ~ElasticModel();
+
+    /// A traction @p traction (Pa), times the load factor, on the faces with @p boundary_id.
+    void add_traction(dealii::types::boundary_id boundary_id, const Point2 &traction);
+    /**
+     * Constrain the x and/or y displacement on the faces with @p boundary_id to
+     * @p displacement (zero if empty). The function is evaluated at each
+     * support point moved by 1e-9 of the way towards its cell's centre, so that
+     * a point on a crack lip (the two lips share coordinates) is evaluated on
+     * its own side.
+     */
+    void add_dirichlet(dealii::types::boundary_id boundary_id, bool constrain_x, bool constrain_y,
+                       const BoundaryDisplacement &displacement = BoundaryDisplacement());
+    /**
+     * For a static solve without Dirichlet boundaries: remove the rigid body
+     * modes by three point constraints (both components at the support point
+     * nearest the lower-left corner of the bounding box, the transverse
+     * component at the point farthest from it). The loads must then be
+     * self-equilibrated (checked by solve_static()).
+     */
+    void constrain_rigid_body_modes();
+
+    /// Distribute DoFs, build the constraints and the sparsity pattern.
+    void setup_system();
+    /// Assemble the stiffness K, the consistent mass M and the unit load vector f.
+    void assemble_system();
+
+    /**
+     * Solve K u = load_factor f with the constraints (velocity and acceleration
+     * are set to zero).
+     * @throws peridsif::Error if the rigid body modes were removed by
+     *   constrain_rigid_body_modes() and the loads are not self-equilibrated
+     */
+    void solve_static(double load_factor = 1.);
+
+    /**
+     * Start a dynamic run from rest (u = v = 0 at t = 0) with the load
+     * factor @p initial_load_factor at t = 0: a_0 = M^-1 (g(0) f). Factorise
+     * the effective matrix M + dt^2/4 K.
+     * @throws peridsif::Error if @p time_step <= 0 or a Dirichlet value is nonzero
+     */
+    void initialise_dynamics(double time_step, double initial_load_factor);
+    /**
+     * One Newmark step to t + dt with the load factor @p load_factor at the
+     * new time: (M + dt^2/4 K) a_{n+1} = g_{n+1} f - K (u_n + dt v_n + dt^2/4 a_n),
+     * u_{n+1} = u_n + dt v_n + dt^2/4 (a_n + a_{n+1}), v_{n+1} = v_n + dt/2 (a_n + a_{n+1}).
+     */
+    void do_timestep(double load_factor);
+    /**
+     * The time loop: initialise_dynamics(time_step, load_factor(0)), then
+     * steps until @p end_time (the last step ends within dt/1000 of it), calling
+     * @p observer(step, time) after the initialisation (step 0) and each step.
+     */
+    void run(double end_time, double time_step, const std::function<double(double)> &load_factor,
+             const std::function<void(unsigned int, double)> &observer);
+
+    /// Current time (s).
+    double time() const { return current_time; }
+    /// The Newmark time step (s), 0 before initialise_dynamics().
+    double time_step() const { return dt; }
+    /// Number of degrees of freedom.
+    dealii::types::global_dof_index n_dofs() const { return dof_handler.n_dofs(); }
+    /// Whether the model has a velocity/acceleration state (after initialise_dynamics()).
+    bool is_dynamic() const { return dynamic; }
+
+    /**
+     * The actual fields at quadrature points covering the support of @p domain
+     * about @p frame: every cell that meets the support; cells that a kink of
+     * q may cut (r = r1, r2 or a rectangle side), and the cell at the tip (where
+     * the auxiliary gradient is singular), get an iterated Gauss rule (4 x 4
+     * sub-cells of QGauss(degree + 1)), the others QGauss(degree + 2). grad u from the FE solution, stress = C : eps from
+     * the material (the same Hooke law as the auxiliary fields), acceleration
+     * and density when the model is dynamic.
+     * @throws peridsif::Error if the tip lies in no cell of the mesh
+     */
+    fracture::Samples samples(const fracture::TipFrame &frame, const fracture::QDomain &domain) const;
+    /**
+     * As samples(frame, domain), for the given fields instead of the model's
+     * current state (e.g. a snapshot evaluated on another thread while the
+     * model steps on: the method only reads the DoFHandler and the arguments).
+     * @param[in] displacement_field nodal displacements (n_dofs())
+     * @param[in] acceleration_field nodal accelerations, or nullptr for a static field
+     */
+    fracture::Samples samples(const fracture::TipFrame &frame, const fracture::QDomain &domain,
+                              const dealii::Vector<double> &displacement_field,
+                              const dealii::Vector<double> *acceleration_field) const;
+    /// fracture::interaction_integral() over samples(frame, domain, displacement_field, acceleration_field).
+    fracture::SifPair interaction_integral(const fracture::TipFrame &frame,
+                                           const fracture::QDomain  &domain,
+                                           const dealii::Vector<double> &displacement_field,
+                                           const dealii::Vector<double> *acceleration_field,
+                                           fracture::InteractionIntegralTerms *terms = nullptr) const;
+    /// fracture::interaction_integral() over samples(frame, domain).
+    fracture::SifPair interaction_integral(const fracture::TipFrame &frame,
+                                           const fracture::QDomain  &domain,
+                                           fracture::InteractionIntegralTerms *terms = nullptr) const;
+
+    /// The displacement at @p point (m), from the cell that contains it.
+    Point2 displacement_at(const Point2 &point) const;
+
+    /**
+     * Write displacement, velocity and stress (sigma_xx, sigma_xy, sigma_yy,
+     * von Mises) to @p file_name (.vtu).
+     */
+    void output_results(const std::string &file_name) const;
+
+    /// Wall time spent factorising (direct) or building the AMG preconditioner (s).
+    double factorisation_seconds() const { return factorisation_time; }
+    /// Wall time spent in back-substitutions or CG iterations (s).
+    double solve_seconds() const { return solve_time; }
+
+    const dealii::Vector<double> &displacement() const { return solution; }
+    const dealii::Vector<double> &velocity() const { return velocity_vector; }
+    const dealii::Vector<double> &acceleration() const { return acceleration_vector; }
+    const dealii::DoFHandler<dim> &get_dof_handler() const { return dof_handler; }
+
+  private:
+    struct Traction
+    {
+      dealii::types::boundary_id id;
+      Point2                     value;
+    };
+    struct Dirichlet
+    {
+      dealii::types::boundary_id id;
+      bool                       x, y;
+      BoundaryDisplacement       displacement;
+    };
+
+    void setup_constraints();
+    /// Factorise (direct, umfpack) or build the AMG preconditioner of (cg-amg)
+    /// @p matrix, unless it is the matrix factorised last.
+    void factorise(const dealii::SparseMatrix<double> &matrix);
+    /// Solve @p matrix @p x = @p b with the chosen solver (factorising first if needed).
+    void solve_linear(const dealii::SparseMatrix<double> &matrix, dealii::Vector<double> &x,
+                      const dealii::Vector<double> &b);
+
+    const dealii::Triangulation<dim> &triangulation;
+    fracture::ElasticConstants        material;
+    double                            density;
+    unsigned int                      degree;
+    std::string                       solver;
+    double                            solver_tolerance;
+
+    dealii::FESystem<dim>     fe;
+    dealii::MappingQ<dim>     mapping;
+    dealii::DoFHandler<dim>   dof_handler;
+    dealii::AffineConstraints<double> constraints;
+
+    std::vector<Traction>  tractions;
+    std::vector<Dirichlet> dirichlet;
+    bool                   rigid_body_constraints = false;
+
+    dealii::SparsityPattern      sparsity_pattern;
+    dealii::SparseMatrix<double> stiffness_matrix;
+    dealii::SparseMatrix<double> mass_matrix;
+    dealii::SparseMatrix<double> effective_matrix;
+    dealii::Vector<double>       unit_load;
+    /// K applied to the prescribed (inhomogeneous) boundary values, moved to the rhs.
+    dealii::Vector<double>       lifting;
+    bool                         assembled = false;
+
+    dealii::SparseDirectUMFPACK          direct_solver;
+    std::unique_ptr<internal::AmgSolver>      amg_solver;
+    std::unique_ptr<internal::CholeskySolver> cholesky_solver;
+    const dealii::SparseMatrix<double>  *factorised = nullptr;
+
+    dealii::Vector<double> solution;
+    dealii::Vector<double> velocity_vector;
+    dealii::Vector<double> acceleration_vector;
+    dealii::Vector<double> predictor, rhs; // work vectors of do_timestep()
+    double                 current_time = 0.;
+    double                 dt           = 0.;
+    bool                   dynamic      = false;
+    double                 factorisation_time = 0.;
+    double                 solve_time         = 0.;
+  };
+} // namespace peridsif::fem

@@ -1,0 +1,89 @@
+#pragma once
+/**
+ * @file run_fem.h
+ * The entry point of the FEM model for a case file: mesh with opened cracks,
+ * the elastodynamic (or static) solve, the DSIF history fem_dsif.csv and the
+ * fields for ParaView. Light header (no deal.II finite-element headers).
+ */
+#include <peridsif/base/parameters.h>
+#include <peridsif/fem/fem_parameters.h>
+#include <peridsif/fracture/q_domain.h>
+#include <peridsif/fracture/tip_frame.h>
+#include <peridsif/geometry/domain.h>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace peridsif::fem
+{
+  /// What the DSIF history holds (the lead maps coupling::DsifParameters onto it).
+  struct DsifOutputOptions
+  {
+    /// The q-domains, evaluated at every tip, in output order.
+    std::vector<fracture::QDomain> domains;
+    /// a of K / (sigma_0 sqrt(pi a)) (m), > 0.
+    double normalisation_length = 7.07e-3;
+    /// sigma_0 of K / (sigma_0 sqrt(pi a)) (Pa), > 0.
+    double reference_stress = 1e6;
+    /// Time between two rows (s); 0 = every step.
+    double output_interval = 0.;
+  };
+
+  /// What a run did.
+  struct FemRunSummary
+  {
+    std::size_t  n_cells        = 0;
+    std::size_t  n_dofs         = 0;
+    unsigned int n_steps        = 0;  ///< 0 for a static solve
+    double       time_step      = 0.; ///< s
+    double       setup_seconds  = 0.; ///< wall time of meshing, assembly and factorisation
+    double       seconds_per_step = 0.; ///< wall time per Newmark step (DSIF and output included)
+    double       total_seconds  = 0.;
+    double       solve_seconds  = 0.; ///< of which linear solves in the time loop
+    double       dsif_seconds   = 0.; ///< of which interaction integrals and fem_dsif.csv
+  };
+
+  /**
+   * The default Newmark time step: @p courant_number x @p element_size /
+   * (@p degree x c_d), c_d the dilatational wave speed of the plane condition.
+   */
+  double default_time_step(double courant_number, double element_size, unsigned int degree,
+                           double dilatational_speed);
+
+  /**
+   * Throw peridsif::Error unless the support of @p domain about the tip of
+   * @p frame lies inside the plate: 720 points on the outer boundary of the
+   * support must be inside @p plate and no boundary vertex of the plate may lie
+   * in the support.
+   */
+  void validate_q_domain(const geometry::Domain &plate, const fracture::TipFrame &frame,
+                         const fracture::QDomain &domain);
+
+  /**
+   * Run the FEM model of @p case_parameters.
+   *
+   * The mesh is case_parameters.geometry's .geo (constants, crack groups) at
+   * the sizes of @p fem (refinement radius 0: 1.25 x the largest q-domain
+   * support radius). Loads: Loads/Tractions on their named edges times
+   * Loads::time_factor(t); Loads/Clamped, Fixed x, Fixed y edges as Dirichlet
+   * constraints (u = 0). Time/Analysis = dynamic: Newmark from rest to
+   * Time/End time with n = ceil(end / dt) equal steps of end / n, dt =
+   * fem.time_step (0: default_time_step()). quasi-static: one static solve
+   * under time_factor(end time) (rigid body modes removed by point
+   * constraints when no edge is constrained).
+   *
+   * Writes into @p output_directory (created): fem_dsif.csv with the header
+   * `time,tip,domain,K_I,K_II,K_I_norm,K_II_norm` (tip: index in
+   * Domain::tips() order; rows appended and flushed at every output time:
+   * t = 0 and every @p dsif.output_interval), fem_fields_NNNN.vtu + fem_fields.pvd
+   * (displacement, velocity, stress) at Output/Field interval (0: the end only;
+   * none if Output/Write fields is false). Prints the DoFs, the steps and the
+   * time per step to stdout.
+   *
+   * @throws peridsif::Error on invalid parameters, a crack gmsh cannot open, a
+   *   q-domain that leaves the plate, or an unknown edge name
+   */
+  FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
+                        const DsifOutputOptions &dsif, const std::string &output_directory);
+} // namespace peridsif::fem

@@ -1,0 +1,1135 @@
+/**
+ * @file elastic_model.cc
+ * ElasticModel<dim> (assembly, Newmark, static solve, quadrature-point
+ * samples for the interaction integral, output) and run_fem().
+ */
+#include <peridsif/base/exceptions.h>
+#include <peridsif/fem/elastic_model.h>
+#include <peridsif/fem/fem_mesh.h>
+#include <peridsif/fem/run_fem.h>
+#include <peridsif/fracture/analytic.h>
+
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/base/timer.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/grid/grid_tools.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/lac/precondition.h>
+#include <deal.II/lac/solver_cg.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/trilinos_precondition.h>
+#include <deal.II/lac/trilinos_sparse_matrix.h>
+#include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/data_postprocessor.h>
+
+#include <cholmod.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <sstream>
+
+namespace peridsif::fem
+{
+  namespace internal
+  {
+    /// CG preconditioned by Trilinos ML on a copy of the matrix.
+    struct AmgSolver
+    {
+      dealii::TrilinosWrappers::SparseMatrix     matrix;
+      dealii::TrilinosWrappers::PreconditionAMG preconditioner;
+    };
+
+    /**
+     * Sparse Cholesky factorisation (CHOLMOD of SuiteSparse, supernodal, on
+     * deal.II's link line with UMFPACK) of a symmetric positive definite
+     * deal.II SparseMatrix, and repeated solves without allocation (solve2
+     * reuses its work arrays). Faster than UMFPACK's LU for these matrices:
+     * half the factor, and no iterative refinement in each solve.
+     */
+    class CholeskySolver
+    {
+    public:
+      CholeskySolver() { cholmod_start(&common); }
+      ~CholeskySolver()
+      {
+        release();
+        cholmod_finish(&common);
+      }
+      CholeskySolver(const CholeskySolver &)            = delete;
+      CholeskySolver &operator=(const CholeskySolver &) = delete;
+
+      void factorise(const dealii::SparseMatrix<double> &matrix)
+      {
+        release();
+        const std::size_t n = matrix.m();
+        // CSR row r, columns c >= r == CSC column r, rows c >= r: the lower triangle.
+        std::size_t nnz = 0;
+        for (std::size_t r = 0; r < n; ++r)
+          for (auto it = matrix.begin(r); it != matrix.end(r); ++it)
+            if (it->column() >= r && (it->value() != 0. || it->column() == r))
+              ++nnz;
+        cholmod_sparse *a = cholmod_allocate_sparse(n, n, nnz, 1, 1, -1, CHOLMOD_REAL, &common);
+        require(a != nullptr, "CHOLMOD could not allocate the FEM matrix");
+        auto *pointers = static_cast<int *>(a->p);
+        auto *rows     = static_cast<int *>(a->i);
+        auto *values   = static_cast<double *>(a->x);
+        std::vector<std::pair<int, double>> column;
+        std::size_t                         k = 0;
+        for (std::size_t r = 0; r < n; ++r)
+          {
+            pointers[r] = static_cast<int>(k);
+            column.clear();
+            for (auto it = matrix.begin(r); it != matrix.end(r); ++it)
+              if (it->column() >= r && (it->value() != 0. || it->column() == r))
+                column.emplace_back(static_cast<int>(it->column()), it->value());
+            std::sort(column.begin(), column.end());
+            for (const auto &[row, value] : column)
+              {
+                rows[k]   = row;
+                values[k] = value;
+                ++k;
+              }
+          }
+        pointers[n] = static_cast<int>(k);
+        factor      = cholmod_analyze(a, &common);
+        const bool analysed = factor != nullptr;
+        if (analysed)
+          cholmod_factorize(a, factor, &common);
+        cholmod_free_sparse(&a, &common);
+        require(analysed && common.status == CHOLMOD_OK,
+                "CHOLMOD could not factorise the FEM matrix (status " +
+                  std::to_string(common.status) +
+                  "; not positive definite: is the plate free to move in a static solve?)");
+        rhs = cholmod_allocate_dense(n, 1, n, CHOLMOD_REAL, &common);
+      }
+
+      void solve(dealii::Vector<double> &vector)
+      {
+        auto *b = static_cast<double *>(rhs->x);
+        std::copy(vector.begin(), vector.end(), b);
+        cholmod_solve2(CHOLMOD_A, factor, rhs, nullptr, &x, nullptr, &y, &e, &common);
+        require(x != nullptr && common.status == CHOLMOD_OK, "CHOLMOD could not solve the FEM system");
+        const auto *result = static_cast<const double *>(x->x);
+        std::copy(result, result + vector.size(), vector.begin());
+      }
+
+    private:
+      void release()
+      {
+        if (factor)
+          cholmod_free_factor(&factor, &common);
+        for (cholmod_dense **d : {&rhs, &x, &y, &e})
+          if (*d)
+            cholmod_free_dense(d, &common);
+      }
+
+      cholmod_common  common;
+      cholmod_factor *factor = nullptr;
+      cholmod_dense  *rhs = nullptr, *x = nullptr, *y = nullptr, *e = nullptr;
+    };
+
+    /// Trilinos (Epetra on MPI_COMM_SELF) needs MPI; start it once if the program did not.
+    void ensure_mpi()
+    {
+      if (dealii::Utilities::MPI::job_supports_mpi())
+        return;
+      static int                                     argc = 1;
+      static char                                    name[] = "peridsif";
+      static char                                   *arguments[] = {name, nullptr};
+      static char                                  **argv = arguments;
+      static dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv);
+    }
+  } // namespace internal
+
+  namespace
+  {
+    using dealii::types::global_dof_index;
+
+    Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
+
+    /// Stress and von Mises stress from the displacement gradient.
+    template <int dim>
+    class StressPostprocessor : public dealii::DataPostprocessor<dim>
+    {
+    public:
+      explicit StressPostprocessor(const fracture::ElasticConstants &material)
+        : material(material)
+      {}
+
+      void evaluate_vector_field(const dealii::DataPostprocessorInputs::Vector<dim> &inputs,
+                                 std::vector<dealii::Vector<double>> &computed) const override
+      {
+        for (unsigned int q = 0; q < inputs.solution_gradients.size(); ++q)
+          {
+            const auto   &g = inputs.solution_gradients[q];
+            const Tensor2 s = material.stress({{g[0][0], g[0][1], g[1][0], g[1][1]}});
+            // sigma_33 (plane strain nu (s11 + s22), plane stress 0) for von Mises.
+            const double s33 = material.plane_condition == fracture::PlaneCondition::strain ?
+                                 material.nu * (s[0] + s[3]) :
+                                 0.;
+            computed[q](0) = s[0];
+            computed[q](1) = s[1];
+            computed[q](2) = s[3];
+            computed[q](3) = std::sqrt(0.5 * ((s[0] - s[3]) * (s[0] - s[3]) +
+                                              (s[3] - s33) * (s[3] - s33) +
+                                              (s33 - s[0]) * (s33 - s[0])) +
+                                       3. * s[1] * s[1]);
+          }
+      }
+      std::vector<std::string> get_names() const override
+      {
+        return {"sigma_xx", "sigma_xy", "sigma_yy", "von_mises"};
+      }
+      dealii::UpdateFlags get_needed_update_flags() const override
+      {
+        return dealii::update_gradients;
+      }
+
+    private:
+      fracture::ElasticConstants material;
+    };
+  } // namespace
+
+  // ------------------------------------------------------------------ model
+  template <int dim>
+  ElasticModel<dim>::ElasticModel(const dealii::Triangulation<dim> &triangulation,
+                                  const fracture::ElasticConstants &material, const double density,
+                                  const unsigned int degree, const std::string &solver,
+                                  const double solver_tolerance)
+    : triangulation(triangulation)
+    , material(material)
+    , density(density)
+    , degree((require(degree == 1 || degree == 2,
+                      "the FEM degree must be 1 or 2, got " + std::to_string(degree)),
+              degree))
+    , solver(solver)
+    , solver_tolerance(solver_tolerance)
+    , fe(dealii::FE_Q<dim>(degree), dim)
+    , mapping(1)
+    , dof_handler(triangulation)
+  {
+    static_assert(dim == 2, "the fracture module is two-dimensional");
+    material.validate();
+    require(std::isfinite(density) && density > 0., "the FEM density must be > 0 (kg/m^3)");
+    require(solver == "direct" || solver == "umfpack" || solver == "cg-amg",
+            "the FEM solver must be direct, umfpack or cg-amg, got '" + solver + "'");
+    require(solver_tolerance > 0. && solver_tolerance < 1., "the FEM solver tolerance must lie in (0, 1)");
+  }
+
+  template <int dim>
+  ElasticModel<dim>::~ElasticModel()
+  {
+    dof_handler.clear();
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::add_traction(const dealii::types::boundary_id boundary_id,
+                                       const Point2                    &traction)
+  {
+    tractions.push_back({boundary_id, traction});
+    assembled = false;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::add_dirichlet(const dealii::types::boundary_id boundary_id,
+                                        const bool constrain_x, const bool constrain_y,
+                                        const BoundaryDisplacement &displacement)
+  {
+    dirichlet.push_back({boundary_id, constrain_x, constrain_y, displacement});
+    assembled = false;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::constrain_rigid_body_modes()
+  {
+    rigid_body_constraints = true;
+    assembled              = false;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::setup_constraints()
+  {
+    constraints.clear();
+    // Boundary values at support points, evaluated slightly inside the cell.
+    const std::vector<dealii::Point<dim>> &unit_points = fe.get_unit_support_points();
+    std::vector<global_dof_index>          dofs(fe.n_dofs_per_cell());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      for (const unsigned int f : cell->face_indices())
+        {
+          if (!cell->face(f)->at_boundary())
+            continue;
+          const auto id = cell->face(f)->boundary_id();
+          for (const Dirichlet &d : dirichlet)
+            {
+              if (d.id != id)
+                continue;
+              cell->get_dof_indices(dofs);
+              const dealii::Point<dim> centre = cell->center();
+              for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+                {
+                  if (!fe.has_support_on_face(i, f))
+                    continue;
+                  const unsigned int component = fe.system_to_component_index(i).first;
+                  if ((component == 0 && !d.x) || (component == 1 && !d.y))
+                    continue;
+                  if (constraints.is_constrained(dofs[i]))
+                    continue;
+                  double value = 0.;
+                  if (d.displacement)
+                    {
+                      const dealii::Point<dim> p =
+                        mapping.transform_unit_to_real_cell(cell, unit_points[i]);
+                      const dealii::Point<dim> inside = p + 1e-9 * (centre - p);
+                      const Point2             u      = d.displacement(to_point2(inside));
+                      value = component == 0 ? u.x : u.y;
+                    }
+                  constraints.add_line(dofs[i]);
+                  constraints.set_inhomogeneity(dofs[i], value);
+                }
+            }
+        }
+    if (rigid_body_constraints && dirichlet.empty())
+      {
+        std::map<global_dof_index, dealii::Point<dim>> points;
+        dealii::DoFTools::map_dofs_to_support_points(mapping, dof_handler, points);
+        const auto box = dealii::GridTools::compute_bounding_box(triangulation);
+        const dealii::Point<dim> corner = box.get_boundary_points().first;
+        // Vertex DoFs: pick the x-DoF of the support point nearest the corner.
+        global_dof_index a = 0;
+        double           best = std::numeric_limits<double>::max();
+        for (const auto &[dof, p] : points)
+          if (p.distance(corner) < best)
+            {
+              best = p.distance(corner);
+              a    = dof;
+            }
+        const dealii::Point<dim> pa = points[a];
+        global_dof_index         b = 0;
+        best                       = -1.;
+        for (const auto &[dof, p] : points)
+          if (p.distance(pa) > best)
+            {
+              best = p.distance(pa);
+              b    = dof;
+            }
+        const dealii::Point<dim> pb = points[b];
+        // Both components at pa, the transverse one at pb.
+        const bool along_x = std::abs(pb[0] - pa[0]) >= std::abs(pb[1] - pa[1]);
+        // One node at pa and one at pb (the lips of a crack may duplicate a
+        // point): the node of DoF a, resp. b, found in the first cell that holds it.
+        std::vector<global_dof_index> cell_dofs(fe.n_dofs_per_cell());
+        bool                          done_a = false, done_b = false;
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          {
+            cell->get_dof_indices(cell_dofs);
+            for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+              {
+                if (!done_a && cell_dofs[i] == a)
+                  {
+                    // a is one component of node pa; constrain both components of that node.
+                    const unsigned int base = fe.system_to_component_index(i).second;
+                    for (unsigned int j = 0; j < fe.n_dofs_per_cell(); ++j)
+                      if (fe.system_to_component_index(j).second == base)
+                        constraints.add_line(cell_dofs[j]);
+                    done_a = true;
+                  }
+                if (!done_b && cell_dofs[i] == b)
+                  {
+                    const unsigned int base = fe.system_to_component_index(i).second;
+                    const unsigned int transverse = along_x ? 1 : 0;
+                    for (unsigned int j = 0; j < fe.n_dofs_per_cell(); ++j)
+                      if (fe.system_to_component_index(j).second == base &&
+                          fe.system_to_component_index(j).first == transverse)
+                        constraints.add_line(cell_dofs[j]);
+                    done_b = true;
+                  }
+              }
+          }
+      }
+    constraints.close();
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::setup_system()
+  {
+    dof_handler.distribute_dofs(fe);
+    setup_constraints();
+    dealii::DynamicSparsityPattern dsp(dof_handler.n_dofs(), dof_handler.n_dofs());
+    dealii::DoFTools::make_sparsity_pattern(dof_handler, dsp, constraints, false);
+    sparsity_pattern.copy_from(dsp);
+    stiffness_matrix.reinit(sparsity_pattern);
+    mass_matrix.reinit(sparsity_pattern);
+    effective_matrix.clear();
+    factorised = nullptr;
+    unit_load.reinit(dof_handler.n_dofs());
+    lifting.reinit(dof_handler.n_dofs());
+    solution.reinit(dof_handler.n_dofs());
+    velocity_vector.reinit(dof_handler.n_dofs());
+    acceleration_vector.reinit(dof_handler.n_dofs());
+    predictor.reinit(dof_handler.n_dofs());
+    rhs.reinit(dof_handler.n_dofs());
+    current_time = 0.;
+    dt           = 0.;
+    dynamic      = false;
+    assembled    = false;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::assemble_system()
+  {
+    require(dof_handler.n_dofs() > 0, "ElasticModel: call setup_system() before assemble_system()");
+    stiffness_matrix = 0.;
+    mass_matrix      = 0.;
+    unit_load        = 0.;
+    lifting          = 0.;
+
+    const dealii::QGauss<dim>     quadrature(degree + 1);
+    const dealii::QGauss<dim - 1> face_quadrature(degree + 1);
+    dealii::FEValues<dim>         fe_values(mapping, fe, quadrature,
+                                    dealii::update_values | dealii::update_gradients |
+                                      dealii::update_JxW_values);
+    dealii::FEFaceValues<dim>     fe_face_values(mapping, fe, face_quadrature,
+                                             dealii::update_values | dealii::update_JxW_values);
+    const unsigned int            n = fe.n_dofs_per_cell();
+    dealii::FullMatrix<double>    cell_stiffness(n, n), cell_mass(n, n);
+    dealii::Vector<double>        cell_load(n), zero(n);
+    std::vector<global_dof_index> dofs(n);
+    const dealii::FEValuesExtractors::Vector displacement(0);
+    const double lambda = material.lambda_in_plane(), G = material.G();
+    std::vector<dealii::SymmetricTensor<2, dim>> eps(n);
+    std::vector<double>                          div(n);
+    std::vector<dealii::Tensor<1, dim>>          phi(n);
+
+    dealii::AffineConstraints<double> homogeneous;
+    homogeneous.copy_from(constraints);
+    for (const auto &line : constraints.get_lines())
+      homogeneous.set_inhomogeneity(line.index, 0.);
+
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        fe_values.reinit(cell);
+        cell_stiffness = 0.;
+        cell_mass      = 0.;
+        cell_load      = 0.;
+        for (const unsigned int q : fe_values.quadrature_point_indices())
+          {
+            const double JxW = fe_values.JxW(q);
+            for (unsigned int i = 0; i < n; ++i)
+              {
+                eps[i] = fe_values[displacement].symmetric_gradient(i, q);
+                div[i] = fe_values[displacement].divergence(i, q);
+                phi[i] = fe_values[displacement].value(i, q);
+              }
+            for (unsigned int i = 0; i < n; ++i)
+              for (unsigned int j = 0; j <= i; ++j)
+                {
+                  cell_stiffness(i, j) += (lambda * div[i] * div[j] + 2. * G * (eps[i] * eps[j])) * JxW;
+                  cell_mass(i, j) += density * (phi[i] * phi[j]) * JxW;
+                }
+          }
+        for (unsigned int i = 0; i < n; ++i)
+          for (unsigned int j = 0; j < i; ++j)
+            {
+              cell_stiffness(j, i) = cell_stiffness(i, j);
+              cell_mass(j, i)      = cell_mass(i, j);
+            }
+        for (const unsigned int f : cell->face_indices())
+          if (cell->face(f)->at_boundary())
+            for (const Traction &t : tractions)
+              if (t.id == cell->face(f)->boundary_id())
+                {
+                  fe_face_values.reinit(cell, f);
+                  for (const unsigned int q : fe_face_values.quadrature_point_indices())
+                    for (unsigned int i = 0; i < n; ++i)
+                      {
+                        const unsigned int c = fe.system_to_component_index(i).first;
+                        cell_load(i) += (c == 0 ? t.value.x : t.value.y) *
+                                        fe_face_values.shape_value(i, q) * fe_face_values.JxW(q);
+                      }
+                }
+        cell->get_dof_indices(dofs);
+        // K with the inhomogeneities moved to `lifting`; M and f homogeneous.
+        constraints.distribute_local_to_global(cell_stiffness, zero, dofs, stiffness_matrix, lifting);
+        homogeneous.distribute_local_to_global(cell_mass, dofs, mass_matrix);
+        homogeneous.distribute_local_to_global(cell_load, dofs, unit_load);
+      }
+    assembled  = true;
+    factorised = nullptr;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::factorise(const dealii::SparseMatrix<double> &matrix)
+  {
+    if (factorised == &matrix)
+      return;
+    if (solver == "direct")
+      {
+        if (!cholesky_solver)
+          cholesky_solver = std::make_unique<internal::CholeskySolver>();
+        cholesky_solver->factorise(matrix);
+      }
+    else if (solver == "umfpack")
+      direct_solver.initialize(matrix);
+    else
+      {
+        internal::ensure_mpi();
+        amg_solver = std::make_unique<internal::AmgSolver>();
+        amg_solver->matrix.reinit(matrix);
+        dealii::TrilinosWrappers::PreconditionAMG::AdditionalData data;
+        data.elliptic              = true;
+        data.higher_order_elements = degree > 1;
+        data.smoother_sweeps       = 2;
+        data.aggregation_threshold = 0.02;
+        std::vector<std::vector<bool>> modes;
+        dealii::DoFTools::extract_constant_modes(dof_handler, dealii::ComponentMask(), modes);
+        data.constant_modes = modes;
+        amg_solver->preconditioner.initialize(amg_solver->matrix, data);
+      }
+    factorised = &matrix;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::solve_linear(const dealii::SparseMatrix<double> &matrix,
+                                       dealii::Vector<double> &x, const dealii::Vector<double> &b)
+  {
+    const auto start = std::chrono::steady_clock::now();
+    factorise(matrix);
+    const auto factorised_at = std::chrono::steady_clock::now();
+    factorisation_time += std::chrono::duration<double>(factorised_at - start).count();
+    if (solver == "direct")
+      {
+        x = b;
+        cholesky_solver->solve(x);
+      }
+    else if (solver == "umfpack")
+      {
+        x = b;
+        direct_solver.solve(x);
+      }
+    else
+      {
+        dealii::SolverControl control(10000, solver_tolerance * b.l2_norm(), false, false);
+        dealii::SolverCG<dealii::Vector<double>> cg(control);
+        try
+          {
+            cg.solve(amg_solver->matrix, x, b, amg_solver->preconditioner);
+          }
+        catch (const dealii::SolverControl::NoConvergence &e)
+          {
+            throw Error("the FEM cg-amg solver did not converge in " + std::to_string(e.last_step) +
+                        " iterations (residual " + std::to_string(e.last_residual) + ")");
+          }
+      }
+    solve_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - factorised_at).count();
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::solve_static(const double load_factor)
+  {
+    require(assembled, "ElasticModel: call assemble_system() before solve_static()");
+    if (rigid_body_constraints && dirichlet.empty())
+      {
+        // The loads must be self-equilibrated: zero net force and moment.
+        std::map<global_dof_index, dealii::Point<dim>> points;
+        dealii::DoFTools::map_dofs_to_support_points(mapping, dof_handler, points);
+        const std::vector<unsigned int> component = [&] {
+          std::vector<unsigned int>     c(dof_handler.n_dofs());
+          std::vector<global_dof_index> d(fe.n_dofs_per_cell());
+          for (const auto &cell : dof_handler.active_cell_iterators())
+            {
+              cell->get_dof_indices(d);
+              for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+                c[d[i]] = fe.system_to_component_index(i).first;
+            }
+          return c;
+        }();
+        // unit_load was condensed: rebuild the raw nodal forces without constraints.
+        double fx = 0., fy = 0., moment = 0., scale = 0., size = 0.;
+        const auto box = dealii::GridTools::compute_bounding_box(triangulation);
+        size           = box.get_boundary_points().first.distance(box.get_boundary_points().second);
+        dealii::Vector<double> raw(dof_handler.n_dofs());
+        {
+          const dealii::QGauss<dim - 1> face_quadrature(degree + 1);
+          dealii::FEFaceValues<dim>     fv(mapping, fe, face_quadrature,
+                                       dealii::update_values | dealii::update_JxW_values);
+          std::vector<global_dof_index> d(fe.n_dofs_per_cell());
+          for (const auto &cell : dof_handler.active_cell_iterators())
+            for (const unsigned int f : cell->face_indices())
+              if (cell->face(f)->at_boundary())
+                for (const Traction &t : tractions)
+                  if (t.id == cell->face(f)->boundary_id())
+                    {
+                      fv.reinit(cell, f);
+                      cell->get_dof_indices(d);
+                      for (const unsigned int q : fv.quadrature_point_indices())
+                        for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+                          raw(d[i]) += (fe.system_to_component_index(i).first == 0 ? t.value.x :
+                                                                                     t.value.y) *
+                                       fv.shape_value(i, q) * fv.JxW(q);
+                    }
+        }
+        for (global_dof_index i = 0; i < raw.size(); ++i)
+          {
+            const auto &p = points[i];
+            if (component[i] == 0)
+              {
+                fx += raw(i);
+                moment -= p[1] * raw(i);
+              }
+            else
+              {
+                fy += raw(i);
+                moment += p[0] * raw(i);
+              }
+            scale += std::abs(raw(i));
+          }
+        std::ostringstream message;
+        message << "a static FEM solve without constrained edges needs self-equilibrated loads; "
+                << "net force (" << fx << ", " << fy << ") N/m, moment " << moment << " N";
+        require(std::abs(fx) <= 1e-9 * scale && std::abs(fy) <= 1e-9 * scale &&
+                  std::abs(moment) <= 1e-9 * scale * size,
+                message.str());
+      }
+    rhs = unit_load;
+    rhs *= load_factor;
+    rhs += lifting;
+    solve_linear(stiffness_matrix, solution, rhs);
+    constraints.distribute(solution);
+    velocity_vector     = 0.;
+    acceleration_vector = 0.;
+    dynamic             = false;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::initialise_dynamics(const double time_step, const double initial_load_factor)
+  {
+    require(assembled, "ElasticModel: call assemble_system() before initialise_dynamics()");
+    require(std::isfinite(time_step) && time_step > 0., "the FEM time step must be > 0");
+    require(!constraints.has_inhomogeneities(),
+            "the dynamic FEM model takes zero Dirichlet values only (clamped or fixed edges)");
+    require(!rigid_body_constraints || !dirichlet.empty(),
+            "rigid body constraints are for static solves only");
+    dt = time_step;
+    effective_matrix.reinit(sparsity_pattern);
+    effective_matrix.copy_from(mass_matrix);
+    effective_matrix.add(0.25 * dt * dt, stiffness_matrix);
+    factorised = nullptr;
+
+    solution        = 0.;
+    velocity_vector = 0.;
+    // M a_0 = g(0) f: CG with Jacobi (the consistent mass matrix is well conditioned).
+    rhs = unit_load;
+    rhs *= initial_load_factor;
+    acceleration_vector = 0.;
+    if (rhs.l2_norm() > 0.)
+      {
+        dealii::SolverControl                    control(2000, 1e-13 * rhs.l2_norm(), false, false);
+        dealii::SolverCG<dealii::Vector<double>> cg(control);
+        dealii::PreconditionJacobi<dealii::SparseMatrix<double>> jacobi;
+        jacobi.initialize(mass_matrix);
+        cg.solve(mass_matrix, acceleration_vector, rhs, jacobi);
+        constraints.set_zero(acceleration_vector);
+      }
+    const auto start = std::chrono::steady_clock::now();
+    factorise(effective_matrix);
+    factorisation_time +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    current_time = 0.;
+    dynamic      = true;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::do_timestep(const double load_factor)
+  {
+    require(dynamic, "ElasticModel: call initialise_dynamics() before do_timestep()");
+    // Predictor u* = u + dt v + dt^2/4 a, v* = v + dt/2 a.
+    predictor = solution;
+    predictor.add(dt, velocity_vector, 0.25 * dt * dt, acceleration_vector);
+    velocity_vector.add(0.5 * dt, acceleration_vector);
+    // (M + dt^2/4 K) a_new = g f - K u*.
+    stiffness_matrix.vmult(rhs, predictor);
+    rhs.sadd(-1., load_factor, unit_load);
+    constraints.set_zero(rhs);
+    solve_linear(effective_matrix, acceleration_vector, rhs);
+    constraints.set_zero(acceleration_vector);
+    solution = predictor;
+    solution.add(0.25 * dt * dt, acceleration_vector);
+    velocity_vector.add(0.5 * dt, acceleration_vector);
+    current_time += dt;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::run(const double end_time, const double time_step,
+                              const std::function<double(double)>             &load_factor,
+                              const std::function<void(unsigned int, double)> &observer)
+  {
+    initialise_dynamics(time_step, load_factor(0.));
+    if (observer)
+      observer(0, 0.);
+    unsigned int step = 0;
+    while (current_time < end_time - 1e-3 * dt)
+      {
+        do_timestep(load_factor(current_time + dt));
+        ++step;
+        if (observer)
+          observer(step, current_time);
+      }
+  }
+
+  namespace
+  {
+    /**
+     * Whether a cell (bounding circle: centre @p centre, radius @p radius, in
+     * the tip frame) may be cut by a kink of q (r = r1, r = r2, or a side line of
+     * a rectangle), or holds the tip. Conservative: the bounding circle is tested.
+     */
+    bool needs_fine_rule(const fracture::QDomain &domain, const Point2 &centre, const double radius)
+    {
+      const double distance = centre.norm();
+      if (distance <= radius)
+        return true;
+      const auto brackets = [](const double lo, const double hi, const double value) {
+        return lo <= value && value <= hi;
+      };
+      if (domain.shape == fracture::QDomain::Shape::circle)
+        return brackets(distance - radius, distance + radius, domain.inner) ||
+               brackets(distance - radius, distance + radius, domain.outer);
+      const double x0 = std::abs(centre.x) - radius, x1 = std::abs(centre.x) + radius;
+      const double y0 = std::abs(centre.y) - radius, y1 = std::abs(centre.y) + radius;
+      return brackets(x0, x1, 0.5 * domain.inner) || brackets(x0, x1, 0.5 * domain.outer) ||
+             brackets(y0, y1, 0.5 * domain.inner_height) || brackets(y0, y1, 0.5 * domain.outer_height);
+    }
+  } // namespace
+
+  template <int dim>
+  fracture::Samples ElasticModel<dim>::samples(const fracture::TipFrame &frame,
+                                               const fracture::QDomain  &domain) const
+  {
+    return samples(frame, domain, solution, dynamic ? &acceleration_vector : nullptr);
+  }
+
+  template <int dim>
+  fracture::Samples ElasticModel<dim>::samples(const fracture::TipFrame     &frame,
+                                               const fracture::QDomain      &domain,
+                                               const dealii::Vector<double> &displacement_field,
+                                               const dealii::Vector<double> *acceleration_field) const
+  {
+    require(displacement_field.size() == dof_handler.n_dofs() &&
+              (!acceleration_field || acceleration_field->size() == dof_handler.n_dofs()),
+            "ElasticModel::samples: field vectors do not match the DoFs");
+    const bool with_inertia = acceleration_field != nullptr;
+    domain.validate();
+    const double             support = domain.support_radius();
+    const dealii::Point<dim> tip(frame.tip.x, frame.tip.y);
+    // Cells cut by a kink of q, or holding the tip: 4 x 4 sub-cells of
+    // QGauss(degree + 1); the others (q smooth there): QGauss(degree + 2).
+    const dealii::QIterated<dim> fine_rule(dealii::QGauss<1>(degree + 1), 4);
+    const dealii::QGauss<dim>    plain_rule(degree + 2);
+    const dealii::UpdateFlags    flags = dealii::update_values | dealii::update_gradients |
+                                      dealii::update_quadrature_points | dealii::update_JxW_values;
+    dealii::FEValues<dim> fine_values(mapping, fe, fine_rule, flags);
+    dealii::FEValues<dim> plain_values(mapping, fe, plain_rule, flags);
+    const dealii::FEValuesExtractors::Vector displacement(0);
+    std::vector<dealii::Tensor<2, dim>>      gradients(fine_rule.size());
+    std::vector<dealii::Tensor<1, dim>>      accelerations(fine_rule.size());
+
+    fracture::Samples result;
+    bool              tip_in_mesh = false;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        double radius = 0.;
+        for (const unsigned int v : cell->vertex_indices())
+          radius = std::max(radius, cell->vertex(v).distance(cell->center()));
+        const double distance = cell->center().distance(tip);
+        if (distance - radius > support)
+          continue;
+        if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
+          tip_in_mesh = cell->point_inside(tip);
+        const Point2 local_centre = frame.to_local(to_point2(cell->center()));
+        dealii::FEValues<dim> &fe_values =
+          needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
+        fe_values.reinit(cell);
+        const unsigned int n_q = fe_values.n_quadrature_points;
+        gradients.resize(n_q);
+        accelerations.resize(n_q);
+        fe_values[displacement].get_function_gradients(displacement_field, gradients);
+        if (with_inertia)
+          fe_values[displacement].get_function_values(*acceleration_field, accelerations);
+        for (unsigned int q = 0; q < n_q; ++q)
+          {
+            const Point2 x = to_point2(fe_values.quadrature_point(q));
+            if (!domain.in_support(frame.to_local(x)))
+              continue;
+            const auto   &g = gradients[q];
+            const Tensor2 grad{{g[0][0], g[0][1], g[1][0], g[1][1]}};
+            result.position.push_back(x);
+            result.weight.push_back(fe_values.JxW(q));
+            result.displacement_gradient.push_back(grad);
+            result.stress.push_back(material.stress(grad));
+            if (with_inertia)
+              {
+                result.acceleration.push_back({accelerations[q][0], accelerations[q][1]});
+                result.density.push_back(density);
+              }
+          }
+      }
+    if (!tip_in_mesh)
+      {
+        std::ostringstream message;
+        message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
+                << ") lies outside the FE mesh";
+        throw Error(message.str());
+      }
+    return result;
+  }
+
+  template <int dim>
+  fracture::SifPair
+  ElasticModel<dim>::interaction_integral(const fracture::TipFrame &frame,
+                                          const fracture::QDomain  &domain,
+                                          fracture::InteractionIntegralTerms *terms) const
+  {
+    return fracture::interaction_integral(samples(frame, domain), frame, domain, material, terms);
+  }
+
+  template <int dim>
+  fracture::SifPair ElasticModel<dim>::interaction_integral(
+    const fracture::TipFrame &frame, const fracture::QDomain &domain,
+    const dealii::Vector<double> &displacement_field, const dealii::Vector<double> *acceleration_field,
+    fracture::InteractionIntegralTerms *terms) const
+  {
+    return fracture::interaction_integral(samples(frame, domain, displacement_field, acceleration_field),
+                                          frame, domain, material, terms);
+  }
+
+  template <int dim>
+  Point2 ElasticModel<dim>::displacement_at(const Point2 &point) const
+  {
+    const dealii::Point<dim> p(point.x, point.y);
+    const auto found = dealii::GridTools::find_active_cell_around_point(mapping, dof_handler, p);
+    const dealii::Quadrature<dim> quadrature(
+      dealii::GeometryInfo<dim>::project_to_unit_cell(found.second));
+    dealii::FEValues<dim> fe_values(mapping, fe, quadrature, dealii::update_values);
+    fe_values.reinit(found.first);
+    std::vector<dealii::Tensor<1, dim>> values(1);
+    fe_values[dealii::FEValuesExtractors::Vector(0)].get_function_values(solution, values);
+    return {values[0][0], values[0][1]};
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::output_results(const std::string &file_name) const
+  {
+    StressPostprocessor<dim> stress(material);
+    dealii::DataOut<dim>     data_out;
+    data_out.attach_dof_handler(dof_handler);
+    const std::vector<dealii::DataComponentInterpretation::DataComponentInterpretation>
+      vector_field(dim, dealii::DataComponentInterpretation::component_is_part_of_vector);
+    data_out.add_data_vector(solution, std::vector<std::string>(dim, "displacement"),
+                             dealii::DataOut<dim>::type_dof_data, vector_field);
+    data_out.add_data_vector(velocity_vector, std::vector<std::string>(dim, "velocity"),
+                             dealii::DataOut<dim>::type_dof_data, vector_field);
+    data_out.add_data_vector(solution, stress);
+    data_out.build_patches(mapping, degree);
+    std::ofstream out(file_name);
+    require(out.good(), "cannot open '" + file_name + "' for writing");
+    data_out.write_vtu(out);
+    require(out.good(), "cannot write '" + file_name + "'");
+  }
+
+  template class ElasticModel<2>;
+
+  // ---------------------------------------------------------------- run_fem
+  double default_time_step(const double courant_number, const double element_size,
+                           const unsigned int degree, const double dilatational_speed)
+  {
+    require(courant_number > 0. && element_size > 0. && degree > 0 && dilatational_speed > 0.,
+            "default_time_step: all arguments must be > 0");
+    return courant_number * element_size / (degree * dilatational_speed);
+  }
+
+  void validate_q_domain(const geometry::Domain &plate, const fracture::TipFrame &frame,
+                         const fracture::QDomain &domain)
+  {
+    domain.validate();
+    std::ostringstream where;
+    where << "q-domain '" << domain.name << "' about the tip (" << frame.tip.x << ", " << frame.tip.y
+          << ")";
+    const unsigned int n = 720;
+    for (unsigned int k = 0; k < n; ++k)
+      {
+        Point2 local;
+        if (domain.shape == fracture::QDomain::Shape::circle)
+          {
+            const double angle = 2. * M_PI * (k + 0.5) / n;
+            local = {domain.outer * std::cos(angle), domain.outer * std::sin(angle)};
+          }
+        else
+          {
+            // Perimeter of the outer rectangle, k-th of n points.
+            const double w = domain.outer, h = domain.outer_height;
+            double       s = (k + 0.5) / n * 2. * (w + h);
+            if (s < w)
+              local = {-w / 2 + s, -h / 2};
+            else if ((s -= w) < h)
+              local = {w / 2, -h / 2 + s};
+            else if ((s -= h) < w)
+              local = {w / 2 - s, h / 2};
+            else
+              local = {-w / 2, h / 2 - (s - w)};
+          }
+        require(plate.contains(frame.to_global(local)), where.str() + " leaves the plate");
+      }
+    for (const auto &ring : plate.rings)
+      for (const Point2 &v : ring)
+        require(!domain.in_support(frame.to_local(v)), where.str() + " holds a boundary point of the plate");
+  }
+
+  namespace
+  {
+    fracture::PlaneCondition to_fracture(const PlaneCondition condition)
+    {
+      return condition == PlaneCondition::strain ? fracture::PlaneCondition::strain :
+                                                   fracture::PlaneCondition::stress;
+    }
+
+    dealii::types::boundary_id
+    edge_id(const std::map<std::string, dealii::types::boundary_id> &ids, const std::string &name,
+            const std::string &what)
+    {
+      const auto found = ids.find(name);
+      if (found == ids.end())
+        {
+          std::string known;
+          for (const auto &[n, id] : ids)
+            known += (known.empty() ? "" : ", ") + n;
+          throw Error(what + ": no edge named '" + name + "' in the mesh (named curves: " + known + ")");
+        }
+      return found->second;
+    }
+  } // namespace
+
+  FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
+                        const DsifOutputOptions &dsif, const std::string &output_directory)
+  {
+    using clock          = std::chrono::steady_clock;
+    const auto start     = clock::now();
+    const auto seconds   = [](clock::time_point a, clock::time_point b) {
+      return std::chrono::duration<double>(b - a).count();
+    };
+    fem.validate();
+    require(dsif.normalisation_length > 0. && dsif.reference_stress > 0.,
+            "FEM DSIF normalisation length and reference stress must be > 0");
+    require(dsif.output_interval >= 0., "FEM DSIF output interval must be >= 0");
+    const auto &material_parameters = case_parameters.material;
+    const fracture::ElasticConstants material(material_parameters.youngs_modulus,
+                                              material_parameters.poissons_ratio,
+                                              to_fracture(material_parameters.plane_condition));
+    const double density = material_parameters.density;
+    const bool   is_dynamic = case_parameters.time.analysis == "dynamic";
+
+    // Mesh.
+    double max_support = 0.;
+    for (const auto &d : dsif.domains)
+      {
+        d.validate();
+        max_support = std::max(max_support, d.support_radius());
+      }
+    FemMeshOptions mesh_options;
+    mesh_options.geometry.file         = case_parameters.geometry.mesh_file;
+    mesh_options.geometry.constants    = case_parameters.geometry.mesh_constants;
+    mesh_options.geometry.crack_groups = case_parameters.geometry.crack_groups;
+    mesh_options.element_size          = fem.element_size;
+    mesh_options.tip_element_size      = fem.tip_element_size;
+    mesh_options.refinement_radius =
+      fem.refinement_radius > 0. ? fem.refinement_radius :
+                                   std::max(1.25 * max_support, 4. * fem.tip_element_size);
+    // The q-domains are checked on a coarse read of the plate first, so that a
+    // bad domain fails before the fine meshing.
+    {
+      geometry::MeshOptions coarse = mesh_options.geometry;
+      const geometry::Domain plate = geometry::read_domain(coarse);
+      for (const auto &crack : plate.cracks)
+        for (std::size_t t = 0; t < crack.tips.size(); ++t)
+          for (const auto &d : dsif.domains)
+            validate_q_domain(plate, fracture::TipFrame(crack.tips[t], crack.tip_directions[t]), d);
+    }
+    dealii::Triangulation<2>                          triangulation;
+    std::map<std::string, dealii::types::boundary_id> ids;
+    const geometry::Domain plate = create_cracked_mesh(mesh_options, triangulation, ids);
+
+    std::vector<fracture::TipFrame> frames;
+    for (const auto &crack : plate.cracks)
+      for (std::size_t t = 0; t < crack.tips.size(); ++t)
+        frames.emplace_back(crack.tips[t], crack.tip_directions[t]);
+    for (const auto &frame : frames)
+      for (const auto &d : dsif.domains)
+        validate_q_domain(plate, frame, d);
+
+    ElasticModel<2> model(triangulation, material, density, fem.degree, fem.solver,
+                          fem.solver_tolerance);
+    const auto &loads = case_parameters.loads;
+    for (const auto &t : loads.tractions)
+      model.add_traction(edge_id(ids, t.edge, "Loads/Tractions"), {t.tx, t.ty});
+    for (const auto &e : loads.clamped_edges)
+      model.add_dirichlet(edge_id(ids, e, "Loads/Clamped edges"), true, true);
+    for (const auto &e : loads.fixed_x_edges)
+      model.add_dirichlet(edge_id(ids, e, "Loads/Fixed x edges"), true, false);
+    for (const auto &e : loads.fixed_y_edges)
+      model.add_dirichlet(edge_id(ids, e, "Loads/Fixed y edges"), false, true);
+    const bool constrained =
+      !loads.clamped_edges.empty() || !loads.fixed_x_edges.empty() || !loads.fixed_y_edges.empty();
+    if (!is_dynamic && !constrained)
+      model.constrain_rigid_body_modes();
+    model.setup_system();
+    model.assemble_system();
+
+    namespace fs = std::filesystem;
+    std::error_code error;
+    fs::create_directories(output_directory, error);
+    require(fs::is_directory(output_directory),
+            "cannot create the output directory '" + output_directory + "'");
+    const std::string csv_name = (fs::path(output_directory) / "fem_dsif.csv").string();
+    std::ofstream     csv(csv_name, std::ios::out | std::ios::trunc);
+    require(csv.good(), "cannot open '" + csv_name + "' for writing");
+    csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm\n" << std::setprecision(10);
+    csv.flush();
+    const double norm = dsif.reference_stress * std::sqrt(M_PI * dsif.normalisation_length);
+    // The rows of one output time are computed on a second thread from a
+    // snapshot of the fields, while the time loop goes on (the model only
+    // reads its DoFHandler there); one output is in flight at a time.
+    double                 dsif_seconds = 0.;
+    dealii::Vector<double> snapshot_displacement, snapshot_acceleration;
+    std::future<void>      pending;
+    const auto             finish_rows = [&] {
+      if (pending.valid())
+        pending.get(); // rethrows what the worker threw
+    };
+    const auto write_rows = [&](const double t) {
+      finish_rows();
+      snapshot_displacement = model.displacement();
+      const bool with_inertia = model.is_dynamic();
+      if (with_inertia)
+        snapshot_acceleration = model.acceleration();
+      pending = std::async(std::launch::async, [&, t, with_inertia] {
+        const auto         rows_start = clock::now();
+        std::ostringstream text;
+        text << std::setprecision(10);
+        for (std::size_t tip = 0; tip < frames.size(); ++tip)
+          for (const auto &d : dsif.domains)
+            {
+              const fracture::SifPair K = model.interaction_integral(
+                frames[tip], d, snapshot_displacement, with_inertia ? &snapshot_acceleration : nullptr);
+              text << t << ',' << tip << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
+                   << K.K_I / norm << ',' << K.K_II / norm << '\n';
+            }
+        csv << text.str();
+        csv.flush();
+        require(csv.good(), "cannot write to '" + csv_name + "'");
+        dsif_seconds += seconds(rows_start, clock::now());
+      });
+    };
+
+    const auto &output = case_parameters.output;
+    std::vector<std::pair<double, std::string>> pvd;
+    unsigned int                                n_fields = 0;
+    const auto write_fields = [&](const double t) {
+      if (!output.write_fields)
+        return;
+      std::ostringstream name;
+      name << "fem_fields_" << std::setw(4) << std::setfill('0') << n_fields++ << ".vtu";
+      model.output_results((fs::path(output_directory) / name.str()).string());
+      pvd.emplace_back(t, name.str());
+      std::ofstream index((fs::path(output_directory) / "fem_fields.pvd").string());
+      dealii::DataOutBase::write_pvd_record(index, pvd);
+    };
+
+    FemRunSummary summary;
+    summary.n_cells = triangulation.n_active_cells();
+    summary.n_dofs  = model.n_dofs();
+    std::cout << "FEM: " << summary.n_cells << " cells, degree " << fem.degree << ", "
+              << summary.n_dofs << " DoFs, " << frames.size() << " tips, solver " << fem.solver
+              << std::endl;
+
+    const double end_time = case_parameters.time.end_time;
+    if (!is_dynamic)
+      {
+        const double factor = loads.time_factor(end_time);
+        model.solve_static(factor);
+        summary.setup_seconds = seconds(start, clock::now());
+        write_rows(end_time);
+        finish_rows();
+        write_fields(end_time);
+        summary.total_seconds = seconds(start, clock::now());
+        std::cout << "FEM: static solve, load factor " << factor << ", " << summary.total_seconds
+                  << " s" << std::endl;
+        return summary;
+      }
+
+    const double c_d = fracture::wave_speeds(material, density).dilatational;
+    double dt = fem.time_step > 0. ? fem.time_step :
+                                     default_time_step(fem.courant_number, fem.element_size,
+                                                       fem.degree, c_d);
+    const unsigned int n_steps =
+      end_time > 0. ? static_cast<unsigned int>(std::ceil(end_time / dt - 1e-9)) : 0;
+    if (n_steps > 0)
+      dt = end_time / n_steps;
+    summary.time_step = dt;
+    std::cout << "FEM: Newmark average acceleration, dt = " << dt << " s ("
+              << (fem.time_step > 0. ? "given" : "Courant rule") << "), " << n_steps
+              << " steps to " << end_time << " s" << std::endl;
+    const auto   loop_start = clock::now();
+    double       next_row   = 0.;
+    double       next_field = output.field_interval > 0. ? 0. : end_time;
+    const double eps_time   = 1e-3 * dt;
+    const auto   observer   = [&](const unsigned int step, const double t) {
+      if (step == 0)
+        {
+          summary.setup_seconds = seconds(start, clock::now());
+        }
+      if (t >= next_row - eps_time || step == n_steps)
+        {
+          write_rows(t);
+          next_row = dsif.output_interval > 0. ? next_row + dsif.output_interval : t;
+          while (dsif.output_interval > 0. && next_row <= t + eps_time)
+            next_row += dsif.output_interval;
+        }
+      if (t >= next_field - eps_time || (step == n_steps && output.field_interval > 0.))
+        {
+          write_fields(t);
+          next_field = output.field_interval > 0. ? next_field + output.field_interval :
+                                                    std::numeric_limits<double>::max();
+          while (next_field <= t + eps_time)
+            next_field += output.field_interval;
+        }
+    };
+    if (n_steps == 0)
+      {
+        model.initialise_dynamics(dt, loads.time_factor(0.));
+        observer(0, 0.);
+      }
+    else
+      model.run(end_time, dt, [&](const double t) { return loads.time_factor(t); }, observer);
+    finish_rows();
+    summary.n_steps          = n_steps;
+    summary.total_seconds    = seconds(start, clock::now());
+    summary.seconds_per_step = n_steps > 0 ? seconds(loop_start, clock::now()) / n_steps : 0.;
+    summary.solve_seconds    = model.solve_seconds();
+    summary.dsif_seconds     = dsif_seconds;
+    std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
+              << summary.total_seconds << " s (setup " << summary.setup_seconds
+              << " s, back-substitutions " << summary.solve_seconds << " s, DSIF "
+              << summary.dsif_seconds << " s)" << std::endl;
+    return summary;
+  }
+} // namespace peridsif::fem
