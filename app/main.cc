@@ -2,6 +2,7 @@
  * The peridsif command-line program.
  *
  *   peridsif pd CASE.prm [--set "Subsection/Entry=value"]... [-o DIR] [--threads N]
+ *   peridsif fem CASE.prm [--set ...]... [-o DIR]
  *   peridsif benchmark [CASE.prm] [--set ...]... [--threads N]
  *   peridsif --print-parameters
  *
@@ -12,6 +13,8 @@
 #include <peridsif/base/parameters.h>
 #include <peridsif/coupling/dsif_parameters.h>
 #include <peridsif/coupling/pd_sif_extractor.h>
+#include <peridsif/fem/fem_parameters.h>
+#include <peridsif/fem/run_fem.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <deal.II/base/exceptions.h>
@@ -39,6 +42,7 @@ namespace
   const char *usage =
     "usage:\n"
     "  peridsif pd CASE.prm [--set \"Subsection/Entry=value\"]... [-o DIR] [--threads N]\n"
+    "  peridsif fem CASE.prm [--set ...]... [-o DIR]\n"
     "  peridsif benchmark [CASE.prm] [--set ...]... [--threads N]\n"
     "  peridsif --print-parameters\n"
     "  peridsif --help\n";
@@ -117,6 +121,7 @@ namespace
   {
     parameters::Case::declare_parameters(prm);
     coupling::DsifParameters::declare_parameters(prm);
+    fem::FemParameters::declare_parameters(prm);
   }
 
   coupling::DsifParameters parse_dsif(dealii::ParameterHandler &prm, const std::string &case_file)
@@ -150,6 +155,40 @@ namespace
     std::cout << "DSIF: " << extractor->n_extractions() << " extractions, "
               << extractor->extraction_seconds() << " s (set-up "
               << extractor->setup_seconds() << " s); pd_dsif.csv" << std::endl;
+    std::cout << "results in " << directory << std::endl;
+    return 0;
+  }
+
+  int run_fem(const Arguments &args)
+  {
+    require(!args.case_file.empty(), "fem needs a case file (see peridsif --help)");
+    dealii::ParameterHandler prm;
+    declare_all(prm);
+    const auto          c    = parameters::read_case(prm, args.case_file, args.overrides);
+    const auto          dsif = parse_dsif(prm, args.case_file);
+    fem::FemParameters  f;
+    try
+      {
+        f.parse_parameters(prm);
+      }
+    catch (const dealii::ExceptionBase &e)
+      {
+        throw Error("case file '" + args.case_file + "': FEM: " + e.get_exc_name());
+      }
+    f.validate();
+    const std::string directory =
+      args.output_directory.empty() ? c.output.directory : args.output_directory;
+    write_used_parameters(prm, directory);
+    fem::DsifOutputOptions options;
+    options.domains              = dsif.domains;
+    options.normalisation_length = dsif.normalisation_length;
+    options.reference_stress     = dsif.reference_stress;
+    options.output_interval      = dsif.output_interval;
+    const auto summary           = fem::run_fem(c, f, options, directory);
+    std::cout << "peridsif fem: " << summary.n_dofs << " DoFs, " << summary.n_steps
+              << " steps of " << summary.time_step << " s, " << summary.seconds_per_step
+              << " s per step, " << summary.total_seconds << " s in all; fem_dsif.csv"
+              << std::endl;
     std::cout << "results in " << directory << std::endl;
     return 0;
   }
@@ -305,6 +344,8 @@ int main(int argc, char **argv)
         return run_pd(args);
       if (args.command == "benchmark")
         return run_benchmark(args);
+      if (args.command == "fem")
+        return run_fem(args);
       throw Error("unknown command '" + args.command + "' (see peridsif --help)");
     }
   catch (const peridsif::InstabilityError &e)
