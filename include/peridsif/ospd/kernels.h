@@ -54,6 +54,8 @@ namespace peridsif::ospd
   public:
     ForceEvaluator(const bonds::BondList &bonds, const std::vector<double> &positions,
                    const Material &material);
+    ForceEvaluator(const ForceEvaluator &)            = delete;
+    ForceEvaluator &operator=(const ForceEvaluator &) = delete;
 
     /// Dilatation then force for @p displacement; results in force().
     void evaluate(const std::vector<double> &displacement, std::vector<double> &force);
