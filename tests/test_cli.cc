@@ -88,6 +88,9 @@ TEST(Cli, BadInputGivesOneClearLine)
   // A case file with an entry the program does not know.
   const auto unknown = write_case("unknown.prm", "subsection Peridynamics\n  set Spacing = 1\nend\n");
   expect_error("pd " + unknown, "Spacing");
+  // The FEM command: a degree other than 1 or 2, a q-domain leaving the plate.
+  expect_error("fem " + chen + " --set \"FEM/Degree=3\"", "Degree must be 1 or 2");
+  expect_error("fem " + chen + " --set \"DSIF/Domains=A: circle 0.6e-3 30e-3\"", "leaves the plate");
   // A crack outside the plate (moved by the geometry's own parameter).
   expect_error("pd " + chen + quick + " --set \"Geometry/Mesh parameters=a=0.03\"", "crack");
 }
@@ -114,6 +117,10 @@ TEST(Cli, RunWritesParametersAndFields)
       EXPECT_EQ(std::system(("h5ls " + h5 + " > /dev/null").c_str()), 0) << h5;
     }
   EXPECT_GE(n, 4u); // t = 0, 0.5, 1, 1.5 us and the end
+  // The DSIF history: its header, and one row per output time, tip and domain.
+  const std::string dsif = slurp(dir + "/pd_dsif.csv");
+  EXPECT_EQ(dsif.substr(0, dsif.find('\n')), "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm");
+  EXPECT_GT(std::count(dsif.begin(), dsif.end(), '\n'), 8);
   EXPECT_NE(r.out.find("done:"), std::string::npos);
 }
 
