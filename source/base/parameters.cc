@@ -1,5 +1,6 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/parameters.h>
+#include <peridsif/base/text.h>
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/parameter_handler.h>
@@ -21,42 +22,24 @@ namespace peridsif::parameters
 
   namespace
   {
-    std::string trim(const std::string &s)
-    {
-      const auto begin = s.find_first_not_of(" \t\r\n");
-      if (begin == std::string::npos)
-        return "";
-      const auto end = s.find_last_not_of(" \t\r\n");
-      return s.substr(begin, end - begin + 1);
-    }
+    using text::trim;
 
-    /// Collapse a deal.II exception text into one informative line.
+    /// Collapse a deal.II exception text into one informative line: the part
+    /// after "Additional information:" and before "Stacktrace:", without the
+    /// dashes of deal.II's frame in front.
     std::string one_line(const std::string &what)
     {
-      std::string text = what;
-      const auto  info = text.find("Additional information:");
+      std::string message = what;
+      const auto  info = message.find("Additional information:");
       if (info != std::string::npos)
-        text = text.substr(info + std::string("Additional information:").size());
-      const auto stack = text.find("Stacktrace:");
+        message = message.substr(info + std::string("Additional information:").size());
+      const auto stack = message.find("Stacktrace:");
       if (stack != std::string::npos)
-        text = text.substr(0, stack);
-      std::string line;
-      bool        space = false;
-      for (const char c : text)
-        {
-          if (c == '\n' || c == ' ' || c == '\t' || c == '\r')
-            space = !line.empty();
-          else if (c == '-' && line.empty())
-            continue;
-          else
-            {
-              if (space)
-                line += ' ';
-              line += c;
-              space = false;
-            }
-        }
-      return trim(line);
+        message = message.substr(0, stack);
+      const auto begin = message.find_first_not_of(" \t\r\n-");
+      if (begin == std::string::npos)
+        return "";
+      return text::one_line(message.substr(begin));
     }
 
     std::string resolve_path(const std::string &path, const std::string &directory)
@@ -69,31 +52,17 @@ namespace peridsif::parameters
       return p.lexically_normal().string();
     }
 
-    double to_double(const std::string &text, const std::string &what)
+    double to_double(const std::string &number, const std::string &what)
     {
-      try
-        {
-          std::size_t used  = 0;
-          const double value = std::stod(text, &used);
-          require(trim(text.substr(used)).empty(), "");
-          return value;
-        }
-      catch (...)
-        {
-          throw Error("cannot read '" + text + "' as a number in " + what);
-        }
+      if (const auto value = text::to_double(number))
+        return *value;
+      throw Error("cannot read '" + number + "' as a number in " + what);
     }
   } // namespace
 
-  std::vector<std::string> split_list(const std::string &text, const char separator)
+  std::vector<std::string> split_list(const std::string &list, const char separator)
   {
-    std::vector<std::string> items;
-    std::stringstream        stream(text);
-    std::string              item;
-    while (std::getline(stream, item, separator))
-      if (!trim(item).empty())
-        items.push_back(trim(item));
-    return items;
+    return text::split_list(list, separator);
   }
 
   // ---------------------------------------------------------------- Geometry

@@ -1,4 +1,5 @@
 #include <peridsif/base/exceptions.h>
+#include <peridsif/base/text.h>
 #include <peridsif/coupling/dsif_parameters.h>
 
 #include <deal.II/base/parameter_handler.h>
@@ -18,38 +19,14 @@ namespace peridsif::coupling
 
   namespace
   {
-    std::string trim(const std::string &s)
-    {
-      const auto begin = s.find_first_not_of(" \t\r\n");
-      if (begin == std::string::npos)
-        return "";
-      const auto end = s.find_last_not_of(" \t\r\n");
-      return s.substr(begin, end - begin + 1);
-    }
+    using text::trim;
 
-    std::vector<std::string> split(const std::string &text, const char separator)
+    double to_double(const std::string &number, const std::string &where)
     {
-      std::vector<std::string> items;
-      std::stringstream        stream(text);
-      std::string              item;
-      while (std::getline(stream, item, separator))
-        if (!trim(item).empty())
-          items.push_back(trim(item));
-      return items;
-    }
-
-    double to_double(const std::string &text, const std::string &where)
-    {
-      try
-        {
-          std::size_t  used  = 0;
-          const double value = std::stod(text, &used);
-          if (trim(text.substr(used)).empty() && std::isfinite(value))
-            return value;
-        }
-      catch (...)
-        {}
-      throw Error("DSIF/" + where + ": cannot read '" + text + "' as a number");
+      const auto value = text::to_double(number);
+      if (value && std::isfinite(*value))
+        return *value;
+      throw Error("DSIF/" + where + ": cannot read '" + number + "' as a number");
     }
 
     const char *default_domains =
@@ -64,7 +41,7 @@ namespace peridsif::coupling
   {
     std::vector<fracture::QDomain> result;
     std::set<std::string>          names;
-    for (const auto &item : split(text, ';'))
+    for (const auto &item : peridsif::text::split_list(text, ';'))
       {
         const auto colon = item.find(':');
         require(colon != std::string::npos && !trim(item.substr(0, colon)).empty(),
@@ -207,7 +184,7 @@ namespace peridsif::coupling
     require(diffraction_exponent > 0., "DSIF/Diffraction exponent must be > 0");
     domains = parse_domains(domain_text);
 
-    const auto items = split(orders_text, ',');
+    const auto items = text::split_list(orders_text, ',');
     require(items.size() == 4,
             "DSIF/Grid orders: four integers are needed (inner radial, ring radial, angular, "
             "rectangle), got '" + orders_text + "'");

@@ -15,6 +15,7 @@
  *   in 4.8 (they are the names of later releases too).
  */
 #include <peridsif/base/exceptions.h>
+#include <peridsif/base/text.h>
 #include <peridsif/fem/fem_mesh.h>
 
 #include <deal.II/base/exceptions.h>
@@ -45,24 +46,7 @@ namespace peridsif::fem
     /// lock and returns before this one is taken.
     std::mutex gmsh_mutex;
 
-    std::string one_line(const std::string &text)
-    {
-      std::string result;
-      bool        blank = false;
-      for (const char c : text)
-        {
-          if (std::isspace(static_cast<unsigned char>(c)))
-            blank = !result.empty();
-          else
-            {
-              if (blank)
-                result += ' ';
-              blank = false;
-              result += c;
-            }
-        }
-      return result;
-    }
+    using text::one_line;
 
     class TemporaryDirectory
     {

@@ -31,6 +31,7 @@
  *   stream.
  */
 #include <peridsif/base/exceptions.h>
+#include <peridsif/base/text.h>
 #include <peridsif/geometry/mesh_reader.h>
 
 #include <deal.II/base/exceptions.h>
@@ -60,25 +61,7 @@ namespace peridsif::geometry
 
     std::mutex gmsh_mutex;
 
-    /// One line: newlines and runs of blanks collapsed to single spaces.
-    std::string one_line(const std::string &text)
-    {
-      std::string result;
-      bool        blank = false;
-      for (const char c : text)
-        {
-          if (std::isspace(static_cast<unsigned char>(c)))
-            blank = !result.empty();
-          else
-            {
-              if (blank)
-                result += ' ';
-              blank = false;
-              result += c;
-            }
-        }
-      return result;
-    }
+    using text::one_line;
 
     std::string join(const std::vector<std::string> &names)
     {
