@@ -19,6 +19,11 @@
 #include <boost/geometry/geometries/register/point.hpp>
 #include <boost/geometry/geometries/segment.hpp>
 
+#include <CGAL/Boolean_set_operations_2.h>
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
+#include <CGAL/Polygon_2.h>
+#include <CGAL/Polygon_with_holes_2.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -117,9 +122,18 @@ namespace peridsif::particles
     }
   } // namespace
 
+  namespace
+  {
+    using ExactKernel      = CGAL::Exact_predicates_exact_constructions_kernel;
+    using ExactPolygon     = CGAL::Polygon_2<ExactKernel>;
+    using ExactPolygonWithHoles = CGAL::Polygon_with_holes_2<ExactKernel>;
+  } // namespace
+
   struct DomainLocator::Implementation
   {
     BoostPolygon polygon;
+    /// The same polygon for CGAL's exact Boolean operations.
+    ExactPolygonWithHoles exact_polygon;
     double       area = 0.;
     Point2       lower;
     Point2       upper;
@@ -235,6 +249,15 @@ namespace peridsif::particles
             "Domain rings do not form a valid polygon with holes: " + reason);
     area = bg::area(polygon);
     require(area > 0., "Domain has zero area");
+    auto exact_ring = [](const BoostPolygon::ring_type &ring) {
+      ExactPolygon p;
+      for (std::size_t k = 0; k + 1 < ring.size(); ++k) // closed ring: skip the repeat
+        p.push_back(ExactKernel::Point_2(ring[k].x(), ring[k].y()));
+      return p;
+    };
+    exact_polygon = ExactPolygonWithHoles(exact_ring(polygon.outer()));
+    for (const auto &inner : polygon.inners())
+      exact_polygon.add_hole(exact_ring(inner));
     // The outer ring bounds the domain.
     lower = upper = {polygon.outer()[0].x(), polygon.outer()[0].y()};
     for (const BoostPoint &p : polygon.outer())
@@ -433,6 +456,28 @@ namespace peridsif::particles
           polygon, [](const Point2 &p) { return p.x; }, [](const Point2 &p) { return p.y; });
     if (all_outside)
       return 0.;
+
+    // A cell that meets the boundary: CGAL's exact Boolean intersection with
+    // the domain. (Boost.Geometry's overlay, without its rescaling, cut some
+    // exactly degenerate lattice cells wrongly: the L-plate's regular lattice
+    // summed to 1.00012 of its area.)
+    {
+      ExactPolygon exact_cell;
+      for (const Point2 &p : polygon)
+        exact_cell.push_back(ExactKernel::Point_2(p.x, p.y));
+      if (exact_cell.is_clockwise_oriented())
+        exact_cell.reverse_orientation();
+      std::vector<ExactPolygonWithHoles> parts;
+      CGAL::intersection(exact_cell, m.exact_polygon, std::back_inserter(parts));
+      ExactKernel::FT exact_area = 0;
+      for (const auto &part : parts)
+        {
+          exact_area += part.outer_boundary().area();
+          for (auto hole = part.holes_begin(); hole != part.holes_end(); ++hole)
+            exact_area += hole->area(); // holes are clockwise: negative area
+        }
+      return CGAL::to_double(exact_area);
+    }
 
     BoostPolygon cell;
     cell.outer().reserve(polygon.size() + 1);
