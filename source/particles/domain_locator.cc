@@ -93,26 +93,6 @@ namespace peridsif::particles
       return 0.5 * sum;
     }
 
-    double ring_area(const BoostPolygon::ring_type &ring)
-    {
-      return shifted_shoelace_area(
-          ring, [](const BoostPoint &p) { return p.x(); },
-          [](const BoostPoint &p) { return p.y(); });
-    }
-
-    /// Area of a multi-polygon from Boost's overlay: outer rings are
-    /// counter-clockwise, inner rings clockwise, so signed areas add up.
-    double multi_polygon_area(const BoostMultiPolygon &multi_polygon)
-    {
-      double area = 0.;
-      for (const auto &polygon : multi_polygon)
-        {
-          area += ring_area(polygon.outer());
-          for (const auto &inner : polygon.inners())
-            area += ring_area(inner);
-        }
-      return area;
-    }
 
     BoostPolygon box_polygon(const double x0, const double y0, const double x1, const double y1)
     {
@@ -478,28 +458,5 @@ namespace peridsif::particles
         }
       return CGAL::to_double(exact_area);
     }
-
-    BoostPolygon cell;
-    cell.outer().reserve(polygon.size() + 1);
-    for (const Point2 &p : polygon)
-      cell.outer().emplace_back(p.x, p.y);
-    cell.outer().emplace_back(polygon[0].x, polygon[0].y);
-
-    double            area = 0.;
-    BoostMultiPolygon piece;
-    for (long j = j0; j <= j1; ++j)
-      for (long i = i0; i <= i1; ++i)
-        {
-          const unsigned char s = m.state[m.index(i, j)];
-          if (s == outside)
-            continue;
-          piece.clear();
-          if (s == inside)
-            bg::intersection(cell, m.tile_polygon(i, j), piece);
-          else
-            bg::intersection(cell, m.pieces[m.piece_index[m.index(i, j)]], piece);
-          area += multi_polygon_area(piece);
-        }
-    return area;
   }
 } // namespace peridsif::particles
