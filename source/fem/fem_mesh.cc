@@ -17,6 +17,7 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/text.h>
 #include <peridsif/fem/fem_mesh.h>
+#include <peridsif/geometry/gmsh_support.h>
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/grid/grid_in.h>
@@ -42,38 +43,16 @@ namespace peridsif::fem
   {
     namespace fs = std::filesystem;
 
-    /// gmsh is a process-wide singleton; geometry::read_domain() takes its own
-    /// lock and returns before this one is taken.
-    std::mutex gmsh_mutex;
 
     using text::one_line;
 
-    class TemporaryDirectory
-    {
-    public:
-      TemporaryDirectory()
-      {
-        std::string pattern = (fs::temp_directory_path() / "peridsif-fem-XXXXXX").string();
-        if (mkdtemp(pattern.data()) == nullptr)
-          throw Error("cannot create a temporary directory under " +
-                      fs::temp_directory_path().string());
-        path = pattern;
-      }
-      ~TemporaryDirectory()
-      {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-      }
-      TemporaryDirectory(const TemporaryDirectory &)            = delete;
-      TemporaryDirectory &operator=(const TemporaryDirectory &) = delete;
-      fs::path            path;
-    };
+    using geometry::TemporaryDirectory;
 
     class GmshSession
     {
     public:
       GmshSession()
-        : lock(gmsh_mutex)
+        : lock(geometry::gmsh_mutex())
       {
         gmsh::initialize(0, nullptr, false);
         gmsh::option::setNumber("General.Terminal", 0);
@@ -208,7 +187,7 @@ namespace peridsif::fem
 
     const bool file_embeds = declares_constant(source, "embed_crack");
 
-    TemporaryDirectory directory;
+    TemporaryDirectory directory("peridsif-fem");
     const fs::path     msh_path = directory.path / "plate_fem.msh";
     // gmsh tags of the cracks (in domain.cracks order) and the physical tag of
     // the other lip of each, to be renumbered.

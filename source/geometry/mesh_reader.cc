@@ -32,6 +32,7 @@
  */
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/text.h>
+#include <peridsif/geometry/gmsh_support.h>
 #include <peridsif/geometry/mesh_reader.h>
 
 #include <deal.II/base/exceptions.h>
@@ -59,7 +60,6 @@ namespace peridsif::geometry
   {
     namespace fs = std::filesystem;
 
-    std::mutex gmsh_mutex;
 
     using text::one_line;
 
@@ -73,34 +73,14 @@ namespace peridsif::geometry
       return result;
     }
 
-    /// A fresh directory under the system temporary directory, removed on exit.
-    class TemporaryDirectory
-    {
-    public:
-      TemporaryDirectory()
-      {
-        std::string pattern = (fs::temp_directory_path() / "peridsif-mesh-XXXXXX").string();
-        if (mkdtemp(pattern.data()) == nullptr)
-          throw Error("cannot create a temporary directory under " + fs::temp_directory_path().string());
-        path = pattern;
-      }
-      ~TemporaryDirectory()
-      {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-      }
-      TemporaryDirectory(const TemporaryDirectory &) = delete;
-      TemporaryDirectory &operator=(const TemporaryDirectory &) = delete;
-
-      fs::path path;
-    };
+    using geometry::TemporaryDirectory;
 
     /// One gmsh session: initialised silent, model cleared and finalised on exit.
     class GmshSession
     {
     public:
       GmshSession()
-        : lock(gmsh_mutex)
+        : lock(geometry::gmsh_mutex())
       {
         gmsh::initialize(0, nullptr, false);
         gmsh::option::setNumber("General.Terminal", 0);
@@ -618,7 +598,7 @@ namespace peridsif::geometry
   {
     const std::string  extension = check_options(options);
     const std::string &file = options.file;
-    TemporaryDirectory directory;
+    TemporaryDirectory directory("peridsif-mesh");
     const fs::path     msh_path = directory.path / "plate.msh";
 
     GmshGroups groups;
