@@ -625,6 +625,34 @@ TEST(Plates, HoleCracks)
       // of the arc length (measured: apothems off by 4e-11 relative), hence
       // 1e-9 relative.
       EXPECT_NEAR(domain.distance_to_boundary({0, 0}), r * std::cos(pi / n), 1e-9 * r);
+
+      // The bond-cutting segments: the two cracks, and each crack mouth (on the
+      // hole) carried on into the hole by the reach, along the crack.
+      const double reach    = 0.9 * mm;
+      const auto   cutting  = domain.bond_cutting_segments(reach);
+      ASSERT_EQ(cutting.size(), 4u);
+      for (unsigned int k = 0; k < 2; ++k)
+        {
+          const Segment2 &e    = cutting[2 + k];
+          const double    sign = k == 0 ? 1. : -1.;
+          expect_point_near(e.b, domain.cracks[k].vertices[0], 0.);
+          expect_point_near(e.a, {sign * (r - reach) * c, sign * (r - reach) * s}, 1e-15);
+          EXPECT_FALSE(domain.contains({0.5 * (e.a.x + e.b.x), 0.5 * (e.a.y + e.b.y)}));
+        }
+      // A bond through the hole next to the mouth, from face to face: it meets
+      // no crack segment, but it meets the extension.
+      const Point2 p{(r - 0.03 * mm) * c - 0.5 * mm * s, (r - 0.03 * mm) * s + 0.5 * mm * c};
+      const Point2 q{(r - 0.03 * mm) * c + 0.5 * mm * s, (r - 0.03 * mm) * s - 0.5 * mm * c};
+      EXPECT_TRUE(domain.contains(p) && domain.contains(q));
+      EXPECT_FALSE(crack_separates(p, q, domain.crack_segments()[0].a,
+                                   domain.crack_segments()[0].b));
+      EXPECT_TRUE(crack_separates(p, q, cutting[2].a, cutting[2].b));
+      // A reach longer than the hole is wide is halved until the extension stays
+      // in the hole (2 r = 5 mm; 8 mm -> 4 mm).
+      const auto long_reach = domain.bond_cutting_segments(8 * mm);
+      ASSERT_EQ(long_reach.size(), 4u);
+      const Segment2 &e = long_reach[2];
+      EXPECT_NEAR(std::hypot(e.a.x - e.b.x, e.a.y - e.b.y), 4 * mm, 1e-15);
     }
 }
 

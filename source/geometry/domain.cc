@@ -23,6 +23,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
+#include <optional>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -416,6 +417,50 @@ namespace peridsif::geometry
     for (const Crack &crack : cracks)
       for (const Segment2 &s : crack.segments())
         result.push_back(s);
+    return result;
+  }
+
+  std::vector<Segment2> Domain::bond_cutting_segments(const double reach) const
+  {
+    require(reach >= 0., "bond_cutting_segments: the reach must not be negative");
+    auto is_tip = [](const Crack &crack, const Point2 &p) {
+      return std::any_of(crack.tips.begin(), crack.tips.end(),
+                         [&](const Point2 &t) { return t.x == p.x && t.y == p.y; });
+    };
+    // The extension of the mouth @p mouth away from @p inner, or none.
+    auto extension = [&](const Point2 &mouth, const Point2 &inner) -> std::optional<Segment2> {
+      const double dx = mouth.x - inner.x, dy = mouth.y - inner.y;
+      const double length = std::hypot(dx, dy);
+      if (length == 0. || reach == 0.)
+        return std::nullopt;
+      for (double l = reach, halvings = 0; halvings <= 4; l *= 0.5, ++halvings)
+        {
+          const Point2 end{mouth.x + dx / length * l, mouth.y + dy / length * l};
+          bool         outside = true;
+          for (int k = 1; k <= 64 && outside; ++k)
+            {
+              const double s = double(k) / 64.;
+              outside        = !contains(Point2{mouth.x + s * (end.x - mouth.x),
+                                                mouth.y + s * (end.y - mouth.y)});
+            }
+          if (outside)
+            return Segment2{end, mouth};
+        }
+      return std::nullopt;
+    };
+    std::vector<Segment2> result = crack_segments();
+    for (const Crack &crack : cracks)
+      {
+        const auto &v = crack.vertices;
+        if (v.size() < 2)
+          continue;
+        if (!is_tip(crack, v.front()))
+          if (const auto e = extension(v.front(), v[1]))
+            result.push_back(*e);
+        if (!is_tip(crack, v.back()))
+          if (const auto e = extension(v.back(), v[v.size() - 2]))
+            result.push_back(*e);
+      }
     return result;
   }
 

@@ -90,7 +90,12 @@ namespace peridsif::solver
     options.spacing         = p.particle_spacing;
     options.influence       = bonds::influence_from_string(p.influence);
     options.partial_volumes = p.partial_volumes;
-    m_bonds = bonds::build_bonds(m_positions, m_volumes, m_domain.crack_segments(), options);
+    // Crack mouths on the boundary are carried into the void beyond it by the
+    // bond reach (delta + d/2 with partial volumes), so that no bond ties the
+    // faces together around the mouth.
+    m_bonds = bonds::build_bonds(m_positions, m_volumes,
+                                 m_domain.bond_cutting_segments(p.horizon() + p.particle_spacing),
+                                 options);
     if (p.surface_correction == "volume")
       bonds::apply_volume_correction(m_bonds,
                                      bonds::family_volumes(m_bonds, m_positions, m_volumes, options),

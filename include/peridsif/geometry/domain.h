@@ -97,6 +97,19 @@ namespace peridsif::geometry
     std::vector<Point2> tips() const;
     /// All crack segments of all cracks.
     std::vector<Segment2> crack_segments() const;
+    /**
+     * The crack segments that cut bonds: crack_segments() with each crack
+     * mouth (an end of a crack that is not a tip: it lies on the boundary)
+     * carried on outward, along the crack's end segment, by @p reach (m) into
+     * the void beyond the boundary. Without it a bond between the two faces
+     * that passes through the void around the mouth (a chord of a hole, of a
+     * re-entrant arc) would not meet the crack and would tie the faces
+     * together at the mouth; and a bond through the mouth point itself would
+     * be cut or not by round-off. The extension is kept only as far as it
+     * stays outside the domain (checked at 64 points along it; halved up to
+     * 4 times, else left out), so it never cuts material beyond the void.
+     */
+    std::vector<Segment2> bond_cutting_segments(double reach) const;
     /// Total length of the named edge (m); throws like edge().
     double edge_length(const std::string &name) const;
     /**
