@@ -14,7 +14,7 @@ include(GNUInstallDirs)
 # The library: one object library per module (source/<module>/*.cc), each
 # listing the modules it depends on, joined into the shared library peridsif.
 # Tests link only the modules they exercise.
-set(PERIDSIF_MODULES base geometry particles bonds ospd dynamics meshfree fracture fem coupling io solver)
+set(PERIDSIF_MODULES base geometry particles bonds ospd dynamics meshfree fracture fem coupling io solver crosscheck)
 set(PERIDSIF_MODULE_TARGETS)
 function(peridsif_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/source/${name}/*.cc)
@@ -42,6 +42,24 @@ endforeach()
 # counts since every particle's sum runs in one fixed order.
 set_source_files_properties(source/ospd/kernels.cc PROPERTIES COMPILE_OPTIONS
   "-O3;-fopenmp-simd;-fno-math-errno;-fno-trapping-math;-mprefer-vector-width=512")
+
+# The plots of the cross-check: Debian's interpreter, which has matplotlib
+# once python3-matplotlib is installed (the python3 first on PATH may not).
+find_program(PERIDSIF_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT PERIDSIF_PYTHON)
+  find_program(PERIDSIF_PYTHON NAMES python3)
+endif()
+execute_process(COMMAND ${PERIDSIF_PYTHON} -c "import matplotlib"
+  RESULT_VARIABLE PERIDSIF_MATPLOTLIB_MISSING OUTPUT_QUIET ERROR_QUIET)
+if(PERIDSIF_MATPLOTLIB_MISSING)
+  message(WARNING "${PERIDSIF_PYTHON} cannot import matplotlib: peridsif cross-check will not "
+    "draw its plots (apt-get install python3-matplotlib, or set Cross check/Plot interpreter)")
+endif()
+if(TARGET peridsif_crosscheck)
+  target_compile_definitions(peridsif_crosscheck PRIVATE
+    PERIDSIF_PYTHON="${PERIDSIF_PYTHON}"
+    PERIDSIF_SCRIPT_DIRS="${CMAKE_CURRENT_SOURCE_DIR}/scripts:${CMAKE_INSTALL_FULL_DATADIR}/peridsif/scripts")
+endif()
 
 set(PERIDSIF_OBJECTS)
 foreach(target ${PERIDSIF_MODULE_TARGETS})
@@ -73,6 +91,7 @@ install(TARGETS peridsif peridsif-cli EXPORT peridsifTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/peridsif DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY meshes cross_check DESTINATION ${CMAKE_INSTALL_DATADIR}/peridsif)
+install(PROGRAMS scripts/plot_dsif.py DESTINATION ${CMAKE_INSTALL_DATADIR}/peridsif/scripts)
 install(EXPORT peridsifTargets NAMESPACE peridsif::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/peridsif)
 include(CMakePackageConfigHelpers)

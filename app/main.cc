@@ -3,6 +3,8 @@
  *
  *   peridsif pd CASE.prm [--set "Subsection/Entry=value"]... [-o DIR] [--threads N]
  *   peridsif fem CASE.prm [--set ...]... [-o DIR]
+ *   peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N]
+ *   peridsif compare REFERENCE.csv OTHER.csv [--window T0 T1]
  *   peridsif benchmark [CASE.prm] [--set ...]... [--threads N]
  *   peridsif --print-parameters
  *
@@ -11,8 +13,10 @@
  */
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/parameters.h>
+#include <peridsif/base/text.h>
 #include <peridsif/coupling/dsif_parameters.h>
 #include <peridsif/coupling/pd_sif_extractor.h>
+#include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/solver/pd_solver.h>
@@ -43,6 +47,8 @@ namespace
     "usage:\n"
     "  peridsif pd CASE.prm [--set \"Subsection/Entry=value\"]... [-o DIR] [--threads N]\n"
     "  peridsif fem CASE.prm [--set ...]... [-o DIR]\n"
+    "  peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N]\n"
+    "  peridsif compare REFERENCE.csv OTHER.csv [--window T0 T1]\n"
     "  peridsif benchmark [CASE.prm] [--set ...]... [--threads N]\n"
     "  peridsif --print-parameters\n"
     "  peridsif --help\n";
@@ -101,7 +107,7 @@ namespace
   /// installed share/peridsif.
   std::string data_directory()
   {
-    for (const std::string dir : {std::string(PERIDSIF_SOURCE_DIR), std::string(PERIDSIF_DATA_DIR)})
+    for (const std::string &dir : {std::string(PERIDSIF_SOURCE_DIR), std::string(PERIDSIF_DATA_DIR)})
       if (std::filesystem::exists(std::filesystem::path(dir) / "cross_check"))
         return dir;
     return PERIDSIF_SOURCE_DIR;
@@ -117,12 +123,7 @@ namespace
   }
 
   /// Every subsection a case file may hold.
-  void declare_all(dealii::ParameterHandler &prm)
-  {
-    parameters::Case::declare_parameters(prm);
-    coupling::DsifParameters::declare_parameters(prm);
-    fem::FemParameters::declare_parameters(prm);
-  }
+  void declare_all(dealii::ParameterHandler &prm) { crosscheck::declare_case_file(prm); }
 
   coupling::DsifParameters parse_dsif(dealii::ParameterHandler &prm, const std::string &case_file)
   {
@@ -190,6 +191,64 @@ namespace
               << " s per step, " << summary.total_seconds << " s in all; fem_dsif.csv"
               << std::endl;
     std::cout << "results in " << directory << std::endl;
+    return 0;
+  }
+
+  int run_cross_check(const Arguments &args)
+  {
+    require(!args.case_file.empty(), "cross-check needs a case file (see peridsif --help)");
+    crosscheck::CrossCheckOptions options;
+    options.case_file        = args.case_file;
+    options.overrides        = args.overrides;
+    options.output_directory = args.output_directory;
+    const auto outcome       = crosscheck::run_cross_check(options);
+    std::cout << crosscheck::summary_text(outcome) << std::flush;
+    // Everything else is written; missing plots are an error all the same.
+    require(outcome.plot_error.empty(), "plots not written: " + outcome.plot_error);
+    return 0;
+  }
+
+  /// Two DSIF histories (pd_dsif.csv or fem_dsif.csv) compared on the
+  /// reference's output times: RMS and largest difference per tip and mode.
+  int run_compare(const int argc, char **argv)
+  {
+    std::vector<std::string> files;
+    std::optional<crosscheck::Window> window;
+    for (int k = 2; k < argc; ++k)
+      {
+        const std::string a = argv[k];
+        if (a == "--window")
+          {
+            require(k + 2 < argc, "--window needs two times (s)");
+            const auto t0 = text::to_double(argv[k + 1]), t1 = text::to_double(argv[k + 2]);
+            require(t0 && t1 && *t0 <= *t1, "--window needs two increasing times (s)");
+            window = crosscheck::Window{*t0, *t1};
+            k += 2;
+          }
+        else if (!a.empty() && a[0] == '-')
+          throw Error("unknown option '" + a + "' of compare");
+        else
+          files.push_back(a);
+      }
+    require(files.size() == 2, "compare needs two DSIF histories (see peridsif --help)");
+    const crosscheck::DsifHistory reference(files[0]);
+    std::vector<std::pair<std::string, crosscheck::DsifHistory>> other;
+    other.emplace_back("other", crosscheck::DsifHistory(files[1]));
+    const auto  &t        = reference.times();
+    const double interval = t.size() > 1 ? (t.back() - t.front()) / double(t.size() - 1) : 1.;
+    const crosscheck::Comparison c(reference, other, crosscheck::CrossCheckParameters(),
+                                   window.value_or(crosscheck::Window{t.front(), t.back()}),
+                                   interval, crosscheck::AnalyticReference());
+    std::cout << "compare: " << files[1] << " against " << files[0] << ", q-domain "
+              << reference.domains().front() << ", " << c.window().start * 1e6 << " to "
+              << c.window().end * 1e6 << " us (fractions of the reference's peak)\n"
+              << "tip mode  rms_difference  max_difference  peak  peak_time_us  "
+                 "reference_peak  reference_peak_time_us\n";
+    for (const auto &m : c.metrics())
+      std::cout << m.tip + 1 << ' ' << crosscheck::mode_name(m.mode) << ' ' << m.difference.rms
+                << ' ' << m.difference.max << ' ' << m.pd_peak.value << ' '
+                << m.pd_peak.time * 1e6 << ' ' << m.fem_peak.value << ' '
+                << m.fem_peak.time * 1e6 << '\n';
     return 0;
   }
 
@@ -336,6 +395,8 @@ int main(int argc, char **argv)
         }
       if (argc >= 2 && std::string(argv[1]) == "--print-parameters")
         return print_parameters();
+      if (argc >= 2 && std::string(argv[1]) == "compare")
+        return run_compare(argc, argv);
       args = parse_arguments(argc, argv);
       std::optional<tbb::global_control> threads;
       if (args.threads > 0 && args.command != "benchmark")
@@ -346,6 +407,8 @@ int main(int argc, char **argv)
         return run_benchmark(args);
       if (args.command == "fem")
         return run_fem(args);
+      if (args.command == "cross-check")
+        return run_cross_check(args);
       throw Error("unknown command '" + args.command + "' (see peridsif --help)");
     }
   catch (const peridsif::InstabilityError &e)

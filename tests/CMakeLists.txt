@@ -42,3 +42,4 @@ add_test(NAME install_and_find_package
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR}
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/consumer)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
+peridsif_test(test_cross_check peridsif)

@@ -93,6 +93,17 @@ TEST(Cli, BadInputGivesOneClearLine)
   expect_error("fem " + chen + " --set \"DSIF/Domains=A: circle 0.6e-3 30e-3\"", "leaves the plate");
   // A crack outside the plate (moved by the geometry's own parameter).
   expect_error("pd " + chen + quick + " --set \"Geometry/Mesh parameters=a=0.03\"", "crack");
+  // The cross-check: an override that a variant of the sweep also sets, a
+  // malformed variant list, an unknown arrangement, a missing history to compare.
+  const std::string holes = source + "/cross_check/hole_cracks.prm";
+  expect_error("cross-check " + holes + " --set \"Geometry/Mesh parameters=alpha=30\"",
+               "conflicts with Cross check/Variants");
+  expect_error("cross-check " + chen + " --set \"Cross check/Variants=no label\"",
+               "not of the form");
+  expect_error("cross-check " + chen + " --set \"Cross check/Arrangements=hexagonal\"",
+               "Arrangements");
+  expect_error("compare /nonexistent/a.csv /nonexistent/b.csv", "cannot read the DSIF history");
+  expect_error("compare " + chen, "two DSIF histories");
 }
 
 TEST(Cli, RunWritesParametersAndFields)

@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Draw K_I.png and K_II.png of a PeriDSIF cross-check from comparison.csv files.
+
+Called by `peridsif cross-check`; also usable by hand:
+
+    plot_dsif.py --output DIR --title TITLE [--window T0 T1] [--tip LABEL]...
+                 [--static-label TEXT] [--transient-label TEXT]
+                 --curves LABEL FILE [--curves LABEL FILE]...
+
+One panel per crack tip; K normalised by sigma_0 sqrt(pi a) against time in
+microseconds. With one --curves (empty label) the runs are told apart by colour;
+with several (a sweep) each variant has its colour and the runs their line style.
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+RUN_STYLE = {  # colour, line style, width of one run in a single cross-check
+    "fem": ("black", "-", 1.8),
+    "pd_regular": ("tab:blue", "--", 1.5),
+    "pd_irregular": ("tab:orange", "-.", 1.5),
+}
+SWEEP_STYLE = {"fem": "-", "pd_regular": "--", "pd_irregular": "-."}
+MODE_LABEL = {"K_I": r"$K_I\,/\,\sigma_0\sqrt{\pi a}$", "K_II": r"$K_{II}\,/\,\sigma_0\sqrt{\pi a}$"}
+
+
+def run_title(run):
+    return "FEM" if run == "fem" else "PD, " + run.split("_", 1)[1] + " particles"
+
+
+def read(file):
+    """Columns of a comparison.csv by tip: {tip: {column: [values]}}."""
+    with open(file, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        sys.exit(f"plot_dsif.py: {file} holds no rows")
+    tips = {}
+    for row in rows:
+        tip = tips.setdefault(int(row["tip"]), {k: [] for k in row if k != "tip"})
+        for k, v in row.items():
+            if k != "tip":
+                tip[k].append(float(v))
+    return tips
+
+
+def runs_of(columns):
+    return [c[len("K_I_"):] for c in columns if c.startswith("K_I_") and
+            c not in ("K_I_static", "K_I_freund")]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--output", required=True)
+    p.add_argument("--title", default="")
+    p.add_argument("--window", nargs=2, type=float)
+    p.add_argument("--tip", action="append", default=[])
+    p.add_argument("--static-label", default="")
+    p.add_argument("--transient-label", default="")
+    p.add_argument("--curves", nargs=2, action="append", required=True, metavar=("LABEL", "FILE"))
+    a = p.parse_args()
+
+    data = [(label, read(file)) for label, file in a.curves]
+    n_tips = max(len(tips) for _, tips in data)
+    sweep = len(data) > 1
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+    for mode in ("K_I", "K_II"):
+        fig, axes = plt.subplots(1, n_tips, figsize=(5.6 * n_tips + 0.6, 4.4), sharey=True,
+                                 squeeze=False)
+        for tip in range(n_tips):
+            ax = axes[0][tip]
+            if a.window:
+                ax.axvspan(a.window[0] * 1e6, a.window[1] * 1e6, color="0.93", zorder=0,
+                           label="metrics window")
+            for v, (label, tips) in enumerate(data):
+                if tip not in tips:
+                    continue
+                col = tips[tip]
+                t = [x * 1e6 for x in col["time"]]
+                for run in runs_of(col):
+                    if sweep:
+                        colour, style, width = colours[v % len(colours)], SWEEP_STYLE.get(run, ":"), 1.4
+                        name = f"{label}, {run_title(run)}"
+                    else:
+                        colour, style, width = RUN_STYLE.get(run, ("tab:green", ":", 1.4))
+                        name = run_title(run)
+                    ax.plot(t, col[f"{mode}_{run}"], color=colour, linestyle=style,
+                            linewidth=width, label=name)
+                static = col.get(f"{mode}_static", [])
+                if static and not math.isnan(static[0]):
+                    ax.axhline(static[0], color="0.45" if not sweep else colours[v % len(colours)],
+                               linestyle=":", linewidth=1.3,
+                               label=a.static_label or f"{label}, static")
+                freund = col.get("K_I_freund", []) if mode == "K_I" else []
+                pts = [(x, y) for x, y in zip(t, freund) if not math.isnan(y)]
+                if pts:
+                    ax.plot([x for x, _ in pts], [y for _, y in pts],
+                            color="tab:green" if not sweep else colours[v % len(colours)],
+                            linestyle=(0, (1, 1)), linewidth=3.0, alpha=0.8,
+                            label=a.transient_label or f"{label}, Freund")
+            ax.axhline(0.0, color="0.7", linewidth=0.6, zorder=1)
+            ax.set_xlabel(r"time $t$ ($\mu$s)")
+            if tip == 0:
+                ax.set_ylabel(MODE_LABEL[mode])
+            if tip < len(a.tip):
+                ax.set_title(a.tip[tip], fontsize=10)
+            ax.grid(True, linewidth=0.4, alpha=0.5)
+            ax.set_xlim(left=0.0)
+        handles, labels = axes[0][0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8,
+                   frameon=False, bbox_to_anchor=(0.5, 0.0))
+        fig.suptitle(f"{a.title}: {mode.replace('_', ' ')}" if a.title else mode)
+        rows = math.ceil(len(labels) / min(4, len(labels)))
+        fig.tight_layout(rect=(0, 0.06 + 0.045 * rows, 1, 1))
+        out = os.path.join(a.output, f"{mode}.png")
+        fig.savefig(out, dpi=150)
+        plt.close(fig)
+        print(out)
+
+
+if __name__ == "__main__":
+    main()

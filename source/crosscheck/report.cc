@@ -1,0 +1,274 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/crosscheck/run_cross_check.h>
+
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace peridsif::crosscheck
+{
+  namespace fs = std::filesystem;
+
+  namespace
+  {
+    std::string fixed(const double value, const int digits)
+    {
+      std::ostringstream s;
+      s << std::fixed << std::setprecision(digits) << value;
+      return s.str();
+    }
+
+    std::string percent(const double fraction) { return fixed(100. * fraction, 2) + " %"; }
+
+    std::string us(const double t) { return fixed(t * 1e6, 2); }
+
+    std::string now_utc()
+    {
+      const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+      std::tm           tm{};
+      gmtime_r(&t, &tm);
+      std::ostringstream s;
+      s << std::put_time(&tm, "%Y-%m-%d %H:%M UTC");
+      return s.str();
+    }
+
+    std::string relative(const std::string &file, const std::string &directory)
+    {
+      return fs::path(file).lexically_relative(directory).string();
+    }
+
+    std::string run_title(const std::string &method)
+    {
+      return method == "fem" ? "FEM" : "PD " + method.substr(method.find('_') + 1);
+    }
+
+    /// The runs table.
+    void runs_table(std::ostream &out, const VariantOutcome &v)
+    {
+      out << "| run | resolution | size | time step | steps | wall time | status |\n"
+          << "|---|---|---|---|---|---|---|\n";
+      for (const auto &r : v.runs)
+        out << "| " << r.title << " | " << r.resolution << " | " << r.size << " | "
+            << (r.time_step > 0. ? fixed(r.time_step * 1e9, 2) + " ns" : std::string("-"))
+            << " | " << r.n_steps << " | " << fixed(r.wall_seconds, 1) << " s | "
+            << (r.completed ? std::string("completed") : "**failed**: " + r.error) << " |\n";
+    }
+
+    /// The agreement table of PD against FEM.
+    void agreement_table(std::ostream &out, const VariantOutcome &v, const bool with_tips)
+    {
+      const auto &c = *v.comparison;
+      out << "| tip | mode | PD run | RMS(PD - FEM) / peak | max abs(PD - FEM) / peak | PD peak (us) "
+             "| FEM peak (us) | PD q-domain spread | FEM q-domain spread |\n"
+          << "|---|---|---|---|---|---|---|---|---|\n";
+      for (const auto &m : c.metrics())
+        out << "| " << (with_tips && m.tip < v.tip_labels.size() ? v.tip_labels[m.tip] :
+                                                                     std::to_string(m.tip + 1))
+            << " | " << mode_name(m.mode) << " | " << run_title(m.method) << " | "
+            << percent(m.difference.rms) << " | " << percent(m.difference.max) << " | "
+            << fixed(m.pd_peak.value, 4) << " (" << us(m.pd_peak.time) << ") | "
+            << fixed(m.fem_peak.value, 4) << " (" << us(m.fem_peak.time) << ") | "
+            << (c.domains().size() > 1 ? percent(m.pd_spread) : std::string("-")) << " | "
+            << (c.domains().size() > 1 ? percent(m.fem_spread) : std::string("-")) << " |\n";
+    }
+
+    std::size_t n_failed(const Comparison &c)
+    {
+      std::size_t n = 0;
+      for (const auto &check : c.checks())
+        n += check.passed() ? 0 : 1;
+      return n;
+    }
+
+    std::size_t n_scored(const Comparison &c)
+    {
+      std::size_t n = 0;
+      for (const auto &check : c.checks())
+        n += check.scored() ? 1 : 0;
+      return n;
+    }
+
+    void verdict(std::ostream &out, const VariantOutcome &v)
+    {
+      if (!v.comparison)
+        {
+          out << "**This cross-check did not complete.**";
+          for (const auto &r : v.runs)
+            if (!r.completed)
+              out << " " << r.title << " failed: " << r.error;
+          out << " The files written so far are kept.\n";
+          return;
+        }
+      const auto &c = *v.comparison;
+      if (c.all_passed())
+        out << "**Verdict: all " << n_scored(c) << " scored checks are within their tolerances.**\n";
+      else
+        {
+          out << "**Verdict: " << n_failed(c) << " of " << n_scored(c)
+              << " scored checks exceed their tolerances:**\n\n";
+          for (const auto &check : c.checks())
+            if (!check.passed())
+              out << "- " << check.what << " = " << percent(check.value) << " (tolerance "
+                  << percent(check.tolerance) << ")\n";
+        }
+    }
+
+    void write_file(const fs::path &file, const std::string &content)
+    {
+      const fs::path partial = file.string() + ".part";
+      {
+        std::ofstream out(partial);
+        require(static_cast<bool>(out << content), "cannot write '" + file.string() + "'");
+      }
+      fs::rename(partial, file);
+    }
+  } // namespace
+
+  void write_variant_report(const VariantOutcome &v, const std::string &case_file,
+                            const std::vector<std::string> &plots, const std::string &plot_error)
+  {
+    std::ostringstream out;
+    out << "# Cross-check: " << v.case_title << "\n\n"
+        << "Case file `" << fs::absolute(case_file).lexically_normal().string() << "`";
+    if (v.overrides.empty())
+      out << ", no overrides";
+    else
+      {
+        out << ", overrides:";
+        for (const auto &o : v.overrides)
+          out << " `--set \"" << o << "\"`";
+      }
+    out << ". Written " << now_utc() << ".\n\n";
+    verdict(out, v);
+    out << "\n## Runs\n\n";
+    runs_table(out, v);
+    if (v.comparison)
+      {
+        const auto &c = *v.comparison;
+        out << "\n## PD against FEM\n\n"
+            << "Main q-domain `" << v.main_domain << "`, window " << us(c.window().start)
+            << " to " << us(c.window().end) << " us, " << c.times().size()
+            << " common times. Differences and spreads are fractions of the peak of |FEM| of "
+               "that tip and mode"
+            << (c.checks().empty() ? "" : "") << "; K are normalised by sigma_0 sqrt(pi a).\n\n";
+        agreement_table(out, v, true);
+        out << "\n## Checks\n\n| check | value | tolerance | verdict |\n|---|---|---|---|\n";
+        for (const auto &check : c.checks())
+          out << "| " << check.what << " | " << percent(check.value) << " | "
+              << (check.scored() ? percent(check.tolerance) : std::string("-")) << " | "
+              << (!check.scored() ? "reported" : check.passed() ? "within" : "**EXCEEDS**")
+              << " |\n";
+        const auto &a = c.analytic();
+        if (a.has_static() || a.has_transient())
+          {
+            out << "\n## Analytic references (THEORY.md sec. 4)\n\n";
+            if (a.has_static())
+              out << "- " << a.static_label << ": K_I / K_0 = " << fixed(a.static_value[0], 4)
+                  << ", K_II / K_0 = " << fixed(a.static_value[1], 4)
+                  << ". Drawn, not scored: the dynamic K oscillate about the static values.\n";
+            if (a.has_transient())
+              out << "- " << a.transient_label << ", valid for " << us(a.validity)
+                  << " us (until waves from other features arrive): K_I / K_0 = "
+                  << fixed(a.coefficient * 1e-3, 4) << " sqrt((t - " << us(a.arrival_time)
+                  << " us) / 1 us); its RMS differences are in the checks.\n";
+          }
+      }
+    out << "\n## Plots\n\n";
+    if (!plot_error.empty())
+      out << "**The plots were not written:** " << plot_error << "\n";
+    else if (plots.empty())
+      out << "None (Cross check/Plots = false, or the runs did not complete).\n";
+    else
+      for (const auto &p : plots)
+        out << "![" << fs::path(p).stem().string() << "](" << relative(p, v.directory) << ")\n\n";
+    out << "\n## Files\n\n";
+    for (const auto &r : v.runs)
+      out << "- `" << relative(r.dsif_file, v.directory) << "`: DSIF history of " << r.title
+          << " (its fields and used_parameters.prm in `" << relative(r.directory, v.directory)
+          << "/`)\n";
+    if (v.comparison)
+      out << "- `comparison.csv`: the main q-domain's K / K_0 of every run on the common time "
+             "axis, with the analytic references\n"
+             "- `metrics.csv`, `runs.csv`: the tables above, machine-readable\n";
+    out << "\n## Used parameters\n\n"
+        << "The case as the first PD run read it (the other runs differ only in "
+           "Peridynamics/Arrangement; the FEM run uses the same file):\n\n"
+        << "<details><summary>used parameters</summary>\n\n```\n"
+        << v.used_parameters << "```\n\n</details>\n";
+    write_file(fs::path(v.directory) / "report.md", out.str());
+  }
+
+  void write_sweep_report(const CrossCheckOutcome &outcome, const std::vector<std::string> &plots)
+  {
+    std::ostringstream out;
+    out << "# Cross-check sweep: " << fs::path(outcome.case_file).stem().string() << "\n\n"
+        << "Case file `" << fs::absolute(outcome.case_file).lexically_normal().string()
+        << "`, " << outcome.variants.size() << " variants. Written " << now_utc() << ".\n\n";
+    if (!outcome.failure.empty())
+      out << "**The sweep did not complete: variant " << outcome.failure << "**\n\n";
+    for (const auto &v : outcome.variants)
+      {
+        out << "## " << v.label << "\n\n";
+        verdict(out, v);
+        out << "\nFull report: [" << relative(v.directory, outcome.directory) << "/report.md]("
+            << relative(v.directory, outcome.directory) << "/report.md)\n\n";
+        runs_table(out, v);
+        out << "\n";
+        if (v.comparison)
+          {
+            agreement_table(out, v, true);
+            out << "\n";
+          }
+      }
+    out << "## Overlaid plots\n\n";
+    if (!outcome.plot_error.empty())
+      out << "**The plots were not written:** " << outcome.plot_error << "\n";
+    for (const auto &p : plots)
+      out << "![" << fs::path(p).stem().string() << "](" << relative(p, outcome.directory)
+          << ")\n\n";
+    write_file(fs::path(outcome.directory) / "report.md", out.str());
+  }
+
+  std::string summary_text(const CrossCheckOutcome &outcome)
+  {
+    std::ostringstream out;
+    for (const auto &v : outcome.variants)
+      {
+        out << "\n== " << v.case_title << " ==\n";
+        for (const auto &r : v.runs)
+          out << "  " << std::left << std::setw(24) << r.title << r.resolution << "; " << r.size
+              << "; " << fixed(r.wall_seconds, 1) << " s\n";
+        if (!v.comparison)
+          continue;
+        const auto &c = *v.comparison;
+        out << "  PD against FEM, q-domain " << v.main_domain << ", " << us(c.window().start)
+            << " to " << us(c.window().end) << " us (fractions of the FEM peak):\n"
+            << "  tip mode run          RMS diff  max diff   PD peak (us)      FEM peak (us)\n";
+        for (const auto &m : c.metrics())
+          out << "  " << std::left << std::setw(4) << m.tip + 1 << std::setw(5)
+              << mode_name(m.mode) << std::setw(13) << run_title(m.method) << std::right
+              << std::setw(8) << percent(m.difference.rms) << std::setw(10)
+              << percent(m.difference.max) << "   " << std::setw(7) << fixed(m.pd_peak.value, 4)
+              << " (" << std::setw(5) << us(m.pd_peak.time) << ")   " << std::setw(7)
+              << fixed(m.fem_peak.value, 4) << " (" << std::setw(5) << us(m.fem_peak.time)
+              << ")\n";
+        const std::size_t failed = n_failed(c);
+        out << "  " << (failed == 0 ? "all " + std::to_string(n_scored(c)) +
+                                        " scored checks within their tolerances" :
+                                      std::to_string(failed) + " of " +
+                                        std::to_string(n_scored(c)) +
+                                        " scored checks EXCEED their tolerances (see the report)")
+            << "\n  report: " << (fs::path(v.directory) / "report.md").string() << "\n";
+      }
+    if (outcome.variants.size() > 1)
+      out << "\nsweep report: " << outcome.report_file << "\n";
+    for (const auto &p : outcome.plots)
+      out << "plot: " << p << "\n";
+    if (!outcome.plot_error.empty())
+      out << "plots NOT written: " << outcome.plot_error << "\n";
+    return out.str();
+  }
+} // namespace peridsif::crosscheck

@@ -1,0 +1,426 @@
+#include <peridsif/base/exceptions.h>
+#include <peridsif/base/parameters.h>
+#include <peridsif/base/text.h>
+#include <peridsif/coupling/dsif_parameters.h>
+#include <peridsif/coupling/pd_sif_extractor.h>
+#include <peridsif/crosscheck/run_cross_check.h>
+#include <peridsif/fem/fem_parameters.h>
+#include <peridsif/fem/run_fem.h>
+#include <peridsif/solver/pd_solver.h>
+
+#include <deal.II/base/exceptions.h>
+#include <deal.II/base/parameter_handler.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#ifndef PERIDSIF_SCRIPT_DIRS
+#  define PERIDSIF_SCRIPT_DIRS ""
+#endif
+
+namespace peridsif::crosscheck
+{
+  namespace fs = std::filesystem;
+
+  namespace
+  {
+    using Clock = std::chrono::steady_clock;
+
+    double seconds_since(const Clock::time_point start)
+    {
+      return std::chrono::duration<double>(Clock::now() - start).count();
+    }
+
+    std::string fixed(const double value, const int digits)
+    {
+      std::ostringstream s;
+      s << std::fixed << std::setprecision(digits) << value;
+      return s.str();
+    }
+
+    /// Parse one subsection with a one-line error naming it.
+    template <typename Parameters>
+    Parameters parse_section(dealii::ParameterHandler &prm, const std::string &case_file,
+                             const std::string &section)
+    {
+      Parameters p;
+      try
+        {
+          p.parse_parameters(prm);
+        }
+      catch (const dealii::ExceptionBase &e)
+        {
+          throw Error("case file '" + case_file + "': " + section + ": " +
+                      text::one_line(e.get_exc_name()));
+        }
+      return p;
+    }
+
+    /// Everything read from the case file under one set of overrides.
+    struct CaseSetup
+    {
+      parameters::Case         c;
+      coupling::DsifParameters dsif;
+      fem::FemParameters       fem;
+      CrossCheckParameters     cross;
+      std::string              used; // ShortPRM
+    };
+
+    CaseSetup read_setup(const std::string &case_file, const std::vector<std::string> &overrides)
+    {
+      dealii::ParameterHandler prm;
+      declare_case_file(prm);
+      CaseSetup s;
+      s.c     = parameters::read_case(prm, case_file, overrides);
+      s.dsif  = parse_section<coupling::DsifParameters>(prm, case_file, "DSIF");
+      s.fem   = parse_section<fem::FemParameters>(prm, case_file, "FEM");
+      s.cross = parse_section<CrossCheckParameters>(prm, case_file, "Cross check");
+      s.fem.validate();
+      std::ostringstream used;
+      prm.print_parameters(used, dealii::ParameterHandler::ShortPRM);
+      s.used = used.str();
+      return s;
+    }
+
+    void write_text(const fs::path &file, const std::string &content)
+    {
+      fs::create_directories(file.parent_path());
+      std::ofstream out(file);
+      require(static_cast<bool>(out << content), "cannot write '" + file.string() + "'");
+    }
+
+    /// The name of the entry an override sets ("Sub/Entry" of "Sub/Entry=value").
+    std::string entry_of(const std::string &assignment)
+    {
+      return text::trim(assignment.substr(0, assignment.find('=')));
+    }
+
+    std::string shell_quote(const std::string &word)
+    {
+      std::string q = "'";
+      for (const char c : word)
+        q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      return q + "'";
+    }
+
+    std::string find_plot_script()
+    {
+      for (const auto &dir : text::split_list(PERIDSIF_SCRIPT_DIRS, ':'))
+        if (fs::exists(fs::path(dir) / "plot_dsif.py"))
+          return (fs::path(dir) / "plot_dsif.py").string();
+      return "";
+    }
+
+    /**
+     * Draw K_I.png and K_II.png into @p directory from the comparison.csv of
+     * each (label, file); returns the error, empty on success.
+     */
+    std::string draw(const CrossCheckParameters &p, const std::string &directory,
+                     const std::string &title, const std::vector<std::string> &tip_labels,
+                     const Window &window,
+                     const std::vector<std::pair<std::string, std::string>> &curves,
+                     const std::string &static_label, const std::string &transient_label,
+                     std::vector<std::string> &plots)
+    {
+      const std::string script = find_plot_script();
+      if (script.empty())
+        return "the plot script plot_dsif.py was not found (looked in " +
+               std::string(PERIDSIF_SCRIPT_DIRS) + ")";
+      std::string command = shell_quote(p.plot_interpreter) + " " + shell_quote(script) +
+                            " --output " + shell_quote(directory) + " --title " +
+                            shell_quote(title) + " --window " +
+                            shell_quote(std::to_string(window.start)) + " " +
+                            shell_quote(std::to_string(window.end));
+      for (const auto &t : tip_labels)
+        command += " --tip " + shell_quote(t);
+      if (!static_label.empty())
+        command += " --static-label " + shell_quote(static_label);
+      if (!transient_label.empty())
+        command += " --transient-label " + shell_quote(transient_label);
+      for (const auto &[label, file] : curves)
+        command += " --curves " + shell_quote(label) + " " + shell_quote(file);
+      const std::string log = (fs::path(directory) / "plot.log").string();
+      command += " > " + shell_quote(log) + " 2>&1";
+      const int status = std::system(command.c_str());
+      if (status != 0)
+        {
+          std::ifstream in(log);
+          std::string   line, last;
+          while (std::getline(in, line))
+            if (!text::trim(line).empty())
+              last = text::trim(line);
+          return "the plot program failed (" + p.plot_interpreter + " " + script +
+                 (last.empty() ? std::string(")") : "): " + last);
+        }
+      for (const char *name : {"K_I.png", "K_II.png"})
+        {
+          const auto file = fs::path(directory) / name;
+          if (!fs::exists(file))
+            return "the plot program did not write " + file.string();
+          plots.push_back(file.string());
+        }
+      fs::remove(log);
+      return "";
+    }
+
+    std::string tip_label(const std::size_t k, const Point2 &tip)
+    {
+      return "tip " + std::to_string(k + 1) + " at (" + fixed(tip.x * 1e3, 3) + ", " +
+             fixed(tip.y * 1e3, 3) + ") mm";
+    }
+
+    std::string thousands(const std::size_t n)
+    {
+      std::string digits = std::to_string(n), out;
+      for (std::size_t k = 0; k < digits.size(); ++k)
+        {
+          if (k > 0 && (digits.size() - k) % 3 == 0)
+            out += ',';
+          out += digits[k];
+        }
+      return out;
+    }
+
+    /// Run one variant: the PD runs, the FEM run, the comparison, plots and report.
+    VariantOutcome run_variant(const std::string &case_file, const std::string &label,
+                               const std::vector<std::string> &overrides,
+                               const fs::path &directory, std::ostream &log,
+                               std::vector<std::string> &plots, std::string &plot_error)
+    {
+      VariantOutcome outcome;
+      outcome.label     = label;
+      outcome.directory = directory.string();
+      outcome.overrides = overrides;
+      const CaseSetup base = read_setup(case_file, overrides);
+      outcome.main_domain  = base.dsif.domains.front().name;
+      outcome.case_title   = fs::path(case_file).stem().string() +
+                           (label.empty() ? std::string() : " (" + label + ")");
+      fs::create_directories(directory);
+
+      auto fail = [&](RunRecord record, const std::string &why) {
+        record.error = why;
+        outcome.runs.push_back(record);
+        write_variant_report(outcome, case_file, {}, "");
+      };
+
+      geometry::Domain domain;
+      // The PD runs.
+      for (const auto &arrangement : base.cross.arrangements)
+        {
+          auto run_overrides = overrides;
+          run_overrides.push_back("Peridynamics/Arrangement=" + arrangement);
+          const CaseSetup s = read_setup(case_file, run_overrides);
+          if (outcome.used_parameters.empty())
+            outcome.used_parameters = s.used;
+          RunRecord record;
+          record.name      = "pd_" + arrangement;
+          record.title     = "PD, " + arrangement + " particles";
+          record.directory = (directory / record.name).string();
+          record.dsif_file = (directory / ("pd_dsif_" + arrangement + ".csv")).string();
+          const double d   = s.c.peridynamics.particle_spacing;
+          record.resolution =
+            "d = " + fixed(d * 1e3, 3) + " mm, delta = " + fixed(s.c.peridynamics.horizon() * 1e3, 3) +
+            " mm" +
+            (arrangement == "irregular" ?
+               ", irregularity " + fixed(s.c.peridynamics.irregularity, 2) :
+               std::string());
+          log << "cross-check " << outcome.case_title << ": " << record.title << " ("
+              << record.resolution << ") -> " << record.directory << std::endl;
+          write_text(fs::path(record.directory) / "used_parameters.prm", s.used);
+          const auto start = Clock::now();
+          try
+            {
+              solver::PdSolver solver(s.c, record.directory);
+              const auto       extractor = coupling::attach_to_solver(
+                solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
+              domain = solver.domain();
+              record.size = thousands(solver.volumes().size()) + " particles, " +
+                            fixed(double(solver.bonds().n_bonds()) * 1e-6, 2) + " M bonds";
+              solver.run();
+              record.time_step = solver.time_step();
+              record.n_steps   = solver.n_steps();
+            }
+          catch (const Error &e)
+            {
+              record.wall_seconds = seconds_since(start);
+              fail(record, e.what());
+              throw;
+            }
+          record.wall_seconds = seconds_since(start);
+          fs::copy_file(fs::path(record.directory) / "pd_dsif.csv", record.dsif_file,
+                        fs::copy_options::overwrite_existing);
+          record.completed = true;
+          outcome.runs.push_back(record);
+        }
+      for (std::size_t k = 0; k < domain.tips().size(); ++k)
+        outcome.tip_labels.push_back(tip_label(k, domain.tips()[k]));
+
+      // The FEM run.
+      {
+        RunRecord record;
+        record.name      = "fem";
+        record.title     = "FEM";
+        record.directory = (directory / "fem").string();
+        record.dsif_file = (directory / "fem_dsif.csv").string();
+        record.resolution = "Q" + std::to_string(base.fem.degree) + ", elements " +
+                            fixed(base.fem.element_size * 1e3, 3) + " mm, " +
+                            fixed(base.fem.tip_element_size * 1e3, 3) + " mm at the tips";
+        log << "cross-check " << outcome.case_title << ": FEM (" << record.resolution << ") -> "
+            << record.directory << std::endl;
+        write_text(fs::path(record.directory) / "used_parameters.prm", base.used);
+        fem::DsifOutputOptions options;
+        options.domains              = base.dsif.domains;
+        options.normalisation_length = base.dsif.normalisation_length;
+        options.reference_stress     = base.dsif.reference_stress;
+        options.output_interval      = base.dsif.output_interval;
+        const auto start             = Clock::now();
+        try
+          {
+            const auto summary = fem::run_fem(base.c, base.fem, options, record.directory);
+            record.size        = thousands(summary.n_dofs) + " DoFs, " +
+                          thousands(summary.n_cells) + " cells";
+            record.time_step = summary.time_step;
+            record.n_steps   = summary.n_steps;
+          }
+        catch (const Error &e)
+          {
+            record.wall_seconds = seconds_since(start);
+            fail(record, e.what());
+            throw;
+          }
+        record.wall_seconds = seconds_since(start);
+        fs::copy_file(fs::path(record.directory) / "fem_dsif.csv", record.dsif_file,
+                      fs::copy_options::overwrite_existing);
+        record.completed = true;
+        outcome.runs.push_back(record);
+      }
+
+      // The comparison.
+      const DsifHistory                                 fem_history(outcome.runs.back().dsif_file);
+      std::vector<std::pair<std::string, DsifHistory>> pd;
+      for (const auto &r : outcome.runs)
+        if (r.name != "fem")
+          pd.emplace_back(r.name, DsifHistory(r.dsif_file));
+      const Window window{base.cross.window_start, base.cross.window_end > 0. ?
+                                                     base.cross.window_end :
+                                                     base.c.time.end_time};
+      double interval = base.dsif.output_interval;
+      if (interval <= 0.)
+        {
+          const auto &t = fem_history.times();
+          interval      = t.size() > 1 ? (t.back() - t.front()) / double(t.size() - 1) : 1.;
+        }
+      outcome.comparison.emplace(
+        fem_history, pd, base.cross, window, interval,
+        analytic_reference(base.cross, base.c, domain, base.dsif.normalisation_length,
+                           base.dsif.reference_stress));
+      outcome.comparison->write_csv((directory / "comparison.csv").string());
+      outcome.comparison->write_metrics_csv((directory / "metrics.csv").string());
+      {
+        std::ostringstream runs;
+        runs << "run,resolution,size,time_step,steps,wall_seconds\n";
+        for (const auto &r : outcome.runs)
+          runs << r.name << ",\"" << r.resolution << "\",\"" << r.size << "\"," << r.time_step
+               << ',' << r.n_steps << ',' << r.wall_seconds << '\n';
+        write_text(directory / "runs.csv", runs.str());
+      }
+
+      if (base.cross.plots)
+        plot_error =
+          draw(base.cross, directory.string(), outcome.case_title, outcome.tip_labels,
+               outcome.comparison->window(), {{"", (directory / "comparison.csv").string()}},
+               outcome.comparison->analytic().static_label,
+               outcome.comparison->analytic().transient_label, plots);
+      write_variant_report(outcome, case_file, plots, plot_error);
+      return outcome;
+    }
+  } // namespace
+
+  void declare_case_file(dealii::ParameterHandler &prm)
+  {
+    parameters::Case::declare_parameters(prm);
+    coupling::DsifParameters::declare_parameters(prm);
+    fem::FemParameters::declare_parameters(prm);
+    CrossCheckParameters::declare_parameters(prm);
+  }
+
+  bool CrossCheckOutcome::all_passed() const
+  {
+    return std::all_of(variants.begin(), variants.end(), [](const VariantOutcome &v) {
+      return v.comparison && v.comparison->all_passed();
+    });
+  }
+
+  CrossCheckOutcome run_cross_check(const CrossCheckOptions &options)
+  {
+    require(!options.case_file.empty(), "cross-check needs a case file");
+    std::ostream     &log  = options.log ? *options.log : std::cout;
+    const CaseSetup   top  = read_setup(options.case_file, options.overrides);
+    CrossCheckOutcome outcome;
+    outcome.case_file = options.case_file;
+    outcome.directory =
+      options.output_directory.empty() ? top.c.output.directory : options.output_directory;
+    const fs::path directory(outcome.directory);
+    fs::create_directories(directory);
+
+    if (top.cross.variants.empty())
+      {
+        outcome.variants.push_back(run_variant(options.case_file, "", options.overrides,
+                                               directory, log, outcome.plots,
+                                               outcome.plot_error));
+        outcome.report_file = (directory / "report.md").string();
+        return outcome;
+      }
+
+    // A sweep: the user's overrides first, then the variant's; both may not
+    // set the same entry.
+    for (const auto &variant : top.cross.variants)
+      for (const auto &o : variant.overrides)
+        for (const auto &user : options.overrides)
+          require(entry_of(o) != entry_of(user),
+                  "--set " + entry_of(user) + " conflicts with Cross check/Variants (variant '" +
+                    variant.label + "' sets it); clear the variants with --set \"Cross "
+                    "check/Variants=\" to run one case");
+    std::vector<std::pair<std::string, std::string>> overlay;
+    for (const auto &variant : top.cross.variants)
+      {
+        auto overrides = options.overrides;
+        overrides.insert(overrides.end(), variant.overrides.begin(), variant.overrides.end());
+        std::vector<std::string> variant_plots;
+        std::string              variant_plot_error;
+        try
+          {
+            outcome.variants.push_back(run_variant(options.case_file, variant.label, overrides,
+                                                   directory / folder_name(variant.label), log,
+                                                   variant_plots, variant_plot_error));
+          }
+        catch (const Error &e)
+          {
+            outcome.failure = variant.label + ": " + e.what();
+            write_sweep_report(outcome, {});
+            throw;
+          }
+        if (!variant_plot_error.empty() && outcome.plot_error.empty())
+          outcome.plot_error = variant.label + ": " + variant_plot_error;
+        overlay.emplace_back(variant.label,
+                             (directory / folder_name(variant.label) / "comparison.csv").string());
+        write_sweep_report(outcome, {});
+      }
+    if (top.cross.plots && outcome.plot_error.empty())
+      {
+        const auto &first = outcome.variants.front();
+        outcome.plot_error =
+          draw(top.cross, directory.string(), fs::path(options.case_file).stem().string(),
+               first.tip_labels, first.comparison->window(), overlay, "", "", outcome.plots);
+      }
+    outcome.report_file = (directory / "report.md").string();
+    write_sweep_report(outcome, outcome.plots);
+    return outcome;
+  }
+} // namespace peridsif::crosscheck
