@@ -109,3 +109,11 @@ if(PERIDSIF_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 add_subdirectory(bench)
+
+# The full-resolution cross-checks behind the README's tables (about an hour;
+# not part of the test suite): cmake --build build --target cross_check_full
+add_custom_target(cross_check_full
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cross_check/run_full.sh $<TARGET_FILE:peridsif-cli>
+          ${CMAKE_CURRENT_BINARY_DIR}/cross_check_full
+  DEPENDS peridsif-cli USES_TERMINAL
+  COMMENT "Full-resolution cross-checks into ${CMAKE_CURRENT_BINARY_DIR}/cross_check_full")

@@ -116,9 +116,10 @@ def main():
         handles, labels = axes[0][0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8,
                    frameon=False, bbox_to_anchor=(0.5, 0.0))
-        fig.suptitle(f"{a.title}: {mode.replace('_', ' ')}" if a.title else mode)
+        tex = {"K_I": "$K_I$", "K_II": "$K_{II}$"}[mode]
+        fig.suptitle(f"{a.title}: {tex}" if a.title else tex)
         rows = math.ceil(len(labels) / min(4, len(labels)))
-        fig.tight_layout(rect=(0, 0.06 + 0.045 * rows, 1, 1))
+        fig.tight_layout(rect=(0, 0.03 + 0.045 * rows, 1, 1))
         out = os.path.join(a.output, f"{mode}.png")
         fig.savefig(out, dpi=150)
         plt.close(fig)
