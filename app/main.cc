@@ -3,7 +3,7 @@
  *
  *   peridsif pd CASE.prm [--set "Subsection/Entry=value"]... [-o DIR] [--threads N]
  *   peridsif fem CASE.prm [--set ...]... [-o DIR]
- *   peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N]
+ *   peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N] [--compare-only]
  *   peridsif compare REFERENCE.csv OTHER.csv [--window T0 T1]
  *   peridsif benchmark [CASE.prm] [--set ...]... [--threads N]
  *   peridsif --print-parameters
@@ -47,7 +47,7 @@ namespace
     "usage:\n"
     "  peridsif pd CASE.prm [--set \"Subsection/Entry=value\"]... [-o DIR] [--threads N]\n"
     "  peridsif fem CASE.prm [--set ...]... [-o DIR]\n"
-    "  peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N]\n"
+    "  peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N] [--compare-only]\n"
     "  peridsif compare REFERENCE.csv OTHER.csv [--window T0 T1]\n"
     "  peridsif benchmark [CASE.prm] [--set ...]... [--threads N]\n"
     "  peridsif --print-parameters\n"
@@ -60,6 +60,7 @@ namespace
     std::vector<std::string> overrides;
     std::string              output_directory;
     unsigned int             threads = 0;
+    bool                     compare_only = false;
   };
 
   Arguments parse_arguments(const int argc, char **argv)
@@ -78,6 +79,8 @@ namespace
           args.overrides.push_back(value(a));
         else if (a.rfind("--set=", 0) == 0)
           args.overrides.push_back(a.substr(6));
+        else if (a == "--compare-only" && args.command == "cross-check")
+          args.compare_only = true;
         else if (a == "-o" || a == "--output")
           args.output_directory = value(a);
         else if (a == "--threads")
@@ -201,6 +204,7 @@ namespace
     options.case_file        = args.case_file;
     options.overrides        = args.overrides;
     options.output_directory = args.output_directory;
+    options.compare_only     = args.compare_only;
     const auto outcome       = crosscheck::run_cross_check(options);
     std::cout << crosscheck::summary_text(outcome) << std::flush;
     // Everything else is written; missing plots are an error all the same.

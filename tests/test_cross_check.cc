@@ -393,7 +393,7 @@ TEST(CoarseCases, HoleCracksSweep)
     "hole_cracks",
     {"Peridynamics/Particle spacing=2e-4", "FEM/Element size=2e-3", "FEM/Tip element size=2e-4",
      "Cross check/Variants=alpha=0: Geometry/Mesh parameters=alpha=0 & Cross check/Pure mode "
-     "I=true & Cross check/Freund arrival time=4.088e-6 & Cross check/Freund validity=6.8e-7; "
+     "I=true & Cross check/Freund arrival time=4.088e-6 & Cross check/Freund validity=1.26e-7; "
      "alpha=60: Geometry/Mesh parameters=alpha=60"});
   ASSERT_EQ(out.variants.size(), 2u);
   for (const auto &v : out.variants)

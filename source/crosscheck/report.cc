@@ -142,6 +142,9 @@ namespace peridsif::crosscheck
           out << " `--set \"" << o << "\"`";
       }
     out << ". Written " << now_utc() << ".\n\n";
+    if (v.compared_only)
+      out << "Compared again (`--compare-only`) from the DSIF histories of the runs below; the "
+             "case file's Cross check and DSIF normalisation as they are now.\n\n";
     verdict(out, v);
     out << "\n## Runs\n\n";
     runs_table(out, v);

@@ -6,6 +6,7 @@
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
+#include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <deal.II/base/exceptions.h>
@@ -18,6 +19,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #ifndef PERIDSIF_SCRIPT_DIRS
@@ -101,6 +103,55 @@ namespace peridsif::crosscheck
       return text::trim(assignment.substr(0, assignment.find('=')));
     }
 
+    /// A number with all its digits (std::to_string keeps six decimals only).
+    std::string exact(const double value)
+    {
+      std::ostringstream s;
+      s << std::setprecision(17) << value;
+      return s.str();
+    }
+
+    /// The run records of an earlier cross-check (its runs.csv), by run name.
+    std::map<std::string, RunRecord> read_run_records(const fs::path &file)
+    {
+      std::map<std::string, RunRecord> records;
+      std::ifstream                    in(file);
+      require(static_cast<bool>(in), "--compare-only: cannot read '" + file.string() +
+                                       "' (run the cross-check first)");
+      std::string line;
+      std::getline(in, line); // header
+      while (std::getline(in, line))
+        {
+          // name,"resolution","size",time_step,steps,wall_seconds
+          std::vector<std::string> fields;
+          std::string              field;
+          bool                     quoted = false;
+          for (const char c : line)
+            if (c == '"')
+              quoted = !quoted;
+            else if (c == ',' && !quoted)
+              {
+                fields.push_back(field);
+                field.clear();
+              }
+            else
+              field += c;
+          fields.push_back(field);
+          require(fields.size() == 6, "--compare-only: '" + file.string() +
+                                        "' has a malformed line: " + line);
+          RunRecord r;
+          r.name         = fields[0];
+          r.resolution   = fields[1];
+          r.size         = fields[2];
+          r.time_step    = text::to_double(fields[3]).value_or(0.);
+          r.n_steps      = std::size_t(text::to_double(fields[4]).value_or(0.));
+          r.wall_seconds = text::to_double(fields[5]).value_or(0.);
+          r.completed    = true;
+          records[r.name] = r;
+        }
+      return records;
+    }
+
     std::string shell_quote(const std::string &word)
     {
       std::string q = "'";
@@ -135,8 +186,7 @@ namespace peridsif::crosscheck
       std::string command = shell_quote(p.plot_interpreter) + " " + shell_quote(script) +
                             " --output " + shell_quote(directory) + " --title " +
                             shell_quote(title) + " --window " +
-                            shell_quote(std::to_string(window.start)) + " " +
-                            shell_quote(std::to_string(window.end));
+                            shell_quote(exact(window.start)) + " " + shell_quote(exact(window.end));
       for (const auto &t : tip_labels)
         command += " --tip " + shell_quote(t);
       if (!static_label.empty())
@@ -169,6 +219,17 @@ namespace peridsif::crosscheck
       return "";
     }
 
+    /// The plate of @p c, read as the PD solver reads it.
+    geometry::Domain read_plate(const parameters::Case &c)
+    {
+      geometry::MeshOptions options;
+      options.file         = c.geometry.mesh_file;
+      options.constants    = c.geometry.mesh_constants;
+      options.mesh_size    = c.geometry.mesh_size;
+      options.crack_groups = c.geometry.crack_groups;
+      return geometry::read_domain(options);
+    }
+
     std::string tip_label(const std::size_t k, const Point2 &tip)
     {
       return "tip " + std::to_string(k + 1) + " at (" + fixed(tip.x * 1e3, 3) + ", " +
@@ -191,7 +252,8 @@ namespace peridsif::crosscheck
     VariantOutcome run_variant(const std::string &case_file, const std::string &label,
                                const std::vector<std::string> &overrides,
                                const fs::path &directory, std::ostream &log,
-                               std::vector<std::string> &plots, std::string &plot_error)
+                               std::vector<std::string> &plots, std::string &plot_error,
+                               const bool compare_only)
     {
       VariantOutcome outcome;
       outcome.label     = label;
@@ -209,14 +271,15 @@ namespace peridsif::crosscheck
         write_variant_report(outcome, case_file, {}, "");
       };
 
-      geometry::Domain domain;
+      geometry::Domain                 domain;
+      std::map<std::string, RunRecord> previous; // compare_only: the earlier runs
       // The PD runs.
       for (const auto &arrangement : base.cross.arrangements)
         {
           auto run_overrides = overrides;
           run_overrides.push_back("Peridynamics/Arrangement=" + arrangement);
           const CaseSetup s = read_setup(case_file, run_overrides);
-          if (outcome.used_parameters.empty())
+          if (outcome.used_parameters.empty() && !compare_only)
             outcome.used_parameters = s.used;
           RunRecord record;
           record.name      = "pd_" + arrangement;
@@ -230,6 +293,28 @@ namespace peridsif::crosscheck
             (arrangement == "irregular" ?
                ", irregularity " + fixed(s.c.peridynamics.irregularity, 2) :
                std::string());
+          if (compare_only)
+            {
+              if (previous.empty())
+                previous = read_run_records(directory / "runs.csv");
+              const auto r = previous.find(record.name);
+              require(r != previous.end() && fs::exists(record.dsif_file),
+                      "--compare-only: " + directory.string() + " holds no complete " +
+                        record.name + " run");
+              RunRecord kept = r->second;
+              kept.title     = record.title;
+              kept.directory = record.directory;
+              kept.dsif_file = record.dsif_file;
+              outcome.runs.push_back(kept);
+              outcome.compared_only = true;
+              std::ifstream used(fs::path(record.directory) / "used_parameters.prm");
+              std::ostringstream text;
+              text << used.rdbuf();
+              outcome.used_parameters = text.str();
+              if (domain.rings.empty())
+                domain = read_plate(s.c);
+              continue;
+            }
           log << "cross-check " << outcome.case_title << ": " << record.title << " ("
               << record.resolution << ") -> " << record.directory << std::endl;
           write_text(fs::path(record.directory) / "used_parameters.prm", s.used);
@@ -271,6 +356,21 @@ namespace peridsif::crosscheck
         record.resolution = "Q" + std::to_string(base.fem.degree) + ", elements " +
                             fixed(base.fem.element_size * 1e3, 3) + " mm, " +
                             fixed(base.fem.tip_element_size * 1e3, 3) + " mm at the tips";
+        if (compare_only)
+          {
+            if (previous.empty())
+              previous = read_run_records(directory / "runs.csv");
+            const auto r = previous.find("fem");
+            require(r != previous.end() && fs::exists(record.dsif_file),
+                    "--compare-only: " + directory.string() + " holds no complete FEM run");
+            RunRecord kept = r->second;
+            kept.title     = record.title;
+            kept.directory = record.directory;
+            kept.dsif_file = record.dsif_file;
+            outcome.runs.push_back(kept);
+          }
+        else
+          {
         log << "cross-check " << outcome.case_title << ": FEM (" << record.resolution << ") -> "
             << record.directory << std::endl;
         write_text(fs::path(record.directory) / "used_parameters.prm", base.used);
@@ -299,6 +399,7 @@ namespace peridsif::crosscheck
                       fs::copy_options::overwrite_existing);
         record.completed = true;
         outcome.runs.push_back(record);
+          }
       }
 
       // The comparison.
@@ -373,7 +474,7 @@ namespace peridsif::crosscheck
       {
         outcome.variants.push_back(run_variant(options.case_file, "", options.overrides,
                                                directory, log, outcome.plots,
-                                               outcome.plot_error));
+                                               outcome.plot_error, options.compare_only));
         outcome.report_file = (directory / "report.md").string();
         return outcome;
       }
@@ -398,7 +499,8 @@ namespace peridsif::crosscheck
           {
             outcome.variants.push_back(run_variant(options.case_file, variant.label, overrides,
                                                    directory / folder_name(variant.label), log,
-                                                   variant_plots, variant_plot_error));
+                                                   variant_plots, variant_plot_error,
+                                                   options.compare_only));
           }
         catch (const Error &e)
           {

@@ -50,6 +50,7 @@ namespace peridsif::crosscheck
     std::optional<Comparison>  comparison; ///< absent if a run failed
     std::string                used_parameters; ///< the PD case as run (ShortPRM)
     std::string                main_domain;
+    bool                       compared_only = false; ///< the runs are an earlier cross-check's
     std::string                case_title;
   };
 
@@ -73,6 +74,12 @@ namespace peridsif::crosscheck
     std::vector<std::string> overrides;        ///< "Subsection/Entry=value", in order
     std::string              output_directory; ///< empty: Output/Directory of the case
     std::ostream            *log = nullptr;    ///< progress lines (nullptr: std::cout)
+    /**
+     * Run nothing: compare, plot and report the DSIF histories an earlier
+     * cross-check left in the output folder (e.g. after changing the window,
+     * a tolerance or a reference). The run records come from its runs.csv.
+     */
+    bool compare_only = false;
   };
 
   /**
