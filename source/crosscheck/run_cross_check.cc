@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -232,8 +233,9 @@ namespace peridsif::crosscheck
 
     std::string tip_label(const std::size_t k, const Point2 &tip)
     {
-      return "tip " + std::to_string(k + 1) + " at (" + fixed(tip.x * 1e3, 3) + ", " +
-             fixed(tip.y * 1e3, 3) + ") mm";
+      // In mm to 3 decimals, without a "-0.000".
+      auto mm = [](const double x) { return fixed(std::round(x * 1e6) / 1e3 + 0., 3); };
+      return "tip " + std::to_string(k + 1) + " at (" + mm(tip.x) + ", " + mm(tip.y) + ") mm";
     }
 
     std::string thousands(const std::size_t n)
