@@ -52,5 +52,11 @@ for m in refined coarse; do
     --window 4e-6 16e-6 > "$out/fem_change_$m.txt"
 done
 
+# The PD runs of case 1 against the refined FEM run as well.
+for src in convergence_d2e-4 convergence_d1e-4 inclined_crack; do
+  "$peridsif" compare "$out/fem_refined/fem_dsif.csv" "$out/$src/pd_dsif_regular.csv" \
+    --window 4e-6 16e-6 > "$out/pd_vs_fem_refined_$src.txt"
+done
+
 "$python" "$here/../scripts/full_table.py" "$out" > "$out/README_table.md"
 echo "run_full: done ($(date -u +%H:%M:%S)); tables in $out/README_table.md"

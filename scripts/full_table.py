@@ -88,7 +88,8 @@ def main():
 
     print("\nConvergence, case 1 (PD regular against the FEM run, main q-domain, 4-16 us; "
           "max over the two tips):\n")
-    print("| run | RMS K_I | RMS K_II | max K_I | max K_II |\n|---|---|---|---|---|")
+    print("| run | RMS K_I | RMS K_II | max K_I | max K_II | RMS K_I, K_II against the refined FEM |\n"
+          "|---|---|---|---|---|---|")
     for sub in ("convergence_d2e-4", "convergence_d1e-4", "inclined_crack"):
         directory = os.path.join(out_dir, sub)
         if not os.path.exists(os.path.join(directory, "metrics.csv")):
@@ -99,7 +100,14 @@ def main():
         vals = [max(float(r[k]) for r in mine if r["mode"] == m)
                 for k in ("rms_difference",) for m in ("K_I", "K_II")]
         vals += [max(float(r["max_difference"]) for r in mine if r["mode"] == m) for m in ("K_I", "K_II")]
-        print(f"| PD {runs['pd_regular']['resolution']} | " + " | ".join(pct(v) for v in vals) + " |")
+        refined = os.path.join(out_dir, f"pd_vs_fem_refined_{sub}.txt")
+        against = "-"
+        if os.path.exists(refined):
+            with open(refined) as f:
+                lines = [l.split() for l in f.read().splitlines()[2:] if l.strip()]
+            against = ", ".join(pct(max(float(l[2]) for l in lines if l[1] == m)) for m in ("K_I", "K_II"))
+        print(f"| PD {runs['pd_regular']['resolution']} | " + " | ".join(pct(v) for v in vals) +
+              f" | {against} |")
     for name, text in (("refined", "FEM default (0.5 mm, 0.1 mm at the tips) against one refinement "
                                    "(0.25 mm, 0.05 mm)"),
                        ("coarse", "FEM default against one coarsening (1 mm, 0.2 mm), "
@@ -111,7 +119,7 @@ def main():
             lines = [l.split() for l in f.read().splitlines()[2:] if l.strip()]
         vals = [max(float(l[2]) for l in lines if l[1] == m) for m in ("K_I", "K_II")]
         vals += [max(float(l[3]) for l in lines if l[1] == m) for m in ("K_I", "K_II")]
-        print(f"| {text} | " + " | ".join(pct(v) for v in vals) + " |")
+        print(f"| {text} | " + " | ".join(pct(v) for v in vals) + " | |")
 
 
 if __name__ == "__main__":
