@@ -63,6 +63,8 @@ def main():
     p.add_argument("--tip", action="append", default=[])
     p.add_argument("--static-label", default="")
     p.add_argument("--transient-label", default="")
+    p.add_argument("--freund", nargs=3, type=float, metavar=("T0", "T1", "C"),
+                   help="draw K_I/K_0 = C sqrt(t - T0) on [T0, T1] (s) as a smooth curve")
     p.add_argument("--curves", nargs=2, action="append", required=True, metavar=("LABEL", "FILE"))
     a = p.parse_args()
 
@@ -100,6 +102,10 @@ def main():
                                label=a.static_label or f"{label}, static")
                 freund = col.get("K_I_freund", []) if mode == "K_I" else []
                 pts = [(x, y) for x, y in zip(t, freund) if not math.isnan(y)]
+                if a.freund and mode == "K_I" and not sweep:
+                    t0, t1, c = a.freund
+                    pts = [(1e6 * (t0 + (t1 - t0) * k / 100),
+                            c * math.sqrt((t1 - t0) * k / 100)) for k in range(101)]
                 if pts:
                     ax.plot([x for x, _ in pts], [y for _, y in pts],
                             color="tab:green" if not sweep else colours[v % len(colours)],

@@ -178,7 +178,7 @@ namespace peridsif::crosscheck
                      const Window &window,
                      const std::vector<std::pair<std::string, std::string>> &curves,
                      const std::string &static_label, const std::string &transient_label,
-                     std::vector<std::string> &plots)
+                     std::vector<std::string> &plots, const AnalyticReference *freund = nullptr)
     {
       const std::string script = find_plot_script();
       if (script.empty())
@@ -194,6 +194,10 @@ namespace peridsif::crosscheck
         command += " --static-label " + shell_quote(static_label);
       if (!transient_label.empty())
         command += " --transient-label " + shell_quote(transient_label);
+      if (freund && freund->has_transient())
+        command += " --freund " + shell_quote(exact(freund->arrival_time)) + " " +
+                   shell_quote(exact(freund->arrival_time + freund->validity)) + " " +
+                   shell_quote(exact(freund->coefficient));
       for (const auto &[label, file] : curves)
         command += " --curves " + shell_quote(label) + " " + shell_quote(file);
       const std::string log = (fs::path(directory) / "plot.log").string();
@@ -439,7 +443,8 @@ namespace peridsif::crosscheck
           draw(base.cross, directory.string(), outcome.case_title, outcome.tip_labels,
                outcome.comparison->window(), {{"", (directory / "comparison.csv").string()}},
                outcome.comparison->analytic().static_label,
-               outcome.comparison->analytic().transient_label, plots);
+               outcome.comparison->analytic().transient_label, plots,
+               &outcome.comparison->analytic());
       write_variant_report(outcome, case_file, plots, plot_error);
       return outcome;
     }
