@@ -155,8 +155,8 @@ namespace peridsif::crosscheck
             << "Main q-domain `" << v.main_domain << "`, window " << us(c.window().start)
             << " to " << us(c.window().end) << " us, " << c.times().size()
             << " common times. Differences and spreads are fractions of the peak of |FEM| of "
-               "that tip and mode"
-            << (c.checks().empty() ? "" : "") << "; K are normalised by sigma_0 sqrt(pi a).\n\n";
+               "that tip and mode (of K_I, for K_II in a pure mode I case); K are normalised "
+               "by sigma_0 sqrt(pi a).\n\n";
         agreement_table(out, v, true);
         out << "\n## Checks\n\n| check | value | tolerance | verdict |\n|---|---|---|---|\n";
         for (const auto &check : c.checks())
