@@ -45,8 +45,8 @@ namespace
 
   /// A history with two tips and domains A, B: K_I = f(t) (1 + e), K_II = -f(t) / 2,
   /// tip 2 = tip 1, domain B = domain A + db.
-  std::string history(const fs::path &file, const double dt, const std::size_t n,
-                      const double e, const double db = 0.)
+  std::string history(const fs::path &file, const double dt, const std::size_t n, const double e,
+                      const double db = 0.)
   {
     std::ostringstream s;
     s << header << std::setprecision(17);
@@ -121,7 +121,9 @@ TEST(Metrics, KnownDifferencesPeaksAndSpread)
   EXPECT_NE(message_of([&] { peak(t, a, Window{2., 3.}); }).find("no sample"), std::string::npos);
   EXPECT_NE(message_of([&] { difference(t, a, b, window, 0.); }).find("positive"),
             std::string::npos);
-  EXPECT_NE(message_of([&] { difference(t, a, {1., 2.}, window, 1.); }).find("samples"),
+  EXPECT_NE(message_of([&] {
+              difference(t, a, {1., 2.}, window, 1.);
+            }).find("samples"),
             std::string::npos);
 }
 
@@ -137,7 +139,7 @@ TEST(Metrics, InterpolationIsExactOnLines)
 
 TEST(DsifHistory, ReadsWhatTheRunsWriteAndRejectsTheRest)
 {
-  const auto dir = scratch("history");
+  const auto        dir = scratch("history");
   const DsifHistory h(history(dir / "h.csv", 1e-7, 11, 0.));
   EXPECT_EQ(h.n_tips(), 2u);
   EXPECT_EQ(h.domains(), (std::vector<std::string>{"A", "B"}));
@@ -152,10 +154,9 @@ TEST(DsifHistory, ReadsWhatTheRunsWriteAndRejectsTheRest)
   EXPECT_NE(error(header + "0,0,A,0,0,1\n").find("line 2: expected 7 fields"), std::string::npos);
   EXPECT_NE(error(header + "0,0,A,0,0,x,1\n").find("line 2: 'x' is not a finite number"),
             std::string::npos);
-  EXPECT_NE(error(header + "1,0,A,0,0,1,1\n0,0,A,0,0,1,1\n").find("backwards"),
-            std::string::npos);
+  EXPECT_NE(error(header + "1,0,A,0,0,1,1\n0,0,A,0,0,1,1\n").find("backwards"), std::string::npos);
   EXPECT_NE(error(header + "0,0,A,0,0,1,1\n0,0,B,0,0,1,1\n1,0,A,0,0,1,1\n2,0,A,0,0,1,1\n")
-              .find("lacks some tip/domain pairs"),
+                .find("lacks some tip/domain pairs"),
             std::string::npos);
   EXPECT_NE(message_of([&] { DsifHistory((dir / "missing.csv").string()); }).find("cannot read"),
             std::string::npos);
@@ -168,7 +169,7 @@ TEST(DsifHistory, ReadsWhatTheRunsWriteAndRejectsTheRest)
 TEST(DsifHistory, CommonAxisIsUniformAndShared)
 {
   const auto        dir = scratch("axis");
-  const DsifHistory a(history(dir / "a.csv", 1e-7, 11, 0.));  // to 1.0 us
+  const DsifHistory a(history(dir / "a.csv", 1e-7, 11, 0.));   // to 1.0 us
   const DsifHistory b(history(dir / "b.csv", 0.95e-7, 9, 0.)); // to 0.76 us
   const auto        axis = common_time_axis({&a, &b}, 1e-7);
   ASSERT_EQ(axis.size(), 8u); // 0, 0.1, ..., 0.7 us
@@ -181,21 +182,21 @@ TEST(Comparison, RelativeErrorOfAScaledCurve)
 {
   // PD = FEM (1 + 2 %) for K_I: RMS(PD - FEM) = 0.02 RMS(f) over the window,
   // exactly; K_II is the same in both; domain B = A + 0.03 (spread 0.03).
-  const auto        dir = scratch("comparison");
-  const DsifHistory fem(history(dir / "fem.csv", 1e-7, 161, 0.));
+  const auto                                       dir = scratch("comparison");
+  const DsifHistory                                fem(history(dir / "fem.csv", 1e-7, 161, 0.));
   std::vector<std::pair<std::string, DsifHistory>> pd;
   pd.emplace_back("pd_regular", DsifHistory(history(dir / "pd.csv", 1e-7, 161, 0.02, 0.03)));
   CrossCheckParameters p;
   p.symmetric_tips = true;
   const Window     window{4e-6, 16e-6};
   const Comparison c(fem, pd, p, window, 1e-7, AnalyticReference());
-  double sum = 0., top = 0., largest = 0.;
-  int    n = 0;
+  double           sum = 0., top = 0., largest = 0.;
+  int              n = 0;
   for (int k = 40; k <= 160; ++k)
     {
       const double f = std::sin(1e5 * k * 1e-7) + 2e5 * k * 1e-7;
       sum += f * f;
-      top = std::max(top, std::abs(f));
+      top     = std::max(top, std::abs(f));
       largest = std::max(largest, std::abs(0.02 * f + 0.03 - 0.));
       ++n;
     }
@@ -241,9 +242,9 @@ TEST(Analytic, GriffithTadaAndFreundAsInTheory)
   // K_I = 2 p sqrt(c_d t (1 - 2 nu) / pi) / (1 - nu), c_d = 7337.8 m/s.
   const double tau = 0.5e-6, K0 = 1e6 * std::sqrt(M_PI * 2.4e-3);
   const double freund =
-    2. * 2e6 * std::sqrt(7337.8 * tau * (1. - 2. * 0.3) / M_PI) / (1. - 0.3) / K0;
+      2. * 2e6 * std::sqrt(7337.8 * tau * (1. - 2. * 0.3) / M_PI) / (1. - 0.3) / K0;
   EXPECT_NEAR(chen.transient_K(0, 2.7256e-6 + tau), freund, 1e-4 * freund); // c_d to 5 digits
-  EXPECT_TRUE(std::isnan(chen.transient_K(0, 2.7256e-6 + 7e-7))); // past its validity
+  EXPECT_TRUE(std::isnan(chen.transient_K(0, 2.7256e-6 + 7e-7)));           // past its validity
   EXPECT_TRUE(std::isnan(chen.transient_K(0, 2e-6)));
 
   // The inclined Griffith crack at 45 degrees: K_I = K_II = K_0 / 2.
@@ -264,13 +265,12 @@ TEST(Analytic, GriffithTadaAndFreundAsInTheory)
 TEST(CrossCheckParameters, VariantsAndFolderNames)
 {
   const auto v = CrossCheckParameters::parse_variants(
-    "alpha=0: Geometry/Mesh parameters=alpha=0 & Cross check/Pure mode I=true; "
-    "alpha=30: Geometry/Mesh parameters=alpha=30");
+      "alpha=0: Geometry/Mesh parameters=alpha=0 & Cross check/Pure mode I=true; "
+      "alpha=30: Geometry/Mesh parameters=alpha=30");
   ASSERT_EQ(v.size(), 2u);
   EXPECT_EQ(v[0].label, "alpha=0");
-  EXPECT_EQ(v[0].overrides,
-            (std::vector<std::string>{"Geometry/Mesh parameters=alpha=0",
-                                      "Cross check/Pure mode I=true"}));
+  EXPECT_EQ(v[0].overrides, (std::vector<std::string>{"Geometry/Mesh parameters=alpha=0",
+                                                      "Cross check/Pure mode I=true"}));
   EXPECT_EQ(folder_name("alpha=30"), "alpha_30");
   EXPECT_EQ(folder_name("d = 0.1 mm"), "d_0.1_mm");
   auto error = [](const std::string &text) {
@@ -305,8 +305,7 @@ namespace
   {
     for (const auto &a : arrangements)
       EXPECT_TRUE(fs::exists(dir / ("pd_dsif_" + a + ".csv"))) << dir << " " << a;
-    for (const char *f : {"fem_dsif.csv", "comparison.csv", "metrics.csv", "runs.csv",
-                          "report.md"})
+    for (const char *f : {"fem_dsif.csv", "comparison.csv", "metrics.csv", "runs.csv", "report.md"})
       EXPECT_TRUE(fs::exists(dir / f)) << dir / f;
     for (const char *f : {"K_I.png", "K_II.png"})
       EXPECT_TRUE(is_png(dir / f)) << dir / f << " is not a plot";
@@ -327,7 +326,7 @@ namespace
         if (m.method == method && m.mode == mode)
           {
             EXPECT_LE(m.difference.rms, rms)
-              << method << " " << mode_name(m.mode) << " tip " << m.tip + 1;
+                << method << " " << mode_name(m.mode) << " tip " << m.tip + 1;
           }
       }
   }
@@ -354,9 +353,9 @@ namespace
 // target is 5 %; 2.5 % here leaves room for the irregular draw only.
 TEST(CoarseCases, InclinedCrack)
 {
-  const auto out = run_coarse("inclined_crack", {"Peridynamics/Particle spacing=2e-4",
-                                                 "FEM/Element size=2e-3",
-                                                 "FEM/Tip element size=2e-4"});
+  const auto out =
+      run_coarse("inclined_crack", {"Peridynamics/Particle spacing=2e-4", "FEM/Element size=2e-3",
+                                    "FEM/Tip element size=2e-4"});
   ASSERT_EQ(out.variants.size(), 1u);
   const auto &v = out.variants[0];
   expect_files(out.directory, {"regular", "irregular"});
@@ -390,11 +389,11 @@ TEST(CoarseCases, InclinedCrack)
 TEST(CoarseCases, HoleCracksSweep)
 {
   const auto out = run_coarse(
-    "hole_cracks",
-    {"Peridynamics/Particle spacing=2e-4", "FEM/Element size=2e-3", "FEM/Tip element size=2e-4",
-     "Cross check/Variants=alpha=0: Geometry/Mesh parameters=alpha=0 & Cross check/Pure mode "
-     "I=true & Cross check/Freund arrival time=4.088e-6 & Cross check/Freund validity=1.26e-7; "
-     "alpha=60: Geometry/Mesh parameters=alpha=60"});
+      "hole_cracks",
+      {"Peridynamics/Particle spacing=2e-4", "FEM/Element size=2e-3", "FEM/Tip element size=2e-4",
+       "Cross check/Variants=alpha=0: Geometry/Mesh parameters=alpha=0 & Cross check/Pure mode "
+       "I=true & Cross check/Freund arrival time=4.088e-6 & Cross check/Freund validity=1.26e-7; "
+       "alpha=60: Geometry/Mesh parameters=alpha=60"});
   ASSERT_EQ(out.variants.size(), 2u);
   for (const auto &v : out.variants)
     {
@@ -425,9 +424,9 @@ TEST(CoarseCases, HoleCracksSweep)
 // difference, as a fraction of its own peak, is the larger.
 TEST(CoarseCases, LPlate)
 {
-  const auto out = run_coarse("l_plate", {"Peridynamics/Particle spacing=2e-4",
-                                          "FEM/Element size=2e-3", "FEM/Tip element size=2e-4"});
-  const auto &v = out.variants.at(0);
+  const auto  out = run_coarse("l_plate", {"Peridynamics/Particle spacing=2e-4",
+                                           "FEM/Element size=2e-3", "FEM/Tip element size=2e-4"});
+  const auto &v   = out.variants.at(0);
   expect_files(out.directory, {"regular"});
   ASSERT_TRUE(v.comparison);
   EXPECT_EQ(v.comparison->n_tips(), 1u);
@@ -442,9 +441,9 @@ TEST(CoarseCases, LPlate)
 // cells) its K_II reached 1.5 % of K_I.
 TEST(CoarseCases, Chen)
 {
-  const auto out = run_coarse("chen", {"Peridynamics/Particle spacing=2e-4",
-                                       "FEM/Element size=1e-3", "FEM/Tip element size=1e-4"});
-  const auto &v = out.variants.at(0);
+  const auto  out = run_coarse("chen", {"Peridynamics/Particle spacing=2e-4",
+                                        "FEM/Element size=1e-3", "FEM/Tip element size=1e-4"});
+  const auto &v   = out.variants.at(0);
   expect_files(out.directory, {"regular"});
   const auto &c = *v.comparison;
   expect_rms(c, "pd_regular", 0, 0.03);

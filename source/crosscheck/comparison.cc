@@ -28,9 +28,9 @@ namespace peridsif::crosscheck
     {
       return fracture::ElasticConstants(c.material.youngs_modulus, c.material.poissons_ratio,
                                         c.material.plane_condition ==
-                                            peridsif::PlaneCondition::strain ?
-                                          fracture::PlaneCondition::strain :
-                                          fracture::PlaneCondition::stress);
+                                                peridsif::PlaneCondition::strain
+                                            ? fracture::PlaneCondition::strain
+                                            : fracture::PlaneCondition::stress);
     }
   } // namespace
 
@@ -48,8 +48,8 @@ namespace peridsif::crosscheck
 
   AnalyticReference analytic_reference(const CrossCheckParameters &p, const parameters::Case &c,
                                        const geometry::Domain &domain,
-                                       const double normalisation_length,
-                                       const double reference_stress)
+                                       const double            normalisation_length,
+                                       const double            reference_stress)
   {
     AnalyticReference reference;
     const double      K0 = reference_stress * std::sqrt(M_PI * normalisation_length);
@@ -61,7 +61,7 @@ namespace peridsif::crosscheck
                 "tips");
         const auto  &tips = domain.cracks[0].tips;
         const double dx = tips[1].x - tips[0].x, dy = tips[1].y - tips[0].y;
-        const double a  = 0.5 * std::hypot(dx, dy);
+        const double a = 0.5 * std::hypot(dx, dy);
         if (p.static_reference == Static::griffith)
           {
             // The crack angle from the x axis, in (-pi/2, pi/2].
@@ -70,20 +70,21 @@ namespace peridsif::crosscheck
               beta -= M_PI;
             if (beta <= -M_PI / 2.)
               beta += M_PI;
-            const auto k = fracture::inclined_griffith_sif(reference_stress, a, beta);
+            const auto k           = fracture::inclined_griffith_sif(reference_stress, a, beta);
             reference.static_value = {{k.K_I / K0, k.K_II / K0}};
             std::ostringstream label;
-            label << "static, inclined Griffith crack in an infinite plate (a = " << std::setprecision(4) << a * 1e3
-                  << " mm, " << std::round(beta * 180. / M_PI) << " deg)";
+            label << "static, inclined Griffith crack in an infinite plate (a = "
+                  << std::setprecision(4) << a * 1e3 << " mm, " << std::round(beta * 180. / M_PI)
+                  << " deg)";
             reference.static_label = label.str();
           }
         else
           {
             require(std::abs(dy) <= 1e-9 * std::abs(dx),
                     "Cross check/Static reference: tada centre needs a horizontal crack");
-            const auto   box = domain.bounding_box();
-            const double b   = 0.5 * (box.second.x - box.first.x);
-            const double F   = fracture::tada_centre_crack_factor(a / b);
+            const auto   box       = domain.bounding_box();
+            const double b         = 0.5 * (box.second.x - box.first.x);
+            const double F         = fracture::tada_centre_crack_factor(a / b);
             reference.static_value = {{F * reference_stress * std::sqrt(M_PI * a) / K0, 0.}};
             std::ostringstream label;
             label << "static, centre crack in a strip (Tada, a/b = " << a / b << ")";
@@ -94,10 +95,10 @@ namespace peridsif::crosscheck
       {
         reference.arrival_time = p.freund_arrival_time;
         reference.validity     = p.freund_validity;
-        reference.coefficient  = fracture::freund_mode_I_sif(p.freund_pressure * reference_stress,
-                                                             1., elastic_constants(c),
-                                                             c.material.density) /
-                                K0;
+        reference.coefficient =
+            fracture::freund_mode_I_sif(p.freund_pressure * reference_stress, 1.,
+                                        elastic_constants(c), c.material.density) /
+            K0;
         std::ostringstream label;
         label << "Freund, semi-infinite crack, faces loaded by " << p.freund_pressure
               << " sigma_0 at " << microseconds(p.freund_arrival_time);
@@ -106,13 +107,13 @@ namespace peridsif::crosscheck
     return reference;
   }
 
-  Comparison::Comparison(const DsifHistory                                       &fem,
+  Comparison::Comparison(const DsifHistory                                      &fem,
                          const std::vector<std::pair<std::string, DsifHistory>> &pd,
                          const CrossCheckParameters &parameters, Window window,
                          const double interval, AnalyticReference analytic)
-    : m_n_tips(fem.n_tips())
-    , m_domains(fem.domains())
-    , m_analytic(std::move(analytic))
+      : m_n_tips(fem.n_tips())
+      , m_domains(fem.domains())
+      , m_analytic(std::move(analytic))
   {
     std::vector<const DsifHistory *> all = {&fem};
     m_methods.push_back("fem");
@@ -120,16 +121,16 @@ namespace peridsif::crosscheck
       {
         require(history.n_tips() == fem.n_tips() && history.domains() == fem.domains(),
                 "cross-check: the " + name +
-                  " history and the FEM history differ in their tips or q-domains");
+                    " history and the FEM history differ in their tips or q-domains");
         all.push_back(&history);
         m_methods.push_back(name);
       }
-    m_times  = common_time_axis(all, interval);
+    m_times    = common_time_axis(all, interval);
     window.end = std::min(window.end, m_times.back());
-    require(window.start <= window.end,
-            "cross-check: the window [" + microseconds(window.start) + ", " +
-              microseconds(window.end) + "] lies outside the common time axis [0, " +
-              microseconds(m_times.back()) + "]");
+    require(window.start <= window.end, "cross-check: the window [" + microseconds(window.start) +
+                                            ", " + microseconds(window.end) +
+                                            "] lies outside the common time axis [0, " +
+                                            microseconds(m_times.back()) + "]");
     m_window = window;
 
     m_curves.resize(all.size());
@@ -172,9 +173,9 @@ namespace peridsif::crosscheck
               row.pd_spread  = spread(m_times, m_curves[m][tip][mode], m_window, reference);
               row.fem_spread = spread(m_times, m_curves[0][tip][mode], m_window, reference);
               m_metrics.push_back(row);
-              m_checks.push_back({"RMS(" + name_of(m) + " - FEM) / peak, " + mode_name(mode) +
-                                    at_tip(tip),
-                                  row.difference.rms, parameters.difference_tolerance});
+              m_checks.push_back(
+                  {"RMS(" + name_of(m) + " - FEM) / peak, " + mode_name(mode) + at_tip(tip),
+                   row.difference.rms, parameters.difference_tolerance});
             }
         }
 
@@ -183,21 +184,19 @@ namespace peridsif::crosscheck
       for (std::size_t m = 0; m < all.size(); ++m)
         for (std::size_t tip = 0; tip < m_n_tips; ++tip)
           for (unsigned int mode = 0; mode < 2; ++mode)
-            m_checks.push_back({"q-domain spread / peak, " + name_of(m) + ", " +
-                                  mode_name(mode) + at_tip(tip),
-                                spread(m_times, m_curves[m][tip][mode], m_window,
-                                       reference_peak(tip, mode)),
-                                parameters.spread_tolerance});
+            m_checks.push_back(
+                {"q-domain spread / peak, " + name_of(m) + ", " + mode_name(mode) + at_tip(tip),
+                 spread(m_times, m_curves[m][tip][mode], m_window, reference_peak(tip, mode)),
+                 parameters.spread_tolerance});
 
     // Symmetry: the tips are images of each other.
     if (parameters.symmetric_tips && m_n_tips == 2)
       for (std::size_t m = 0; m < all.size(); ++m)
         for (unsigned int mode = 0; mode < 2; ++mode)
-          m_checks.push_back({"max |tip 1 - tip 2| / peak, " + name_of(m) + ", " +
-                                mode_name(mode),
+          m_checks.push_back({"max |tip 1 - tip 2| / peak, " + name_of(m) + ", " + mode_name(mode),
                               difference(m_times, curve(m, 0, mode), curve(m, 1, mode), m_window,
                                          reference_peak(0, mode))
-                                .max,
+                                  .max,
                               parameters.spread_tolerance});
 
     // Pure mode I: K_II must vanish.
@@ -206,11 +205,10 @@ namespace peridsif::crosscheck
         const std::vector<double> zero(m_times.size(), 0.);
         for (std::size_t m = 0; m < all.size(); ++m)
           for (std::size_t tip = 0; tip < m_n_tips; ++tip)
-            m_checks.push_back({"max |K_II| / peak |K_I|, " + name_of(m) + at_tip(tip),
-                                difference(m_times, curve(m, tip, 1), zero, m_window,
-                                           reference_peak(tip, 0))
-                                  .max,
-                                parameters.mode_II_tolerance});
+            m_checks.push_back(
+                {"max |K_II| / peak |K_I|, " + name_of(m) + at_tip(tip),
+                 difference(m_times, curve(m, tip, 1), zero, m_window, reference_peak(tip, 0)).max,
+                 parameters.mode_II_tolerance});
       }
 
     // Freund's early-time solution, over its window (reported, not scored:
@@ -218,8 +216,7 @@ namespace peridsif::crosscheck
     // discrete models ring).
     if (m_analytic.has_transient())
       {
-        const Window freund{m_analytic.arrival_time,
-                            m_analytic.arrival_time + m_analytic.validity};
+        const Window freund{m_analytic.arrival_time, m_analytic.arrival_time + m_analytic.validity};
         std::vector<double> exact(m_times.size(), 0.);
         for (std::size_t k = 0; k < m_times.size(); ++k)
           exact[k] = freund.contains(m_times[k]) ? m_analytic.transient_K(0, m_times[k]) : 0.;
@@ -227,16 +224,14 @@ namespace peridsif::crosscheck
         if (top > 0.)
           for (std::size_t m = 0; m < all.size(); ++m)
             for (std::size_t tip = 0; tip < m_n_tips; ++tip)
-              m_checks.push_back({"RMS(" + name_of(m) + " - Freund) / Freund's peak, K_I" +
-                                    at_tip(tip) + " (" + microseconds(freund.start) + " to " +
-                                    microseconds(freund.end) + ")",
-                                  difference(m_times, curve(m, tip, 0), exact, freund, top).rms,
-                                  nan});
+              m_checks.push_back(
+                  {"RMS(" + name_of(m) + " - Freund) / Freund's peak, K_I" + at_tip(tip) + " (" +
+                       microseconds(freund.start) + " to " + microseconds(freund.end) + ")",
+                   difference(m_times, curve(m, tip, 0), exact, freund, top).rms, nan});
       }
   }
 
-  const std::vector<double> &Comparison::curve(const std::size_t  method,
-                                               const std::size_t  tip,
+  const std::vector<double> &Comparison::curve(const std::size_t method, const std::size_t tip,
                                                const unsigned int mode) const
   {
     require(method < m_curves.size() && tip < m_n_tips && mode < 2,

@@ -8,7 +8,7 @@
 #include <set>
 
 #ifndef PERIDSIF_PYTHON
-#  define PERIDSIF_PYTHON "/usr/bin/python3"
+#define PERIDSIF_PYTHON "/usr/bin/python3"
 #endif
 
 namespace peridsif::crosscheck
@@ -21,8 +21,9 @@ namespace peridsif::crosscheck
   using dealii::Patterns::Selection;
 
   CrossCheckParameters::CrossCheckParameters()
-    : plot_interpreter(PERIDSIF_PYTHON)
-  {}
+      : plot_interpreter(PERIDSIF_PYTHON)
+  {
+  }
 
   void CrossCheckParameters::declare_parameters(ParameterHandler &prm)
   {
@@ -34,12 +35,13 @@ namespace peridsif::crosscheck
                       "Start of the time window of the metrics (s).");
     prm.declare_entry("Window end", "0", Double(0.),
                       "End of the time window of the metrics (s); 0 = Time/End time.");
-    prm.declare_entry("Static reference", "none", Selection("none|griffith|tada centre"),
-                      "Static solution drawn beside the curves (THEORY.md sec. 4): griffith = "
-                      "the inclined Griffith crack in an infinite plate (one crack with two "
-                      "tips; a and the angle from its tips); tada centre = Tada's centre crack in "
-                      "a strip as wide as the plate (K_II = 0). Dynamic K oscillate about it; it is "
-                      "drawn, not scored.");
+    prm.declare_entry(
+        "Static reference", "none", Selection("none|griffith|tada centre"),
+        "Static solution drawn beside the curves (THEORY.md sec. 4): griffith = "
+        "the inclined Griffith crack in an infinite plate (one crack with two "
+        "tips; a and the angle from its tips); tada centre = Tada's centre crack in "
+        "a strip as wide as the plate (K_II = 0). Dynamic K oscillate about it; it is "
+        "drawn, not scored.");
     prm.declare_entry("Freund arrival time", "0", Double(0.),
                       "Time (s) at which the load reaches the crack faces all at once, for "
                       "Freund's early-time K_I of a suddenly loaded semi-infinite crack; 0 = no "
@@ -79,14 +81,14 @@ namespace peridsif::crosscheck
     prm.enter_subsection("Cross check");
     arrangements = text::split_list(prm.get("Arrangements"));
     require(std::set<std::string>(arrangements.begin(), arrangements.end()).size() ==
-              arrangements.size(),
+                arrangements.size(),
             "Cross check/Arrangements: an arrangement is listed twice");
     window_start        = prm.get_double("Window start");
     window_end          = prm.get_double("Window end");
     const auto s        = prm.get("Static reference");
-    static_reference    = s == "griffith"    ? StaticReference::griffith :
-                          s == "tada centre" ? StaticReference::tada_centre :
-                                               StaticReference::none;
+    static_reference    = s == "griffith"      ? StaticReference::griffith
+                          : s == "tada centre" ? StaticReference::tada_centre
+                                               : StaticReference::none;
     freund_arrival_time = prm.get_double("Freund arrival time");
     freund_pressure     = prm.get_double("Freund pressure");
     freund_validity     = prm.get_double("Freund validity");
@@ -114,14 +116,14 @@ namespace peridsif::crosscheck
         const auto colon = item.find(':');
         require(colon != std::string::npos && !text::trim(item.substr(0, colon)).empty(),
                 "Cross check/Variants: '" + item +
-                  "' is not of the form 'label: Subsection/Entry=value & ...'");
+                    "' is not of the form 'label: Subsection/Entry=value & ...'");
         Variant v;
         v.label = text::trim(item.substr(0, colon));
         require(labels.insert(v.label).second,
                 "Cross check/Variants: the label '" + v.label + "' is repeated");
         require(!folder_name(v.label).empty() && folders.insert(folder_name(v.label)).second,
                 "Cross check/Variants: the label '" + v.label +
-                  "' gives no folder name of its own (letters, digits, '.', '-')");
+                    "' gives no folder name of its own (letters, digits, '.', '-')");
         v.overrides = text::split_list(item.substr(colon + 1), '&');
         require(!v.overrides.empty(),
                 "Cross check/Variants: variant '" + v.label + "' has no override");
@@ -130,7 +132,7 @@ namespace peridsif::crosscheck
             const auto eq = o.find('=');
             require(eq != std::string::npos && o.find('/') < eq,
                     "Cross check/Variants: '" + o + "' (variant '" + v.label +
-                      "') is not of the form Subsection/Entry=value");
+                        "') is not of the form Subsection/Entry=value");
             require(text::trim(o.substr(0, eq)) != "Cross check/Variants",
                     "Cross check/Variants: a variant cannot set the variants");
           }

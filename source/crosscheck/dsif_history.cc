@@ -22,8 +22,8 @@ namespace peridsif::crosscheck
     const double tolerance = 1e-9 * std::max(span, 1e-300);
     require(t >= series.time.front() - tolerance && t <= series.time.back() + tolerance,
             "interpolate: time " + std::to_string(t) + " s lies outside the series [" +
-              std::to_string(series.time.front()) + ", " + std::to_string(series.time.back()) +
-              "] s");
+                std::to_string(series.time.front()) + ", " + std::to_string(series.time.back()) +
+                "] s");
     if (series.time.size() == 1 || t <= series.time.front())
       return series.value.front();
     if (t >= series.time.back())
@@ -38,14 +38,14 @@ namespace peridsif::crosscheck
   }
 
   DsifHistory::DsifHistory(const std::string &csv_file)
-    : m_file(csv_file)
+      : m_file(csv_file)
   {
     std::ifstream in(csv_file);
     require(static_cast<bool>(in), "cannot read the DSIF history '" + csv_file + "'");
     std::string line;
     require(static_cast<bool>(std::getline(in, line)) && text::trim(line) == expected_header,
-            "'" + csv_file + "' is not a DSIF history (its first line must be '" +
-              expected_header + "')");
+            "'" + csv_file + "' is not a DSIF history (its first line must be '" + expected_header +
+                "')");
 
     // Rows come grouped by time; within one time, tips outer and domains inner.
     struct Row
@@ -62,14 +62,14 @@ namespace peridsif::crosscheck
         ++line_number;
         if (text::trim(line).empty())
           continue;
-        const auto where = "'" + csv_file + "' line " + std::to_string(line_number);
+        const auto               where = "'" + csv_file + "' line " + std::to_string(line_number);
         std::vector<std::string> fields;
         std::size_t              begin = 0;
         for (std::size_t end; (end = line.find(',', begin)) != std::string::npos; begin = end + 1)
           fields.push_back(text::trim(line.substr(begin, end - begin)));
         fields.push_back(text::trim(line.substr(begin)));
-        require(fields.size() == 7, where + ": expected 7 fields, found " +
-                                      std::to_string(fields.size()));
+        require(fields.size() == 7,
+                where + ": expected 7 fields, found " + std::to_string(fields.size()));
         auto number = [&](const std::size_t k) {
           const auto v = text::to_double(fields[k]);
           require(v.has_value() && std::isfinite(*v),
@@ -92,7 +92,7 @@ namespace peridsif::crosscheck
         if (std::find(m_domains.begin(), m_domains.end(), r.domain) == m_domains.end())
           m_domains.push_back(r.domain);
       }
-    const std::size_t per_time = m_n_tips * m_domains.size();
+    const std::size_t                  per_time = m_n_tips * m_domains.size();
     std::map<std::string, std::size_t> domain_index;
     for (std::size_t d = 0; d < m_domains.size(); ++d)
       domain_index[m_domains[d]] = d;
@@ -107,10 +107,10 @@ namespace peridsif::crosscheck
               {
                 require(std::all_of(seen.begin(), seen.end(), [](bool b) { return b; }),
                         "'" + csv_file + "': time " + std::to_string(m_times.back()) +
-                          " s lacks some tip/domain pairs");
+                            " s lacks some tip/domain pairs");
                 require(r.time > m_times.back(), "'" + csv_file +
-                                                   "': the times go backwards at time " +
-                                                   std::to_string(r.time) + " s");
+                                                     "': the times go backwards at time " +
+                                                     std::to_string(r.time) + " s");
               }
             m_times.push_back(r.time);
             m_values.resize(2 * per_time * m_times.size(), 0.);
@@ -119,15 +119,15 @@ namespace peridsif::crosscheck
         const auto d = domain_index.find(r.domain);
         require(d != domain_index.end() && r.tip < m_n_tips,
                 "'" + csv_file + "': tip " + std::to_string(r.tip) + ", domain '" + r.domain +
-                  "' at time " + std::to_string(r.time) +
-                  " s does not appear at the first output time");
+                    "' at time " + std::to_string(r.time) +
+                    " s does not appear at the first output time");
         const std::size_t slot = r.tip * m_domains.size() + d->second;
         require(!seen[slot], "'" + csv_file + "': tip " + std::to_string(r.tip) + ", domain '" +
-                               r.domain + "' twice at time " + std::to_string(r.time) + " s");
-        seen[slot]                                             = true;
-        const std::size_t at                                   = (m_times.size() - 1) * per_time + slot;
-        m_values[2 * at]                                       = r.k_i;
-        m_values[2 * at + 1]                                   = r.k_ii;
+                                 r.domain + "' twice at time " + std::to_string(r.time) + " s");
+        seen[slot]           = true;
+        const std::size_t at = (m_times.size() - 1) * per_time + slot;
+        m_values[2 * at]     = r.k_i;
+        m_values[2 * at + 1] = r.k_ii;
       }
     // A run killed half way may leave its last output time incomplete: drop it.
     if (!std::all_of(seen.begin(), seen.end(), [](bool b) { return b; }))
@@ -169,7 +169,7 @@ namespace peridsif::crosscheck
         end   = std::min(end, h->times().back());
       }
     std::vector<double> axis;
-    const auto first = std::size_t(std::max(0., std::ceil(start / interval - 1e-9)));
+    const auto          first = std::size_t(std::max(0., std::ceil(start / interval - 1e-9)));
     for (std::size_t k = first; double(k) * interval <= end + 1e-9 * interval; ++k)
       axis.push_back(double(k) * interval);
     require(!axis.empty(), "common_time_axis: the histories share no time");

@@ -10,9 +10,9 @@ namespace peridsif::crosscheck
   {
     void check_sizes(const std::vector<double> &times, const std::vector<double> &values)
     {
-      require(times.size() == values.size(),
-              "cross-check metrics: a curve has " + std::to_string(values.size()) +
-                " samples for " + std::to_string(times.size()) + " times");
+      require(times.size() == values.size(), "cross-check metrics: a curve has " +
+                                                 std::to_string(values.size()) + " samples for " +
+                                                 std::to_string(times.size()) + " times");
     }
 
     void check_reference(const double reference)
@@ -47,8 +47,7 @@ namespace peridsif::crosscheck
   }
 
   Difference difference(const std::vector<double> &times, const std::vector<double> &a,
-                        const std::vector<double> &b, const Window &window,
-                        const double reference)
+                        const std::vector<double> &b, const Window &window, const double reference)
   {
     check_sizes(times, a);
     check_sizes(times, b);

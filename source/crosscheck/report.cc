@@ -21,9 +21,15 @@ namespace peridsif::crosscheck
       return s.str();
     }
 
-    std::string percent(const double fraction) { return fixed(100. * fraction, 2) + " %"; }
+    std::string percent(const double fraction)
+    {
+      return fixed(100. * fraction, 2) + " %";
+    }
 
-    std::string us(const double t) { return fixed(t * 1e6, 2); }
+    std::string us(const double t)
+    {
+      return fixed(t * 1e6, 2);
+    }
 
     std::string now_utc()
     {
@@ -52,8 +58,8 @@ namespace peridsif::crosscheck
           << "|---|---|---|---|---|---|---|\n";
       for (const auto &r : v.runs)
         out << "| " << r.title << " | " << r.resolution << " | " << r.size << " | "
-            << (r.time_step > 0. ? fixed(r.time_step * 1e9, 2) + " ns" : std::string("-"))
-            << " | " << r.n_steps << " | " << fixed(r.wall_seconds, 1) << " s | "
+            << (r.time_step > 0. ? fixed(r.time_step * 1e9, 2) + " ns" : std::string("-")) << " | "
+            << r.n_steps << " | " << fixed(r.wall_seconds, 1) << " s | "
             << (r.completed ? std::string("completed") : "**failed**: " + r.error) << " |\n";
     }
 
@@ -61,12 +67,14 @@ namespace peridsif::crosscheck
     void agreement_table(std::ostream &out, const VariantOutcome &v, const bool with_tips)
     {
       const auto &c = *v.comparison;
-      out << "| tip | mode | PD run | RMS(PD - FEM) / peak | max abs(PD - FEM) / peak | PD peak (us) "
+      out << "| tip | mode | PD run | RMS(PD - FEM) / peak | max abs(PD - FEM) / peak | PD peak "
+             "(us) "
              "| FEM peak (us) | PD q-domain spread | FEM q-domain spread |\n"
           << "|---|---|---|---|---|---|---|---|---|\n";
       for (const auto &m : c.metrics())
-        out << "| " << (with_tips && m.tip < v.tip_labels.size() ? v.tip_labels[m.tip] :
-                                                                     std::to_string(m.tip + 1))
+        out << "| "
+            << (with_tips && m.tip < v.tip_labels.size() ? v.tip_labels[m.tip]
+                                                         : std::to_string(m.tip + 1))
             << " | " << mode_name(m.mode) << " | " << run_title(m.method) << " | "
             << percent(m.difference.rms) << " | " << percent(m.difference.max) << " | "
             << fixed(m.pd_peak.value, 4) << " (" << us(m.pd_peak.time) << ") | "
@@ -104,7 +112,8 @@ namespace peridsif::crosscheck
         }
       const auto &c = *v.comparison;
       if (c.all_passed())
-        out << "**Verdict: all " << n_scored(c) << " scored checks are within their tolerances.**\n";
+        out << "**Verdict: all " << n_scored(c)
+            << " scored checks are within their tolerances.**\n";
       else
         {
           out << "**Verdict: " << n_failed(c) << " of " << n_scored(c)
@@ -152,8 +161,8 @@ namespace peridsif::crosscheck
       {
         const auto &c = *v.comparison;
         out << "\n## PD against FEM\n\n"
-            << "Main q-domain `" << v.main_domain << "`, window " << us(c.window().start)
-            << " to " << us(c.window().end) << " us, " << c.times().size()
+            << "Main q-domain `" << v.main_domain << "`, window " << us(c.window().start) << " to "
+            << us(c.window().end) << " us, " << c.times().size()
             << " common times. Differences and spreads are fractions of the peak of |FEM| of "
                "that tip and mode (of K_I, for K_II in a pure mode I case); K are normalised "
                "by sigma_0 sqrt(pi a).\n\n";
@@ -162,7 +171,9 @@ namespace peridsif::crosscheck
         for (const auto &check : c.checks())
           out << "| " << check.what << " | " << percent(check.value) << " | "
               << (check.scored() ? percent(check.tolerance) : std::string("-")) << " | "
-              << (!check.scored() ? "reported" : check.passed() ? "within" : "**EXCEEDS**")
+              << (!check.scored()  ? "reported"
+                  : check.passed() ? "within"
+                                   : "**EXCEEDS**")
               << " |\n";
         const auto &a = c.analytic();
         if (a.has_static() || a.has_transient())
@@ -208,8 +219,8 @@ namespace peridsif::crosscheck
   {
     std::ostringstream out;
     out << "# Cross-check sweep: " << fs::path(outcome.case_file).stem().string() << "\n\n"
-        << "Case file `" << fs::absolute(outcome.case_file).lexically_normal().string()
-        << "`, " << outcome.variants.size() << " variants. Written " << now_utc() << ".\n\n";
+        << "Case file `" << fs::absolute(outcome.case_file).lexically_normal().string() << "`, "
+        << outcome.variants.size() << " variants. Written " << now_utc() << ".\n\n";
     if (!outcome.failure.empty())
       out << "**The sweep did not complete: variant " << outcome.failure << "**\n\n";
     for (const auto &v : outcome.variants)
@@ -251,19 +262,18 @@ namespace peridsif::crosscheck
             << " to " << us(c.window().end) << " us (fractions of the FEM peak):\n"
             << "  tip mode run          RMS diff  max diff   PD peak (us)      FEM peak (us)\n";
         for (const auto &m : c.metrics())
-          out << "  " << std::left << std::setw(4) << m.tip + 1 << std::setw(5)
-              << mode_name(m.mode) << std::setw(13) << run_title(m.method) << std::right
-              << std::setw(8) << percent(m.difference.rms) << std::setw(10)
-              << percent(m.difference.max) << "   " << std::setw(7) << fixed(m.pd_peak.value, 4)
-              << " (" << std::setw(5) << us(m.pd_peak.time) << ")   " << std::setw(7)
-              << fixed(m.fem_peak.value, 4) << " (" << std::setw(5) << us(m.fem_peak.time)
-              << ")\n";
+          out << "  " << std::left << std::setw(4) << m.tip + 1 << std::setw(5) << mode_name(m.mode)
+              << std::setw(13) << run_title(m.method) << std::right << std::setw(8)
+              << percent(m.difference.rms) << std::setw(10) << percent(m.difference.max) << "   "
+              << std::setw(7) << fixed(m.pd_peak.value, 4) << " (" << std::setw(5)
+              << us(m.pd_peak.time) << ")   " << std::setw(7) << fixed(m.fem_peak.value, 4) << " ("
+              << std::setw(5) << us(m.fem_peak.time) << ")\n";
         const std::size_t failed = n_failed(c);
-        out << "  " << (failed == 0 ? "all " + std::to_string(n_scored(c)) +
-                                        " scored checks within their tolerances" :
-                                      std::to_string(failed) + " of " +
-                                        std::to_string(n_scored(c)) +
-                                        " scored checks EXCEED their tolerances (see the report)")
+        out << "  "
+            << (failed == 0 ? "all " + std::to_string(n_scored(c)) +
+                                  " scored checks within their tolerances"
+                            : std::to_string(failed) + " of " + std::to_string(n_scored(c)) +
+                                  " scored checks EXCEED their tolerances (see the report)")
             << "\n  report: " << (fs::path(v.directory) / "report.md").string() << "\n";
       }
     if (outcome.variants.size() > 1)

@@ -24,7 +24,7 @@
 #include <sstream>
 
 #ifndef PERIDSIF_SCRIPT_DIRS
-#  define PERIDSIF_SCRIPT_DIRS ""
+#define PERIDSIF_SCRIPT_DIRS ""
 #endif
 
 namespace peridsif::crosscheck
@@ -117,8 +117,8 @@ namespace peridsif::crosscheck
     {
       std::map<std::string, RunRecord> records;
       std::ifstream                    in(file);
-      require(static_cast<bool>(in), "--compare-only: cannot read '" + file.string() +
-                                       "' (run the cross-check first)");
+      require(static_cast<bool>(in),
+              "--compare-only: cannot read '" + file.string() + "' (run the cross-check first)");
       std::string line;
       std::getline(in, line); // header
       while (std::getline(in, line))
@@ -138,16 +138,16 @@ namespace peridsif::crosscheck
             else
               field += c;
           fields.push_back(field);
-          require(fields.size() == 6, "--compare-only: '" + file.string() +
-                                        "' has a malformed line: " + line);
+          require(fields.size() == 6,
+                  "--compare-only: '" + file.string() + "' has a malformed line: " + line);
           RunRecord r;
-          r.name         = fields[0];
-          r.resolution   = fields[1];
-          r.size         = fields[2];
-          r.time_step    = text::to_double(fields[3]).value_or(0.);
-          r.n_steps      = std::size_t(text::to_double(fields[4]).value_or(0.));
-          r.wall_seconds = text::to_double(fields[5]).value_or(0.);
-          r.completed    = true;
+          r.name          = fields[0];
+          r.resolution    = fields[1];
+          r.size          = fields[2];
+          r.time_step     = text::to_double(fields[3]).value_or(0.);
+          r.n_steps       = std::size_t(text::to_double(fields[4]).value_or(0.));
+          r.wall_seconds  = text::to_double(fields[5]).value_or(0.);
+          r.completed     = true;
           records[r.name] = r;
         }
       return records;
@@ -175,7 +175,7 @@ namespace peridsif::crosscheck
      */
     std::string draw(const CrossCheckParameters &p, const std::string &directory,
                      const std::string &title, const std::vector<std::string> &tip_labels,
-                     const Window &window,
+                     const Window                                           &window,
                      const std::vector<std::pair<std::string, std::string>> &curves,
                      const std::string &static_label, const std::string &transient_label,
                      std::vector<std::string> &plots, const AnalyticReference *freund = nullptr)
@@ -186,8 +186,8 @@ namespace peridsif::crosscheck
                std::string(PERIDSIF_SCRIPT_DIRS) + ")";
       std::string command = shell_quote(p.plot_interpreter) + " " + shell_quote(script) +
                             " --output " + shell_quote(directory) + " --title " +
-                            shell_quote(title) + " --window " +
-                            shell_quote(exact(window.start)) + " " + shell_quote(exact(window.end));
+                            shell_quote(title) + " --window " + shell_quote(exact(window.start)) +
+                            " " + shell_quote(exact(window.end));
       for (const auto &t : tip_labels)
         command += " --tip " + shell_quote(t);
       if (!static_label.empty())
@@ -256,15 +256,14 @@ namespace peridsif::crosscheck
 
     /// Run one variant: the PD runs, the FEM run, the comparison, plots and report.
     VariantOutcome run_variant(const std::string &case_file, const std::string &label,
-                               const std::vector<std::string> &overrides,
-                               const fs::path &directory, std::ostream &log,
-                               std::vector<std::string> &plots, std::string &plot_error,
-                               const bool compare_only)
+                               const std::vector<std::string> &overrides, const fs::path &directory,
+                               std::ostream &log, std::vector<std::string> &plots,
+                               std::string &plot_error, const bool compare_only)
     {
       VariantOutcome outcome;
-      outcome.label     = label;
-      outcome.directory = directory.string();
-      outcome.overrides = overrides;
+      outcome.label        = label;
+      outcome.directory    = directory.string();
+      outcome.overrides    = overrides;
       const CaseSetup base = read_setup(case_file, overrides);
       outcome.main_domain  = base.dsif.domains.front().name;
       outcome.case_title   = fs::path(case_file).stem().string() +
@@ -279,6 +278,21 @@ namespace peridsif::crosscheck
 
       geometry::Domain                 domain;
       std::map<std::string, RunRecord> previous; // compare_only: the earlier runs
+      // compare_only: take @p record's run from the earlier cross-check.
+      auto reuse = [&](const RunRecord &record) {
+        if (previous.empty())
+          previous = read_run_records(directory / "runs.csv");
+        const auto r = previous.find(record.name);
+        require(r != previous.end() && fs::exists(record.dsif_file),
+                "--compare-only: " + directory.string() + " holds no complete " + record.title +
+                    " run");
+        RunRecord kept = r->second;
+        kept.title     = record.title;
+        kept.directory = record.directory;
+        kept.dsif_file = record.dsif_file;
+        outcome.runs.push_back(kept);
+        outcome.compared_only = true;
+      };
       // The PD runs.
       for (const auto &arrangement : base.cross.arrangements)
         {
@@ -288,32 +302,20 @@ namespace peridsif::crosscheck
           if (outcome.used_parameters.empty() && !compare_only)
             outcome.used_parameters = s.used;
           RunRecord record;
-          record.name      = "pd_" + arrangement;
-          record.title     = "PD, " + arrangement + " particles";
-          record.directory = (directory / record.name).string();
-          record.dsif_file = (directory / ("pd_dsif_" + arrangement + ".csv")).string();
-          const double d   = s.c.peridynamics.particle_spacing;
-          record.resolution =
-            "d = " + fixed(d * 1e3, 3) + " mm, delta = " + fixed(s.c.peridynamics.horizon() * 1e3, 3) +
-            " mm" +
-            (arrangement == "irregular" ?
-               ", irregularity " + fixed(s.c.peridynamics.irregularity, 2) :
-               std::string());
+          record.name       = "pd_" + arrangement;
+          record.title      = "PD, " + arrangement + " particles";
+          record.directory  = (directory / record.name).string();
+          record.dsif_file  = (directory / ("pd_dsif_" + arrangement + ".csv")).string();
+          const double d    = s.c.peridynamics.particle_spacing;
+          record.resolution = "d = " + fixed(d * 1e3, 3) +
+                              " mm, delta = " + fixed(s.c.peridynamics.horizon() * 1e3, 3) + " mm" +
+                              (arrangement == "irregular"
+                                   ? ", irregularity " + fixed(s.c.peridynamics.irregularity, 2)
+                                   : std::string());
           if (compare_only)
             {
-              if (previous.empty())
-                previous = read_run_records(directory / "runs.csv");
-              const auto r = previous.find(record.name);
-              require(r != previous.end() && fs::exists(record.dsif_file),
-                      "--compare-only: " + directory.string() + " holds no complete " +
-                        record.name + " run");
-              RunRecord kept = r->second;
-              kept.title     = record.title;
-              kept.directory = record.directory;
-              kept.dsif_file = record.dsif_file;
-              outcome.runs.push_back(kept);
-              outcome.compared_only = true;
-              std::ifstream used(fs::path(record.directory) / "used_parameters.prm");
+              reuse(record);
+              std::ifstream      used(fs::path(record.directory) / "used_parameters.prm");
               std::ostringstream text;
               text << used.rdbuf();
               outcome.used_parameters = text.str();
@@ -329,8 +331,8 @@ namespace peridsif::crosscheck
             {
               solver::PdSolver solver(s.c, record.directory);
               const auto       extractor = coupling::attach_to_solver(
-                solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
-              domain = solver.domain();
+                        solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
+              domain      = solver.domain();
               record.size = thousands(solver.volumes().size()) + " particles, " +
                             fixed(double(solver.bonds().n_bonds()) * 1e-6, 2) + " M bonds";
               solver.run();
@@ -355,78 +357,67 @@ namespace peridsif::crosscheck
       // The FEM run.
       {
         RunRecord record;
-        record.name      = "fem";
-        record.title     = "FEM";
-        record.directory = (directory / "fem").string();
-        record.dsif_file = (directory / "fem_dsif.csv").string();
+        record.name       = "fem";
+        record.title      = "FEM";
+        record.directory  = (directory / "fem").string();
+        record.dsif_file  = (directory / "fem_dsif.csv").string();
         record.resolution = "Q" + std::to_string(base.fem.degree) + ", elements " +
                             fixed(base.fem.element_size * 1e3, 3) + " mm, " +
                             fixed(base.fem.tip_element_size * 1e3, 3) + " mm at the tips";
         if (compare_only)
-          {
-            if (previous.empty())
-              previous = read_run_records(directory / "runs.csv");
-            const auto r = previous.find("fem");
-            require(r != previous.end() && fs::exists(record.dsif_file),
-                    "--compare-only: " + directory.string() + " holds no complete FEM run");
-            RunRecord kept = r->second;
-            kept.title     = record.title;
-            kept.directory = record.directory;
-            kept.dsif_file = record.dsif_file;
-            outcome.runs.push_back(kept);
-          }
+          reuse(record);
         else
           {
-        log << "cross-check " << outcome.case_title << ": FEM (" << record.resolution << ") -> "
-            << record.directory << std::endl;
-        write_text(fs::path(record.directory) / "used_parameters.prm", base.used);
-        fem::DsifOutputOptions options;
-        options.domains              = base.dsif.domains;
-        options.normalisation_length = base.dsif.normalisation_length;
-        options.reference_stress     = base.dsif.reference_stress;
-        options.output_interval      = base.dsif.output_interval;
-        const auto start             = Clock::now();
-        try
-          {
-            const auto summary = fem::run_fem(base.c, base.fem, options, record.directory);
-            record.size        = thousands(summary.n_dofs) + " DoFs, " +
-                          thousands(summary.n_cells) + " cells";
-            record.time_step = summary.time_step;
-            record.n_steps   = summary.n_steps;
-          }
-        catch (const Error &e)
-          {
+            log << "cross-check " << outcome.case_title << ": FEM (" << record.resolution << ") -> "
+                << record.directory << std::endl;
+            write_text(fs::path(record.directory) / "used_parameters.prm", base.used);
+            fem::DsifOutputOptions options;
+            options.domains              = base.dsif.domains;
+            options.normalisation_length = base.dsif.normalisation_length;
+            options.reference_stress     = base.dsif.reference_stress;
+            options.output_interval      = base.dsif.output_interval;
+            const auto start             = Clock::now();
+            try
+              {
+                const auto summary = fem::run_fem(base.c, base.fem, options, record.directory);
+                record.size =
+                    thousands(summary.n_dofs) + " DoFs, " + thousands(summary.n_cells) + " cells";
+                record.time_step = summary.time_step;
+                record.n_steps   = summary.n_steps;
+              }
+            catch (const Error &e)
+              {
+                record.wall_seconds = seconds_since(start);
+                fail(record, e.what());
+                throw;
+              }
             record.wall_seconds = seconds_since(start);
-            fail(record, e.what());
-            throw;
-          }
-        record.wall_seconds = seconds_since(start);
-        fs::copy_file(fs::path(record.directory) / "fem_dsif.csv", record.dsif_file,
-                      fs::copy_options::overwrite_existing);
-        record.completed = true;
-        outcome.runs.push_back(record);
+            fs::copy_file(fs::path(record.directory) / "fem_dsif.csv", record.dsif_file,
+                          fs::copy_options::overwrite_existing);
+            record.completed = true;
+            outcome.runs.push_back(record);
           }
       }
 
       // The comparison.
-      const DsifHistory                                 fem_history(outcome.runs.back().dsif_file);
+      const DsifHistory                                fem_history(outcome.runs.back().dsif_file);
       std::vector<std::pair<std::string, DsifHistory>> pd;
       for (const auto &r : outcome.runs)
         if (r.name != "fem")
           pd.emplace_back(r.name, DsifHistory(r.dsif_file));
-      const Window window{base.cross.window_start, base.cross.window_end > 0. ?
-                                                     base.cross.window_end :
-                                                     base.c.time.end_time};
-      double interval = base.dsif.output_interval;
+      const Window window{base.cross.window_start, base.cross.window_end > 0.
+                                                       ? base.cross.window_end
+                                                       : base.c.time.end_time};
+      double       interval = base.dsif.output_interval;
       if (interval <= 0.)
         {
           const auto &t = fem_history.times();
           interval      = t.size() > 1 ? (t.back() - t.front()) / double(t.size() - 1) : 1.;
         }
-      outcome.comparison.emplace(
-        fem_history, pd, base.cross, window, interval,
-        analytic_reference(base.cross, base.c, domain, base.dsif.normalisation_length,
-                           base.dsif.reference_stress));
+      outcome.comparison.emplace(fem_history, pd, base.cross, window, interval,
+                                 analytic_reference(base.cross, base.c, domain,
+                                                    base.dsif.normalisation_length,
+                                                    base.dsif.reference_stress));
       outcome.comparison->write_csv((directory / "comparison.csv").string());
       outcome.comparison->write_metrics_csv((directory / "metrics.csv").string());
       {
@@ -439,12 +430,11 @@ namespace peridsif::crosscheck
       }
 
       if (base.cross.plots)
-        plot_error =
-          draw(base.cross, directory.string(), outcome.case_title, outcome.tip_labels,
-               outcome.comparison->window(), {{"", (directory / "comparison.csv").string()}},
-               outcome.comparison->analytic().static_label,
-               outcome.comparison->analytic().transient_label, plots,
-               &outcome.comparison->analytic());
+        plot_error = draw(
+            base.cross, directory.string(), outcome.case_title, outcome.tip_labels,
+            outcome.comparison->window(), {{"", (directory / "comparison.csv").string()}},
+            outcome.comparison->analytic().static_label,
+            outcome.comparison->analytic().transient_label, plots, &outcome.comparison->analytic());
       write_variant_report(outcome, case_file, plots, plot_error);
       return outcome;
     }
@@ -468,20 +458,20 @@ namespace peridsif::crosscheck
   CrossCheckOutcome run_cross_check(const CrossCheckOptions &options)
   {
     require(!options.case_file.empty(), "cross-check needs a case file");
-    std::ostream     &log  = options.log ? *options.log : std::cout;
-    const CaseSetup   top  = read_setup(options.case_file, options.overrides);
+    std::ostream     &log = options.log ? *options.log : std::cout;
+    const CaseSetup   top = read_setup(options.case_file, options.overrides);
     CrossCheckOutcome outcome;
     outcome.case_file = options.case_file;
     outcome.directory =
-      options.output_directory.empty() ? top.c.output.directory : options.output_directory;
+        options.output_directory.empty() ? top.c.output.directory : options.output_directory;
     const fs::path directory(outcome.directory);
     fs::create_directories(directory);
 
     if (top.cross.variants.empty())
       {
-        outcome.variants.push_back(run_variant(options.case_file, "", options.overrides,
-                                               directory, log, outcome.plots,
-                                               outcome.plot_error, options.compare_only));
+        outcome.variants.push_back(run_variant(options.case_file, "", options.overrides, directory,
+                                               log, outcome.plots, outcome.plot_error,
+                                               options.compare_only));
         outcome.report_file = (directory / "report.md").string();
         return outcome;
       }
@@ -493,8 +483,9 @@ namespace peridsif::crosscheck
         for (const auto &user : options.overrides)
           require(entry_of(o) != entry_of(user),
                   "--set " + entry_of(user) + " conflicts with Cross check/Variants (variant '" +
-                    variant.label + "' sets it); clear the variants with --set \"Cross "
-                    "check/Variants=\" to run one case");
+                      variant.label +
+                      "' sets it); clear the variants with --set \"Cross "
+                      "check/Variants=\" to run one case");
     std::vector<std::pair<std::string, std::string>> overlay;
     for (const auto &variant : top.cross.variants)
       {
@@ -504,10 +495,9 @@ namespace peridsif::crosscheck
         std::string              variant_plot_error;
         try
           {
-            outcome.variants.push_back(run_variant(options.case_file, variant.label, overrides,
-                                                   directory / folder_name(variant.label), log,
-                                                   variant_plots, variant_plot_error,
-                                                   options.compare_only));
+            outcome.variants.push_back(run_variant(
+                options.case_file, variant.label, overrides, directory / folder_name(variant.label),
+                log, variant_plots, variant_plot_error, options.compare_only));
           }
         catch (const Error &e)
           {
@@ -525,8 +515,8 @@ namespace peridsif::crosscheck
       {
         const auto &first = outcome.variants.front();
         outcome.plot_error =
-          draw(top.cross, directory.string(), fs::path(options.case_file).stem().string(),
-               first.tip_labels, first.comparison->window(), overlay, "", "", outcome.plots);
+            draw(top.cross, directory.string(), fs::path(options.case_file).stem().string(),
+                 first.tip_labels, first.comparison->window(), overlay, "", "", outcome.plots);
       }
     outcome.report_file = (directory / "report.md").string();
     write_sweep_report(outcome, outcome.plots);

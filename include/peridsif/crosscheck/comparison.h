@@ -57,8 +57,8 @@ namespace peridsif::crosscheck
    */
   AnalyticReference analytic_reference(const CrossCheckParameters &parameters,
                                        const parameters::Case     &case_parameters,
-                                       const geometry::Domain     &domain,
-                                       double normalisation_length, double reference_stress);
+                                       const geometry::Domain &domain, double normalisation_length,
+                                       double reference_stress);
 
   /// One verdict: a measured fraction against its tolerance.
   struct Check
@@ -66,8 +66,8 @@ namespace peridsif::crosscheck
     std::string what;
     double      value     = 0.;
     double      tolerance = std::numeric_limits<double>::quiet_NaN(); ///< NaN: reported only
-    bool scored() const { return !std::isnan(tolerance); }
-    bool passed() const { return !scored() || value <= tolerance; }
+    bool        scored() const { return !std::isnan(tolerance); }
+    bool        passed() const { return !scored() || value <= tolerance; }
   };
 
   /// The metrics of one PD run against the FEM run, for one tip and mode.
@@ -75,9 +75,9 @@ namespace peridsif::crosscheck
   {
     std::size_t  tip  = 0;
     unsigned int mode = 0;
-    std::string  method;     ///< the PD run's name, e.g. "pd_regular"
+    std::string  method;         ///< the PD run's name, e.g. "pd_regular"
     double       reference = 0.; ///< the peak |K| the fractions are relative to
-    Difference   difference; ///< (PD - FEM) / reference over the window
+    Difference   difference;     ///< (PD - FEM) / reference over the window
     Peak         pd_peak, fem_peak;
     double       pd_spread = 0., fem_spread = 0.; ///< between the q-domains, / reference
   };
@@ -93,8 +93,7 @@ namespace peridsif::crosscheck
      * @throws peridsif::Error if the histories differ in tips or q-domains or
      *   the window holds no sample
      */
-    Comparison(const DsifHistory                                       &fem,
-               const std::vector<std::pair<std::string, DsifHistory>> &pd,
+    Comparison(const DsifHistory &fem, const std::vector<std::pair<std::string, DsifHistory>> &pd,
                const CrossCheckParameters &parameters, Window window, double interval,
                AnalyticReference analytic);
 
@@ -106,7 +105,7 @@ namespace peridsif::crosscheck
     const std::vector<std::string> &methods() const { return m_methods; }
     /// Main-domain K / K_0 of @p method at @p tip for @p mode on times().
     const std::vector<double> &curve(std::size_t method, std::size_t tip, unsigned int mode) const;
-    const AnalyticReference        &analytic() const { return m_analytic; }
+    const AnalyticReference   &analytic() const { return m_analytic; }
     const std::vector<ModeMetrics> &metrics() const { return m_metrics; }
     const std::vector<Check>       &checks() const { return m_checks; }
     /// Whether every scored check passed.
@@ -135,11 +134,14 @@ namespace peridsif::crosscheck
     std::vector<std::string> m_methods;
     // m_curves[method][tip][mode][domain]
     std::vector<std::vector<std::array<std::vector<std::vector<double>>, 2>>> m_curves;
-    AnalyticReference        m_analytic;
-    std::vector<ModeMetrics> m_metrics;
-    std::vector<Check>       m_checks;
+    AnalyticReference                                                         m_analytic;
+    std::vector<ModeMetrics>                                                  m_metrics;
+    std::vector<Check>                                                        m_checks;
   };
 
   /// "K_I" or "K_II".
-  inline const char *mode_name(const unsigned int mode) { return mode == 0 ? "K_I" : "K_II"; }
+  inline const char *mode_name(const unsigned int mode)
+  {
+    return mode == 0 ? "K_I" : "K_II";
+  }
 } // namespace peridsif::crosscheck

@@ -37,8 +37,8 @@ namespace peridsif::crosscheck
     /// Particle arrangements of the PD runs ("regular", "irregular"), in order.
     std::vector<std::string> arrangements = {"regular"};
     /// The metrics' time window (s); end 0 = the case's end time.
-    double window_start = 0.;
-    double window_end   = 0.;
+    double          window_start     = 0.;
+    double          window_end       = 0.;
     StaticReference static_reference = StaticReference::none;
     /// Freund's early-time K_I: time at which the crack faces are loaded (s); 0 = none.
     double freund_arrival_time = 0.;

@@ -37,11 +37,11 @@ namespace peridsif::crosscheck
      */
     explicit DsifHistory(const std::string &csv_file);
 
-    std::size_t                     n_tips() const { return m_n_tips; }
+    std::size_t n_tips() const { return m_n_tips; }
     /// The q-domain names in the order of the file (the first is the main one).
     const std::vector<std::string> &domains() const { return m_domains; }
     /// The output times (s).
-    const std::vector<double>      &times() const { return m_times; }
+    const std::vector<double> &times() const { return m_times; }
 
     /**
      * K_I / K_0 (@p mode 0) or K_II / K_0 (@p mode 1) of @p tip on the q-domain

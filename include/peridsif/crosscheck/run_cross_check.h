@@ -26,12 +26,12 @@ namespace peridsif::crosscheck
   /// What one run did.
   struct RunRecord
   {
-    std::string name;        ///< "pd_regular", "pd_irregular", "fem"
-    std::string title;       ///< "PD, regular particles", "FEM"
-    std::string directory;   ///< its own output folder
-    std::string dsif_file;   ///< the DSIF history in the cross-check's folder
-    std::string resolution;  ///< e.g. "d = 0.1 mm, delta = 0.4 mm"
-    std::string size;        ///< e.g. "180000 particles, 12.3 M bonds"
+    std::string name;       ///< "pd_regular", "pd_irregular", "fem"
+    std::string title;      ///< "PD, regular particles", "FEM"
+    std::string directory;  ///< its own output folder
+    std::string dsif_file;  ///< the DSIF history in the cross-check's folder
+    std::string resolution; ///< e.g. "d = 0.1 mm, delta = 0.4 mm"
+    std::string size;       ///< e.g. "180000 particles, 12.3 M bonds"
     double      time_step    = 0.;
     std::size_t n_steps      = 0;
     double      wall_seconds = 0.;
@@ -42,16 +42,16 @@ namespace peridsif::crosscheck
   /// One variant (or the single run) of a cross-check.
   struct VariantOutcome
   {
-    std::string                label;     ///< empty for a single run
-    std::string                directory; ///< where its files are
-    std::vector<std::string>   overrides; ///< all overrides it ran with
-    std::vector<RunRecord>     runs;
-    std::vector<std::string>   tip_labels; ///< "tip 1 at (5.000, 5.000) mm", ...
-    std::optional<Comparison>  comparison; ///< absent if a run failed
-    std::string                used_parameters; ///< the PD case as run (ShortPRM)
-    std::string                main_domain;
-    bool                       compared_only = false; ///< the runs are an earlier cross-check's
-    std::string                case_title;
+    std::string               label;     ///< empty for a single run
+    std::string               directory; ///< where its files are
+    std::vector<std::string>  overrides; ///< all overrides it ran with
+    std::vector<RunRecord>    runs;
+    std::vector<std::string>  tip_labels;      ///< "tip 1 at (5.000, 5.000) mm", ...
+    std::optional<Comparison> comparison;      ///< absent if a run failed
+    std::string               used_parameters; ///< the PD case as run (ShortPRM)
+    std::string               main_domain;
+    bool                      compared_only = false; ///< the runs are an earlier cross-check's
+    std::string               case_title;
   };
 
   /// Everything a cross-check wrote.
@@ -61,10 +61,10 @@ namespace peridsif::crosscheck
     std::string                 case_file;
     std::vector<VariantOutcome> variants;
     std::string                 report_file;
-    std::vector<std::string>    plots; ///< the PNG files written
+    std::vector<std::string>    plots;      ///< the PNG files written
     std::string                 plot_error; ///< why plots are missing, if they are
     std::string                 failure;    ///< the variant that failed and why, if one did
-    bool all_passed() const;
+    bool                        all_passed() const;
   };
 
   /// The arguments of run_cross_check().
