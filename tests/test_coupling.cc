@@ -278,9 +278,9 @@ TEST(SurfaceCorrection, FamilyVolumesAndScaledWeights)
         const auto   j      = plate.bonds.neighbours[b];
         const double lambda = 2. * V0 / (family[i] + family[j]);
         // lambda_ij applied to both stored weights (float round-off 1e-7).
-        EXPECT_NEAR(corrected.weight[b] / plate.bonds.weight[b], lambda, 1e-6 * lambda);
-        EXPECT_NEAR(corrected.weight_over_length2[b] / plate.bonds.weight_over_length2[b], lambda,
-                    1e-6 * lambda);
+        const auto before = plate.bonds.weights(i, b), after = corrected.weights(i, b);
+        EXPECT_NEAR(after.first / before.first, lambda, 1e-6 * lambda);
+        EXPECT_NEAR(after.second / before.second, lambda, 1e-6 * lambda);
         if (i == centre)
           {
             EXPECT_NEAR(lambda, 1., 1e-9); // the whole family of the centre is interior

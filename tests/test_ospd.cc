@@ -5,6 +5,7 @@
 #include <peridsif/ospd/kernels.h>
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <random>
@@ -209,7 +210,7 @@ TEST(Ospd, NativeFormEqualsLeForm)
         nx  = dx / len;
         ny  = dy / len;
         e   = nx * (u[2 * j] - u[2 * i]) + ny * (u[2 * j + 1] - u[2 * i + 1]);
-        w   = bonds.weight[b]; // omega V beta
+        w   = bonds.weights(i, b).first; // omega V beta
       };
       for (std::size_t i = 0; i < n; ++i)
         for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
@@ -424,4 +425,62 @@ TEST(Bonds, BadInput)
   EXPECT_THROW(bonds::build_bonds(lattice.positions, lattice.volumes, {}, o), Error);
   EXPECT_THROW(bonds::influence_from_string("cubic"), Error);
   EXPECT_THROW(ospd::Material(E, 0.5, rho, PlaneCondition::strain), Error);
+}
+
+TEST(Ospd, PaddedBlocksGiveTheForcesOfTheRowLoops)
+{
+  // An irregular plate (beta = 0.3) with a crack: most blocks of 8 take the
+  // padded layout, slots cut by the crack or beyond the cutoff carrying zero
+  // weights. The same bond list moved back to the row layout runs the
+  // gathered row loops. The padded loop adds the same terms per particle in
+  // the same (neighbour index) order, the empty slots adding exact zeros, so
+  // the two differ only where the compiler fuses multiply-adds differently
+  // in the vector and the scalar loop: a few ulps of the largest terms,
+  // hence 1e-12 of max |f|. Results for 1 and 2 threads are identical.
+  const double d = 1e-4;
+  Lattice      lattice(48, d, 0.3, 17);
+  const std::vector<Segment2> cracks = {{{1.2e-3, 2.0e-3}, {3.4e-3, 2.9e-3}}};
+  const auto padded = bonds::build_bonds(lattice.positions, lattice.volumes, cracks, options(d));
+  auto       rows   = padded;
+  bonds::unpad_blocks(rows);
+  ASSERT_EQ(rows.n_padded_blocks(), 0u);
+  const std::size_t n = lattice.volumes.size();
+  // most blocks are padded, among them blocks with bonds cut by the crack
+  EXPECT_GT(padded.n_padded_blocks() * bonds::BondList::block_size, n / 2);
+  std::size_t n_cut_in_padded = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (padded.padded_index[i / bonds::BondList::block_size] != bonds::BondList::not_padded)
+      n_cut_in_padded += padded.n_cut[i];
+  EXPECT_GT(n_cut_in_padded, 100u);
+  EXPECT_LE(padded.bytes_per_bond(), 16.);
+  for (std::size_t i = 0; i < n; ++i)
+    for (auto b = padded.offsets[i]; b < padded.offsets[i + 1]; ++b)
+      ASSERT_EQ(padded.weights(i, b), rows.weights(i, b));
+
+  std::mt19937_64                        gen(7);
+  std::uniform_real_distribution<double> r(-1e-9, 1e-9);
+  std::vector<double>                    u(lattice.positions.size());
+  for (auto &x : u)
+    x = r(gen);
+  const ospd::Material material(E, nu, rho, PlaneCondition::strain);
+  ospd::ForceEvaluator padded_forces(padded, lattice.positions, material);
+  ospd::ForceEvaluator row_forces(rows, lattice.positions, material);
+  std::vector<double>  f_padded, f_rows, f_one, f_two;
+  padded_forces.evaluate(u, f_padded);
+  row_forces.evaluate(u, f_rows);
+  double max_diff = 0., max_f = 0.;
+  for (std::size_t k = 0; k < f_rows.size(); ++k)
+    {
+      max_diff = std::max(max_diff, std::abs(f_padded[k] - f_rows[k]));
+      max_f    = std::max(max_f, std::abs(f_rows[k]));
+    }
+  EXPECT_GT(max_f, 0.);
+  EXPECT_LE(max_diff, 1e-12 * max_f);
+  for (std::size_t i = 0; i < n; ++i)
+    EXPECT_EQ(padded_forces.weighted_volume()[i], row_forces.weighted_volume()[i]);
+
+  tbb::task_arena(1).execute([&] { padded_forces.evaluate(u, f_one); });
+  tbb::task_arena(2).execute([&] { padded_forces.evaluate(u, f_two); });
+  EXPECT_EQ(f_one, f_two);
+  EXPECT_EQ(f_one, f_padded);
 }

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 namespace peridsif::bonds
 {
@@ -220,8 +221,167 @@ namespace peridsif::bonds
                             std::vector<std::uint32_t>().swap(rows[i]);
                           }
                       });
+    const std::size_t n_blocks = (n + BondList::block_size - 1) / BondList::block_size;
+    bonds.weight_shift.assign(n_blocks, 0);
+    bonds.padded_index.assign(n_blocks, BondList::not_padded);
     classify_families(bonds, positions, options);
+    pad_blocks(bonds, n);
     return bonds;
+  }
+
+  void pad_blocks(BondList &bonds, const std::size_t n_local)
+  {
+    const std::size_t  n = bonds.n_particles(), n_bonds = bonds.n_bonds();
+    const unsigned int B = BondList::block_size;
+    const std::size_t  n_blocks = (n + B - 1) / B;
+    require(bonds.padded_slots.empty() && bonds.weight.size() == n_bonds &&
+              bonds.weight_over_length2.size() == n_bonds,
+            "pad_blocks: the weights must be in the row layout");
+    require(n_local >= n, "pad_blocks: fewer local particles than rows");
+    // The slots of each full block: the union of its rows' offsets j - i.
+    // A block is padded when none of its particles is on the lattice
+    // stencil (classify_families() must have run), its 8 neighbours in every slot are local
+    // particles and its bytes in the padded layout (4 per bond for the
+    // neighbour index, 8 B + 4 per slot for the weights and offset, 8 for
+    // the slot start) stay within 15 per bond, which leaves 1 byte per bond
+    // of the 16 for the per-particle arrays.
+    std::vector<std::vector<std::int32_t>> slots(n_blocks);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 256),
+                      [&](const tbb::blocked_range<std::size_t> &range) {
+                        std::vector<std::int64_t> all;
+                        for (std::size_t block = range.begin(); block != range.end(); ++block)
+                          {
+                            const std::size_t i0 = block * B;
+                            if (i0 + B > n)
+                              continue;
+                            // lattice stencil particles keep their stencil paths
+                            bool stencil = false;
+                            for (std::size_t i = i0; i < i0 + B && i < bonds.on_stencil.size(); ++i)
+                              stencil = stencil || bonds.on_stencil[i];
+                            if (stencil)
+                              continue;
+                            all.clear();
+                            for (std::size_t i = i0; i < i0 + B; ++i)
+                              for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
+                                all.push_back(std::int64_t(bonds.neighbours[b]) - std::int64_t(i));
+                            if (all.empty())
+                              continue;
+                            std::sort(all.begin(), all.end());
+                            all.erase(std::unique(all.begin(), all.end()), all.end());
+                            const std::size_t n_block_bonds =
+                              bonds.offsets[i0 + B] - bonds.offsets[i0];
+                            const std::size_t padded_bytes =
+                              4 * n_block_bonds + (2 * B * sizeof(float) + 4) * all.size() + 8;
+                            if (std::int64_t(i0) + all.front() < 0 ||
+                                std::int64_t(i0 + B - 1) + all.back() >= std::int64_t(n_local) ||
+                                padded_bytes > 15 * n_block_bonds)
+                              continue;
+                            slots[block].assign(all.begin(), all.end());
+                          }
+                      });
+
+    // Indices, slot starts and the shifts of the row-layout weights.
+    bonds.padded_index.assign(n_blocks, BondList::not_padded);
+    bonds.weight_shift.assign(n_blocks, 0);
+    bonds.padded_slots.assign(1, 0);
+    std::uint64_t shift = 0;
+    for (std::size_t block = 0; block < n_blocks; ++block)
+      {
+        bonds.weight_shift[block] = shift;
+        if (slots[block].empty())
+          continue;
+        bonds.padded_index[block] = static_cast<std::uint32_t>(bonds.padded_slots.size() - 1);
+        bonds.padded_slots.push_back(bonds.padded_slots.back() + slots[block].size());
+        shift += bonds.offsets[(block + 1) * B] - bonds.offsets[block * B];
+      }
+    const std::size_t n_slots = bonds.padded_slots.back();
+    bonds.slot_offset.resize(n_slots);
+    bonds.slot_weights.assign(2 * B * n_slots, 0.f);
+    std::vector<float> weight(n_bonds - shift), weight_over_length2(n_bonds - shift);
+    tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, n_blocks, 256),
+      [&](const tbb::blocked_range<std::size_t> &range) {
+        for (std::size_t block = range.begin(); block != range.end(); ++block)
+          {
+            const std::size_t i0 = block * B, i1 = std::min(n, i0 + B);
+            const auto        p  = bonds.padded_index[block];
+            if (p == BondList::not_padded)
+              {
+                const auto s = bonds.weight_shift[block];
+                for (auto b = bonds.offsets[i0]; b < bonds.offsets[i1]; ++b)
+                  {
+                    weight[b - s]              = bonds.weight[b];
+                    weight_over_length2[b - s] = bonds.weight_over_length2[b];
+                  }
+                continue;
+              }
+            const auto s0 = bonds.padded_slots[p];
+            std::copy(slots[block].begin(), slots[block].end(), bonds.slot_offset.begin() + s0);
+            for (unsigned int l = 0; l < B; ++l)
+              {
+                const std::size_t i = i0 + l;
+                auto              s = s0;
+                for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
+                  {
+                    const std::int64_t o = std::int64_t(bonds.neighbours[b]) - std::int64_t(i);
+                    while (bonds.slot_offset[s] != o)
+                      ++s;
+                    bonds.slot_weights[2 * B * s + l]     = bonds.weight[b];
+                    bonds.slot_weights[2 * B * s + B + l] = bonds.weight_over_length2[b];
+                    ++s;
+                  }
+              }
+            std::vector<std::int32_t>().swap(slots[block]);
+          }
+      });
+    bonds.weight              = std::move(weight);
+    bonds.weight_over_length2 = std::move(weight_over_length2);
+  }
+
+  void unpad_blocks(BondList &bonds)
+  {
+    const std::size_t  n = bonds.n_particles(), n_bonds = bonds.n_bonds();
+    std::vector<float> weight(n_bonds), weight_over_length2(n_bonds);
+    for (std::size_t i = 0; i < n; ++i)
+      std::as_const(bonds).for_each_weight(
+        i, [&](const std::uint64_t b, std::uint32_t, const float c, const float c2) {
+          weight[b]              = c;
+          weight_over_length2[b] = c2;
+        });
+    bonds.weight              = std::move(weight);
+    bonds.weight_over_length2 = std::move(weight_over_length2);
+    const std::size_t n_blocks = (n + BondList::block_size - 1) / BondList::block_size;
+    bonds.weight_shift.assign(n_blocks, 0);
+    bonds.padded_index.assign(n_blocks, BondList::not_padded);
+    bonds.padded_slots.clear();
+    bonds.slot_offset.clear();
+    bonds.slot_weights.clear();
+  }
+
+  std::pair<float, float> BondList::weights(const std::size_t i, const std::uint64_t b) const
+  {
+    require(i < n_particles() && b >= offsets[i] && b < offsets[i + 1],
+            "BondList::weights: bond " + std::to_string(b) + " is not one of particle " +
+              std::to_string(i));
+    std::pair<float, float> w;
+    for_each_weight(i, [&](const std::uint64_t bond, std::uint32_t, const float c, const float c2) {
+      if (bond == b)
+        w = {c, c2};
+    });
+    return w;
+  }
+
+  std::size_t BondList::bytes() const
+  {
+    return offsets.size() * 8 + neighbours.size() * 4 + weight.size() * 4 +
+           weight_over_length2.size() * 4 + weight_shift.size() * 8 + padded_index.size() * 4 +
+           padded_slots.size() * 8 + slot_offset.size() * 4 + slot_weights.size() * 4 +
+           n_cut.size() * 4 + on_stencil.size() + contiguous_block.size();
+  }
+
+  double BondList::bytes_per_bond() const
+  {
+    return n_bonds() > 0 ? double(bytes()) / double(n_bonds()) : 0.;
   }
 
   void classify_families(BondList &bonds, const std::vector<double> &positions,
@@ -263,18 +423,18 @@ namespace peridsif::bonds
                               continue;
                             bool         same = true;
                             const double tol  = 1e-9 * d;
-                            for (std::size_t k = 0; k < K && same; ++k)
-                              {
-                                const auto j = bonds.neighbours[b0 + k];
-                                same = std::abs(positions[2 * j] - positions[2 * i] - st.xi[2 * k]) <= tol &&
+                            std::size_t  k    = 0;
+                            std::as_const(bonds).for_each_weight(
+                              i, [&](auto, const std::uint32_t j, const float c, const float c2) {
+                                same = same &&
+                                       std::abs(positions[2 * j] - positions[2 * i] - st.xi[2 * k]) <= tol &&
                                        std::abs(positions[2 * j + 1] - positions[2 * i + 1] -
                                                 st.xi[2 * k + 1]) <= tol &&
-                                       std::abs(bonds.weight[b0 + k] - st.weight[k]) <=
-                                         1e-6 * st.weight[k] &&
-                                       std::abs(bonds.weight_over_length2[b0 + k] -
-                                                st.weight_over_length2[k]) <=
+                                       std::abs(c - st.weight[k]) <= 1e-6 * st.weight[k] &&
+                                       std::abs(c2 - st.weight_over_length2[k]) <=
                                          1e-6 * st.weight_over_length2[k];
-                              }
+                                ++k;
+                              });
                             bonds.on_stencil[i] = same ? 1 : 0;
                           }
                       });

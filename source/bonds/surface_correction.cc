@@ -62,15 +62,13 @@ namespace peridsif::bonds
     require(interior_family_volume > 0.,
             "apply_volume_correction: the interior family volume must be > 0");
     for (std::size_t i = 0; i < n; ++i)
-      for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
-        {
-          const auto   j   = bonds.neighbours[b];
-          const double sum = family_volume[i] + family_volume[j];
-          // Bonds exist only between particles with a family, so sum > 0.
-          const double lambda = sum > 0. ? 2. * interior_family_volume / sum : 1.;
-          bonds.weight[b]              = static_cast<float>(bonds.weight[b] * lambda);
-          bonds.weight_over_length2[b] = static_cast<float>(bonds.weight_over_length2[b] * lambda);
-        }
+      bonds.for_each_weight(i, [&](auto, const std::uint32_t j, float &c, float &c2) {
+        const double sum = family_volume[i] + family_volume[j];
+        // Bonds exist only between particles with a family, so sum > 0.
+        const double lambda = sum > 0. ? 2. * interior_family_volume / sum : 1.;
+        c                   = static_cast<float>(c * lambda);
+        c2                  = static_cast<float>(c2 * lambda);
+      });
     // Corrected families no longer match the lattice stencil.
     bonds.on_stencil.assign(n, 0);
     bonds.contiguous_block.assign(bonds.contiguous_block.size(), 0);

@@ -1,6 +1,10 @@
 #include <peridsif/ospd/kernels.h>
 
 #include <tbb/blocked_range.h>
+#include <cstring>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 #include <numeric>
 #include <tbb/parallel_for.h>
 
@@ -34,10 +38,10 @@ namespace peridsif::ospd
     inline void for_each_bond(const bonds::BondList &bonds, const double *__restrict x,
                               const std::size_t i, const F &f)
     {
-      const auto begin = bonds.offsets[i], end = bonds.offsets[i + 1];
       if (bonds.on_stencil[i])
         {
-          const auto &st = bonds.stencil;
+          const auto  begin = bonds.offsets[i], end = bonds.offsets[i + 1];
+          const auto &st    = bonds.stencil;
           for (auto b = begin; b < end; ++b)
             {
               const auto k = b - begin;
@@ -48,12 +52,39 @@ namespace peridsif::ospd
       else
         {
           const double xi = x[2 * i], yi = x[2 * i + 1];
-          for (auto b = begin; b < end; ++b)
-            {
-              const auto j = bonds.neighbours[b];
-              f(j, x[2 * j] - xi, x[2 * j + 1] - yi, bonds.weight[b], bonds.weight_over_length2[b]);
-            }
+          bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c, const float c2) {
+            f(j, x[2 * j] - xi, x[2 * j + 1] - yi, c, c2);
+          });
         }
+    }
+
+    /// 8 lanes of doubles (a GNU vector: one AVX-512 register, or two or
+    /// four narrower ones), and its loads from doubles and from floats.
+    typedef double Lanes __attribute__((vector_size(B * sizeof(double))));
+    typedef float  FloatLanes __attribute__((vector_size(B * sizeof(float))));
+    inline Lanes   load(const double *p)
+    {
+      Lanes v;
+      std::memcpy(&v, p, sizeof v);
+      return v;
+    }
+    inline Lanes load(const float *p)
+    {
+#if defined(__AVX512F__)
+      // one conversion instruction (the generic form splits it in halves)
+      return reinterpret_cast<Lanes>(_mm512_cvtps_pd(_mm256_loadu_ps(p)));
+#else
+      FloatLanes v;
+      std::memcpy(&v, p, sizeof v);
+      return __builtin_convertvector(v, Lanes);
+#endif
+    }
+
+    /// The padded block of @p block, or not_padded.
+    std::uint32_t padded(const bonds::BondList &bonds, const std::size_t block)
+    {
+      return block < bonds.padded_index.size() ? bonds.padded_index[block] :
+                                                 bonds::BondList::not_padded;
     }
   } // namespace
 
@@ -77,7 +108,8 @@ namespace peridsif::ospd
   }
 
   void compute_dilatation(const bonds::BondList     &bonds,
-                          const std::vector<double> &positions,
+                          const std::vector<double> &px,
+                          const std::vector<double> &py,
                           const std::vector<double> &ux,
                           const std::vector<double> &uy,
                           const std::vector<double> &weighted_volume,
@@ -85,7 +117,8 @@ namespace peridsif::ospd
   {
     const std::size_t n = bonds.n_particles();
     dilatation.resize(n);
-    const double *__restrict x         = positions.data();
+    const double *__restrict x         = px.data();
+    const double *__restrict y         = py.data();
     const double *__restrict u         = ux.data();
     const double *__restrict v         = uy.data();
     const std::uint32_t *__restrict nb = bonds.neighbours.data();
@@ -115,26 +148,52 @@ namespace peridsif::ospd
             dilatation[i0 + l] = 2. * s[l] / weighted_volume[i0 + l];
           return;
         }
+      if (const auto p = padded(bonds, block); p != bonds::BondList::not_padded)
+        {
+          // slot k: neighbours i0 + l + offset_k of the 8 lanes l, weights
+          // side by side (zero for no bond); the same terms in the same
+          // order as the row loop below
+          const Lanes   xi = load(x + i0), yi = load(y + i0), ui = load(u + i0), vi = load(v + i0);
+          const auto    k1 = bonds.padded_slots[p + 1];
+          const float  *w  = bonds.slot_weights.data();
+          const std::int32_t *so = bonds.slot_offset.data();
+          Lanes         s    = {};
+          for (auto k = bonds.padded_slots[p]; k < k1; ++k)
+            {
+              const std::size_t j0 = i0 + so[k];
+              const Lanes       c  = load(w + 2 * B * k);
+              s += c * ((load(x + j0) - xi) * (load(u + j0) - ui) +
+                        (load(y + j0) - yi) * (load(v + j0) - vi));
+            }
+          for (unsigned int l = 0; l < B; ++l)
+            {
+              const double m     = weighted_volume[i0 + l];
+              dilatation[i0 + l] = m > 0. ? 2. * s[l] / m : 0.;
+            }
+          return;
+        }
+      const float *__restrict w = bonds.weight.data() - bonds.weight_shift[block];
       for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
         {
           const double ui = u[i], vi = v[i];
           double       s  = 0.;
+          const auto   begin = bonds.offsets[i], end = bonds.offsets[i + 1];
           if (bonds.on_stencil[i])
-            for_each_bond(bonds, x, i,
-                          [&](const std::uint32_t j, double ex, double ey, double c, double) {
-                            s += c * (ex * (u[j] - ui) + ey * (v[j] - vi));
-                          });
+            for (auto b = begin; b < end; ++b)
+              {
+                const auto        k = b - begin;
+                const std::size_t j = nb[b];
+                s += sc[k] * (sxi[2 * k] * (u[j] - ui) + sxi[2 * k + 1] * (v[j] - vi));
+              }
           else
             {
               // general family: neighbours gathered one by one
-              const double xi = x[2 * i], yi = x[2 * i + 1];
-              const auto   begin = bonds.offsets[i], end = bonds.offsets[i + 1];
-              const float *__restrict w = bonds.weight.data();
+              const double xi = x[i], yi = y[i];
               // (scalar: measured faster here than an omp simd loop with gathers)
               for (auto b = begin; b < end; ++b)
                 {
                   const std::size_t j = nb[b];
-                  s += w[b] * ((x[2 * j] - xi) * (u[j] - ui) + (x[2 * j + 1] - yi) * (v[j] - vi));
+                  s += w[b] * ((x[j] - xi) * (u[j] - ui) + (y[j] - yi) * (v[j] - vi));
                 }
             }
           const double m = weighted_volume[i];
@@ -163,7 +222,8 @@ namespace peridsif::ospd
   }
 
   void compute_force(const bonds::BondList     &bonds,
-                     const std::vector<double> &positions,
+                     const std::vector<double> &px,
+                     const std::vector<double> &py,
                      const std::vector<double> &ux,
                      const std::vector<double> &uy,
                      const std::vector<double> &a,
@@ -172,7 +232,8 @@ namespace peridsif::ospd
   {
     const std::size_t n = bonds.n_particles();
     force.resize(2 * n);
-    const double *__restrict x         = positions.data();
+    const double *__restrict x         = px.data();
+    const double *__restrict y         = py.data();
     const double *__restrict u         = ux.data();
     const double *__restrict v         = uy.data();
     const double *__restrict pa        = a.data();
@@ -214,30 +275,59 @@ namespace peridsif::ospd
             }
           return;
         }
+      if (const auto p = padded(bonds, block); p != bonds::BondList::not_padded)
+        {
+          // as the row loop below, slot by slot over 8 lanes (see compute_dilatation)
+          const Lanes xi = load(x + i0), yi = load(y + i0), ui = load(u + i0), vi = load(v + i0),
+                      ai = load(pa + i0), bi = load(pb + i0);
+          const auto          k1 = bonds.padded_slots[p + 1];
+          const float        *w  = bonds.slot_weights.data();
+          const std::int32_t *so = bonds.slot_offset.data();
+          Lanes               fx = {}, fy = {};
+          for (auto k = bonds.padded_slots[p]; k < k1; ++k)
+            {
+              const std::size_t j0 = i0 + so[k];
+              const Lanes       c = load(w + 2 * B * k), c2 = load(w + 2 * B * k + B);
+              const Lanes       ex = load(x + j0) - xi, ey = load(y + j0) - yi;
+              const Lanes       xe = ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi);
+              const Lanes       t  = c * (ai + load(pa + j0)) + c2 * (bi + load(pb + j0)) * xe;
+              fx += t * ex;
+              fy += t * ey;
+            }
+          for (unsigned int l = 0; l < B; ++l)
+            {
+              f[2 * (i0 + l)]     = fx[l];
+              f[2 * (i0 + l) + 1] = fy[l];
+            }
+          return;
+        }
+      const float *__restrict w  = bonds.weight.data() - bonds.weight_shift[block];
+      const float *__restrict w2 = bonds.weight_over_length2.data() - bonds.weight_shift[block];
       for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
         {
           const double ui = u[i], vi = v[i], ai = pa[i], bi = pb[i];
           double       fx = 0., fy = 0.;
+          const auto   begin = bonds.offsets[i], end = bonds.offsets[i + 1];
           if (bonds.on_stencil[i])
-            for_each_bond(bonds, x, i,
-                          [&](const std::uint32_t j, double ex, double ey, double c, double c2) {
-                            const double xe = ex * (u[j] - ui) + ey * (v[j] - vi);
-                            const double t  = c * (ai + pa[j]) + c2 * (bi + pb[j]) * xe;
-                            fx += t * ex;
-                            fy += t * ey;
-                          });
+            for (auto b = begin; b < end; ++b)
+              {
+                const auto        k  = b - begin;
+                const std::size_t j  = nb[b];
+                const double      ex = sxi[2 * k], ey = sxi[2 * k + 1];
+                const double      xe = ex * (u[j] - ui) + ey * (v[j] - vi);
+                const double      t  = sc[k] * (ai + pa[j]) + sc2[k] * (bi + pb[j]) * xe;
+                fx += t * ex;
+                fy += t * ey;
+              }
           else
             {
               // general family: neighbours gathered one by one
-              const double xi = x[2 * i], yi = x[2 * i + 1];
-              const auto   begin = bonds.offsets[i], end = bonds.offsets[i + 1];
-              const float *__restrict w  = bonds.weight.data();
-              const float *__restrict w2 = bonds.weight_over_length2.data();
+              const double xi = x[i], yi = y[i];
               // (scalar: measured faster here than an omp simd loop with gathers)
               for (auto b = begin; b < end; ++b)
                 {
                   const std::size_t j  = nb[b];
-                  const double      ex = x[2 * j] - xi, ey = x[2 * j + 1] - yi;
+                  const double      ex = x[j] - xi, ey = y[j] - yi;
                   const double      xe = ex * (u[j] - ui) + ey * (v[j] - vi);
                   const double      t  = w[b] * (ai + pa[j]) + w2[b] * (bi + pb[j]) * xe;
                   fx += t * ex;
@@ -259,6 +349,13 @@ namespace peridsif::ospd
   {
     compute_weighted_volume(bonds, positions, m_weighted_volume);
     const std::size_t n = bonds.n_particles();
+    m_px.resize(positions.size() / 2);
+    m_py.resize(positions.size() / 2);
+    for (std::size_t i = 0; i < m_px.size(); ++i)
+      {
+        m_px[i] = positions[2 * i];
+        m_py[i] = positions[2 * i + 1];
+      }
     m_dilatation.assign(n, 0.);
     m_ux.assign(n, 0.);
     m_uy.assign(n, 0.);
@@ -275,9 +372,9 @@ namespace peridsif::ospd
         m_ux[i] = displacement[2 * i];
         m_uy[i] = displacement[2 * i + 1];
       }
-    compute_dilatation(m_bonds, m_positions, m_ux, m_uy, m_weighted_volume, m_dilatation);
+    compute_dilatation(m_bonds, m_px, m_py, m_ux, m_uy, m_weighted_volume, m_dilatation);
     compute_force_factors(m_material, m_weighted_volume, m_dilatation, m_a, m_b);
-    compute_force(m_bonds, m_positions, m_ux, m_uy, m_a, m_b, force);
+    compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force);
   }
 
   void ForceEvaluator::collapsed_stress(const std::vector<double> &displacement,

@@ -10,6 +10,21 @@
  * omega beta V_j / |xi|^2 in single precision: 12 bytes in all. The bond
  * vector xi = x_j - x_i is formed in double precision from the positions.
  *
+ * Weights live in one of two layouts, per aligned block of 8 particles:
+ * - rows: the per-bond arrays weight / weight_over_length2, bond b of
+ *   particle i at index b - weight_shift[i / 8];
+ * - padded: the block's slots are the union of its particles' neighbour
+ *   index offsets j - i (ascending, the order of a sorted row); slot s
+ *   stores c of the 8 particles side by side, then c / |xi|^2 of the 8
+ *   (zero where a particle has no bond at that offset: beyond the cutoff,
+ *   cut by a crack). Particle i0 + l's neighbour in slot s is
+ *   i0 + l + slot_offset[s], so a block's neighbours in one slot are 8
+ *   consecutive particles and load without gathers. A block is padded when
+ *   none of its particles is on the lattice stencil (below), the padding
+ *   keeps it within 15 bytes per bond (so that all bond arrays stay within
+ *   16), and every slot's 8 neighbours are local particles.
+ * for_each_weight() visits a row's bonds in either layout.
+ *
  * On a regular lattice most families are identical: such a particle is
  * marked `on_stencil`, and the kernels take its bond geometry from the
  * double-precision Stencil table instead of the per-bond arrays. Aligned
@@ -24,6 +39,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace peridsif::bonds
@@ -60,10 +76,23 @@ namespace peridsif::bonds
   public:
     std::vector<std::uint64_t> offsets;    ///< n_particles + 1 row starts
     std::vector<std::uint32_t> neighbours; ///< neighbour j of each bond
-    /// c = omega(|xi|) beta V_j of each bond (m^2).
+    /// c = omega(|xi|) beta V_j of each bond outside padded blocks (m^2),
+    /// bond b of particle i at b - weight_shift[i / block_size].
     std::vector<float> weight;
-    /// c / |xi|^2 of each bond (dimensionless).
+    /// c / |xi|^2 of the same bonds (dimensionless).
     std::vector<float> weight_over_length2;
+    /// Per block: the bonds of the padded blocks before it (absent from weight).
+    std::vector<std::uint64_t> weight_shift;
+
+    /// Per block: its index among the padded blocks, or not_padded.
+    std::vector<std::uint32_t> padded_index;
+    static constexpr std::uint32_t not_padded = 0xffffffffu;
+    /// n_padded + 1 starts: padded block p owns slots [padded_slots[p], padded_slots[p + 1]).
+    std::vector<std::uint64_t> padded_slots;
+    /// Per slot: the neighbour index offset j - i, ascending within a block.
+    std::vector<std::int32_t> slot_offset;
+    /// Per slot: c of the block's 8 particles, then c / |xi|^2 of the 8.
+    std::vector<float> slot_weights;
     /// Bonds each particle lost to cracks (for the damage field).
     std::vector<std::uint32_t> n_cut;
 
@@ -88,9 +117,67 @@ namespace peridsif::bonds
 
     std::size_t n_particles() const { return offsets.empty() ? 0 : offsets.size() - 1; }
     std::size_t n_bonds() const { return neighbours.size(); }
-    /// Bytes held per bond (all per-bond arrays).
-    static constexpr std::size_t bytes_per_bond = 4 + 4 + 4;
+    std::size_t n_padded_blocks() const { return padded_slots.empty() ? 0 : padded_slots.size() - 1; }
+    /// Bytes held by the bonds: every per-bond, per-slot and per-particle array
+    /// (padding included; the stencil table is not counted).
+    std::size_t bytes() const;
+    /// bytes() / n_bonds().
+    double bytes_per_bond() const;
+
+    /// c and c / |xi|^2 of bond @p b of particle @p i (walks the row: for
+    /// set-up and tests, not for loops over bonds).
+    std::pair<float, float> weights(std::size_t i, std::uint64_t b) const;
+
+    /// Call f(b, j, c, c / |xi|^2) for the bonds b of particle @p i in row
+    /// order, c and c / |xi|^2 being references to the stored floats.
+    template <typename F>
+    void for_each_weight(const std::size_t i, F &&f) { visit(*this, i, f); }
+    template <typename F>
+    void for_each_weight(const std::size_t i, F &&f) const { visit(*this, i, f); }
+
+  private:
+    template <typename Self, typename F>
+    static void visit(Self &self, const std::size_t i, F &f)
+    {
+      const std::size_t block = i / block_size;
+      const auto        begin = self.offsets[i], end = self.offsets[i + 1];
+      const auto        p =
+        block < self.padded_index.size() ? self.padded_index[block] : not_padded;
+      if (p == not_padded)
+        {
+          const auto shift = block < self.weight_shift.size() ? self.weight_shift[block] : 0;
+          for (auto b = begin; b < end; ++b)
+            f(b, self.neighbours[b], self.weight[b - shift], self.weight_over_length2[b - shift]);
+          return;
+        }
+      const std::size_t lane = i % block_size;
+      auto              s    = self.padded_slots[p];
+      for (auto b = begin; b < end; ++b)
+        {
+          const auto         j = self.neighbours[b];
+          const std::int64_t o = std::int64_t(j) - std::int64_t(i);
+          // the block's slots hold every offset of its rows, in row order
+          while (self.slot_offset[s] != o)
+            ++s;
+          f(b, j, self.slot_weights[2 * block_size * s + lane],
+            self.slot_weights[2 * block_size * s + block_size + lane]);
+          ++s;
+        }
+    }
   };
+
+  /**
+   * Store the weights of the blocks that fit in the padded layout (see the
+   * file comment); the others stay in the per-bond arrays. @p n_local is
+   * the number of local particles (owned and ghosts) whose data the kernels
+   * can read. build_bonds() calls it; the weights of @p bonds must be in
+   * the row layout (as build_bonds() makes them before calling it).
+   */
+  void pad_blocks(BondList &bonds, std::size_t n_local);
+
+  /// Move every weight back to the row layout (the kernels then take their
+  /// gathered row loops wherever the lattice stencil does not apply).
+  void unpad_blocks(BondList &bonds);
 
   /**
    * Mark the particles whose family equals the lattice stencil of

@@ -21,10 +21,13 @@ namespace peridsif::ospd
                                const std::vector<double> &positions,
                                std::vector<double>       &weighted_volume);
 
+  /// The two bond passes read the positions split by component too
+  /// (@p px, @p py: one value per local particle).
   /// theta_i = (2/m_i) sum_j omega V_j beta_j (xi . eta)  (in-plane dilatation),
   /// for the displacement components @p ux, @p uy (one value per particle).
   void compute_dilatation(const bonds::BondList     &bonds,
-                          const std::vector<double> &positions,
+                          const std::vector<double> &px,
+                          const std::vector<double> &py,
                           const std::vector<double> &ux,
                           const std::vector<double> &uy,
                           const std::vector<double> &weighted_volume,
@@ -41,7 +44,8 @@ namespace peridsif::ospd
   /// Force density f_i (N/m^3 per unit thickness), interleaved, from the
   /// displacement components and the factors of compute_force_factors().
   void compute_force(const bonds::BondList     &bonds,
-                     const std::vector<double> &positions,
+                     const std::vector<double> &px,
+                     const std::vector<double> &py,
                      const std::vector<double> &ux,
                      const std::vector<double> &uy,
                      const std::vector<double> &a,
@@ -83,6 +87,6 @@ namespace peridsif::ospd
     std::vector<double>        m_dilatation;
     // the displacement split by component, and the force factors, so that
     // the lattice blocks load them with plain vector loads
-    std::vector<double> m_ux, m_uy, m_a, m_b;
+    std::vector<double> m_px, m_py, m_ux, m_uy, m_a, m_b;
   };
 } // namespace peridsif::ospd
