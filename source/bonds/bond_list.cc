@@ -296,7 +296,8 @@ namespace peridsif::bonds
       }
     const std::size_t n_slots = bonds.padded_slots.back();
     bonds.slot_offset.resize(n_slots);
-    bonds.slot_weights.assign(2 * B * n_slots, 0.f);
+    bonds.slot_weight.assign(B * n_slots, 0.f);
+    bonds.slot_weight_over_length2.assign(B * n_slots, 0.f);
     std::vector<float> weight(n_bonds - shift), weight_over_length2(n_bonds - shift);
     tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, n_blocks, 256),
@@ -326,8 +327,8 @@ namespace peridsif::bonds
                     const std::int64_t o = std::int64_t(bonds.neighbours[b]) - std::int64_t(i);
                     while (bonds.slot_offset[s] != o)
                       ++s;
-                    bonds.slot_weights[2 * B * s + l]     = bonds.weight[b];
-                    bonds.slot_weights[2 * B * s + B + l] = bonds.weight_over_length2[b];
+                    bonds.slot_weight[B * s + l]              = bonds.weight[b];
+                    bonds.slot_weight_over_length2[B * s + l] = bonds.weight_over_length2[b];
                     ++s;
                   }
               }
@@ -355,7 +356,8 @@ namespace peridsif::bonds
     bonds.padded_index.assign(n_blocks, BondList::not_padded);
     bonds.padded_slots.clear();
     bonds.slot_offset.clear();
-    bonds.slot_weights.clear();
+    bonds.slot_weight.clear();
+    bonds.slot_weight_over_length2.clear();
   }
 
   std::pair<float, float> BondList::weights(const std::size_t i, const std::uint64_t b) const
@@ -375,7 +377,8 @@ namespace peridsif::bonds
   {
     return offsets.size() * 8 + neighbours.size() * 4 + weight.size() * 4 +
            weight_over_length2.size() * 4 + weight_shift.size() * 8 + padded_index.size() * 4 +
-           padded_slots.size() * 8 + slot_offset.size() * 4 + slot_weights.size() * 4 +
+           padded_slots.size() * 8 + slot_offset.size() * 4 + slot_weight.size() * 4 +
+           slot_weight_over_length2.size() * 4 +
            n_cut.size() * 4 + on_stencil.size() + contiguous_block.size();
   }
 

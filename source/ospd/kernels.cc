@@ -155,13 +155,13 @@ namespace peridsif::ospd
           // order as the row loop below
           const Lanes   xi = load(x + i0), yi = load(y + i0), ui = load(u + i0), vi = load(v + i0);
           const auto    k1 = bonds.padded_slots[p + 1];
-          const float  *w  = bonds.slot_weights.data();
+          const float  *w  = bonds.slot_weight.data();
           const std::int32_t *so = bonds.slot_offset.data();
           Lanes         s    = {};
           for (auto k = bonds.padded_slots[p]; k < k1; ++k)
             {
               const std::size_t j0 = i0 + so[k];
-              const Lanes       c  = load(w + 2 * B * k);
+              const Lanes       c  = load(w + B * k);
               s += c * ((load(x + j0) - xi) * (load(u + j0) - ui) +
                         (load(y + j0) - yi) * (load(v + j0) - vi));
             }
@@ -281,13 +281,14 @@ namespace peridsif::ospd
           const Lanes xi = load(x + i0), yi = load(y + i0), ui = load(u + i0), vi = load(v + i0),
                       ai = load(pa + i0), bi = load(pb + i0);
           const auto          k1 = bonds.padded_slots[p + 1];
-          const float        *w  = bonds.slot_weights.data();
+          const float        *w  = bonds.slot_weight.data();
+          const float        *w2 = bonds.slot_weight_over_length2.data();
           const std::int32_t *so = bonds.slot_offset.data();
           Lanes               fx = {}, fy = {};
           for (auto k = bonds.padded_slots[p]; k < k1; ++k)
             {
               const std::size_t j0 = i0 + so[k];
-              const Lanes       c = load(w + 2 * B * k), c2 = load(w + 2 * B * k + B);
+              const Lanes       c = load(w + B * k), c2 = load(w2 + B * k);
               const Lanes       ex = load(x + j0) - xi, ey = load(y + j0) - yi;
               const Lanes       xe = ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi);
               const Lanes       t  = c * (ai + load(pa + j0)) + c2 * (bi + load(pb + j0)) * xe;

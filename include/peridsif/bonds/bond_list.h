@@ -15,7 +15,7 @@
  *   particle i at index b - weight_shift[i / 8];
  * - padded: the block's slots are the union of its particles' neighbour
  *   index offsets j - i (ascending, the order of a sorted row); slot s
- *   stores c of the 8 particles side by side, then c / |xi|^2 of the 8
+ *   stores c of the 8 particles side by side, and c / |xi|^2 of the 8
  *   (zero where a particle has no bond at that offset: beyond the cutoff,
  *   cut by a crack). Particle i0 + l's neighbour in slot s is
  *   i0 + l + slot_offset[s], so a block's neighbours in one slot are 8
@@ -91,8 +91,11 @@ namespace peridsif::bonds
     std::vector<std::uint64_t> padded_slots;
     /// Per slot: the neighbour index offset j - i, ascending within a block.
     std::vector<std::int32_t> slot_offset;
-    /// Per slot: c of the block's 8 particles, then c / |xi|^2 of the 8.
-    std::vector<float> slot_weights;
+    /// Per slot: c of the block's 8 particles (separate from c / |xi|^2 so
+    /// that the dilatation pass streams only these).
+    std::vector<float> slot_weight;
+    /// Per slot: c / |xi|^2 of the block's 8 particles.
+    std::vector<float> slot_weight_over_length2;
     /// Bonds each particle lost to cracks (for the damage field).
     std::vector<std::uint32_t> n_cut;
 
@@ -159,8 +162,8 @@ namespace peridsif::bonds
           // the block's slots hold every offset of its rows, in row order
           while (self.slot_offset[s] != o)
             ++s;
-          f(b, j, self.slot_weights[2 * block_size * s + lane],
-            self.slot_weights[2 * block_size * s + block_size + lane]);
+          f(b, j, self.slot_weight[block_size * s + lane],
+            self.slot_weight_over_length2[block_size * s + lane]);
           ++s;
         }
     }
