@@ -1,6 +1,7 @@
 #include <peridsif/ospd/kernels.h>
 
 #include <tbb/blocked_range.h>
+#include <cstdint>
 #include <cstring>
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -78,6 +79,16 @@ namespace peridsif::ospd
       std::memcpy(&v, p, sizeof v);
       return __builtin_convertvector(v, Lanes);
 #endif
+    }
+
+    /// Ask for the weights 2 KiB ahead of @p p in a padded weight stream:
+    /// the padded loops are bound by these streams, and the hardware
+    /// prefetcher alone leaves them short (measured on case 1 irregular:
+    /// 1.1 to 1.4 times the single-thread rate). Integer arithmetic: the
+    /// address may lie past the array's end, which a prefetch ignores.
+    inline void prefetch_ahead(const float *p)
+    {
+      __builtin_prefetch(reinterpret_cast<const void *>(reinterpret_cast<std::uintptr_t>(p) + 2048));
     }
 
     /// The padded block of @p block, or not_padded.
@@ -162,6 +173,7 @@ namespace peridsif::ospd
             {
               const std::size_t j0 = i0 + so[k];
               const Lanes       c  = load(w + B * k);
+              prefetch_ahead(w + B * k);
               s += c * ((load(x + j0) - xi) * (load(u + j0) - ui) +
                         (load(y + j0) - yi) * (load(v + j0) - vi));
             }
@@ -289,6 +301,8 @@ namespace peridsif::ospd
             {
               const std::size_t j0 = i0 + so[k];
               const Lanes       c = load(w + B * k), c2 = load(w2 + B * k);
+              prefetch_ahead(w + B * k);
+              prefetch_ahead(w2 + B * k);
               const Lanes       ex = load(x + j0) - xi, ey = load(y + j0) - yi;
               const Lanes       xe = ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi);
               const Lanes       t  = c * (ai + load(pa + j0)) + c2 * (bi + load(pb + j0)) * xe;
