@@ -436,7 +436,8 @@ TEST(Ospd, PaddedBlocksGiveTheForcesOfTheRowLoops)
   // the same (neighbour index) order, the empty slots adding exact zeros, so
   // the two differ only where the compiler fuses multiply-adds differently
   // in the vector and the scalar loop: a few ulps of the largest terms,
-  // hence 1e-12 of max |f|. Results for 1 and 2 threads are identical.
+  // hence 1e-12 of max |f| (with GCC 12 and AVX-512 they are bitwise
+  // equal). Results for 1 and 2 threads are identical.
   const double d = 1e-4;
   Lattice      lattice(48, d, 0.3, 17);
   const std::vector<Segment2> cracks = {{{1.2e-3, 2.0e-3}, {3.4e-3, 2.9e-3}}};
