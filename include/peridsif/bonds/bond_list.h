@@ -7,8 +7,9 @@
  * Layout (compressed rows, as a later MPI decomposition needs): particle i
  * owns the directed bonds [offsets[i], offsets[i+1]); each bond stores the
  * neighbour's local index and its weights omega beta V_j and
- * omega beta V_j / |xi|^2 in single precision: 12 bytes in all. The bond
- * vector xi = x_j - x_i is formed in double precision from the positions.
+ * omega beta V_j / |xi|^2 in single precision (12 bytes per bond in the row
+ * layout below; bytes_per_bond() counts every array). The bond vector
+ * xi = x_j - x_i is formed in double precision from the positions.
  *
  * Weights live in one of two layouts, per aligned block of 8 particles:
  * - rows: the per-bond arrays weight / weight_over_length2, bond b of
@@ -21,8 +22,10 @@
  *   i0 + l + slot_offset[s], so a block's neighbours in one slot are 8
  *   consecutive particles and load without gathers. A block is padded when
  *   none of its particles is on the lattice stencil (below), the padding
- *   keeps it within 15 bytes per bond (so that all bond arrays stay within
- *   16), and every slot's 8 neighbours are local particles.
+ *   keeps it within 15 bytes per bond (leaving 1 of 16 for the
+ *   per-particle arrays), and every slot's 8 neighbours are local
+ *   particles (the kernels read their data unconditionally; a zero
+ *   weight then cancels it).
  * for_each_weight() visits a row's bonds in either layout.
  *
  * On a regular lattice most families are identical: such a particle is
