@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The full-resolution cross-checks behind the README's tables (not part of CI:
-# about an hour on two cores). Each case at the resolution of CASES.md, the
+# about 45 minutes on two cores). Each case at the resolution of CASES.md, the
 # convergence of case 1 (PD at d = 0.2, 0.1, 0.05 mm against the FEM run) and
 # the FEM's own change under one refinement; then the tables, into
 # OUTDIR/README_table.md.
