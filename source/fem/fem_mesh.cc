@@ -31,6 +31,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <mutex>
 #include <regex>
@@ -48,68 +49,13 @@ namespace peridsif::fem
 
     using geometry::TemporaryDirectory;
 
-    class GmshSession
-    {
-    public:
-      GmshSession()
-        : lock(geometry::gmsh_mutex())
-      {
-        gmsh::initialize(0, nullptr, false);
-        gmsh::option::setNumber("General.Terminal", 0);
-        gmsh::option::setNumber("General.Verbosity", 0);
-      }
-      ~GmshSession()
-      {
-        try
-          {
-            gmsh::clear();
-          }
-        catch (...)
-          {}
-        try
-          {
-            gmsh::finalize();
-          }
-        catch (...)
-          {}
-      }
-      GmshSession(const GmshSession &)            = delete;
-      GmshSession &operator=(const GmshSession &) = delete;
+    using geometry::GmshSession;
 
-    private:
-      std::lock_guard<std::mutex> lock;
-    };
-
-    template <typename F>
-    void gmsh_call(const std::string &what, const std::string &file, F &&f)
+    /// gmsh_call() for the FEM mesh (its messages say so).
+    void gmsh_call(const std::string &what, const std::string &file,
+                   const std::function<void()> &f)
     {
-      std::string message;
-      try
-        {
-          f();
-          return;
-        }
-      catch (const Error &)
-        {
-          throw;
-        }
-      catch (const std::string &e)
-        {
-          message = e;
-        }
-      catch (const char *e)
-        {
-          message = e;
-        }
-      catch (const std::exception &e)
-        {
-          message = e.what();
-        }
-      catch (...)
-        {
-          message = "unknown error";
-        }
-      throw Error("gmsh failed to " + what + " '" + file + "' for the FEM mesh: " + one_line(message));
+      geometry::gmsh_call(what, file, f, " for the FEM mesh");
     }
 
     bool declares_constant(const std::string &source, const std::string &name)
@@ -201,19 +147,7 @@ namespace peridsif::fem
           overrides["lc"] = 2. * options.element_size;
         if (file_embeds)
           overrides["embed_crack"] = 1.;
-        const std::string absolute = fs::absolute(file).string();
-        require(absolute.find('"') == std::string::npos,
-                "mesh file name '" + file + "' must not contain a double quote");
-        const fs::path wrapper = directory.path / "fem_overrides.geo";
-        std::ofstream  out(wrapper);
-        out << std::setprecision(17);
-        out << "// DefineConstant overrides, written by peridsif::fem::create_cracked_mesh\n";
-        for (const auto &[name, value] : overrides)
-          out << name << " = " << value << ";\n";
-        out << "Include \"" << absolute << "\";\n";
-        out.close();
-        require(out.good(), "cannot write " + wrapper.string());
-        gmsh::open(wrapper.string());
+        geometry::open_with_overrides(file, overrides, directory.path / "fem_overrides.geo");
       });
 
       std::vector<int> crack_tags(domain.cracks.size(), 0);

@@ -73,89 +73,9 @@ namespace peridsif::geometry
       return result;
     }
 
+    using geometry::GmshSession;
     using geometry::TemporaryDirectory;
-
-    /// One gmsh session: initialised silent, model cleared and finalised on exit.
-    class GmshSession
-    {
-    public:
-      GmshSession()
-        : lock(geometry::gmsh_mutex())
-      {
-        gmsh::initialize(0, nullptr, false);
-        gmsh::option::setNumber("General.Terminal", 0);
-        gmsh::option::setNumber("General.AbortOnError", 0);
-        gmsh::logger::start();
-        // DefineConstant values with a Name live in the ONELAB database,
-        // which survives finalize(): an old value would override the file's.
-        gmsh::onelab::clear();
-      }
-      ~GmshSession()
-      {
-        try
-          {
-            gmsh::logger::stop();
-            gmsh::clear();
-            gmsh::onelab::clear();
-          }
-        catch (...)
-          {}
-        try
-          {
-            gmsh::finalize();
-          }
-        catch (...)
-          {}
-      }
-      GmshSession(const GmshSession &) = delete;
-      GmshSession &operator=(const GmshSession &) = delete;
-
-    private:
-      std::lock_guard<std::mutex> lock;
-    };
-
-    /// Run @p f, turning whatever gmsh throws or logs as an error into peridsif::Error.
-    template <typename F>
-    void gmsh_call(const std::string &what, const std::string &file, F &&f)
-    {
-      std::string message;
-      try
-        {
-          f();
-          std::vector<std::string> log;
-          gmsh::logger::get(log);
-          for (const std::string &line : log)
-            if (line.rfind("Error", 0) == 0)
-              {
-                const std::size_t colon = line.find(':');
-                message = colon == std::string::npos ? line : line.substr(colon + 1);
-                break;
-              }
-          if (message.empty())
-            return;
-        }
-      catch (const Error &)
-        {
-          throw;
-        }
-      catch (const std::string &e)
-        {
-          message = e;
-        }
-      catch (const char *e)
-        {
-          message = e;
-        }
-      catch (const std::exception &e)
-        {
-          message = e.what();
-        }
-      catch (...)
-        {
-          message = "unknown error";
-        }
-      throw Error("gmsh failed to " + what + " '" + file + "': " + one_line(message));
-    }
+    using geometry::gmsh_call;
 
     std::string lower_extension(const fs::path &path)
     {
@@ -321,24 +241,7 @@ namespace peridsif::geometry
         std::map<std::string, double> overrides = options.constants;
         if (options.mesh_size > 0.)
           overrides["lc"] = options.mesh_size;
-        if (overrides.empty())
-          gmsh::open(fs::absolute(file).string());
-        else
-          {
-            const std::string absolute = fs::absolute(file).string();
-            require(absolute.find('"') == std::string::npos,
-                    "mesh file name '" + file + "' must not contain a double quote");
-            const fs::path wrapper = directory / "overrides.geo";
-            std::ofstream  out(wrapper);
-            out << std::setprecision(17);
-            out << "// DefineConstant overrides, written by peridsif::geometry::read_domain\n";
-            for (const auto &[name, value] : overrides)
-              out << name << " = " << value << ";\n";
-            out << "Include \"" << absolute << "\";\n";
-            out.close();
-            require(out.good(), "cannot write " + wrapper.string());
-            gmsh::open(wrapper.string());
-          }
+        geometry::open_with_overrides(file, overrides, directory / "overrides.geo");
       });
       if (extension == ".geo")
         gmsh_call("mesh", file, [&] { gmsh::model::mesh::generate(2); });
