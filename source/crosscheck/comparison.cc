@@ -4,6 +4,8 @@
 #include <peridsif/fracture/analytic.h>
 #include <peridsif/geometry/domain.h>
 
+#include "write_file.h"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -246,56 +248,46 @@ namespace peridsif::crosscheck
 
   void Comparison::write_csv(const std::string &file) const
   {
-    const std::string partial = file + ".part";
-    {
-      std::ofstream out(partial);
-      require(static_cast<bool>(out), "cannot write '" + file + "'");
-      out << "time,tip";
-      for (const auto &m : m_methods)
-        out << ",K_I_" << m << ",K_II_" << m;
-      out << ",K_I_static,K_II_static,K_I_freund\n";
-      out << std::setprecision(10);
-      for (std::size_t k = 0; k < m_times.size(); ++k)
-        for (std::size_t tip = 0; tip < m_n_tips; ++tip)
-          {
-            out << m_times[k] << ',' << tip;
-            for (std::size_t m = 0; m < m_methods.size(); ++m)
-              out << ',' << curve(m, tip, 0)[k] << ',' << curve(m, tip, 1)[k];
-            auto put = [&](const double v) {
-              if (std::isnan(v))
-                out << ",nan";
-              else
-                out << ',' << v;
-            };
-            put(m_analytic.static_K(0));
-            put(m_analytic.static_K(1));
-            put(m_analytic.transient_K(0, m_times[k]));
-            out << '\n';
-          }
-      require(static_cast<bool>(out), "cannot write '" + file + "'");
-    }
-    std::filesystem::rename(partial, file);
+    std::ostringstream out;
+    out << "time,tip";
+    for (const auto &m : m_methods)
+      out << ",K_I_" << m << ",K_II_" << m;
+    out << ",K_I_static,K_II_static,K_I_freund\n";
+    out << std::setprecision(10);
+    for (std::size_t k = 0; k < m_times.size(); ++k)
+      for (std::size_t tip = 0; tip < m_n_tips; ++tip)
+        {
+          out << m_times[k] << ',' << tip;
+          for (std::size_t m = 0; m < m_methods.size(); ++m)
+            out << ',' << curve(m, tip, 0)[k] << ',' << curve(m, tip, 1)[k];
+          auto put = [&](const double v) {
+            if (std::isnan(v))
+              out << ",nan";
+            else
+              out << ',' << v;
+          };
+          put(m_analytic.static_K(0));
+          put(m_analytic.static_K(1));
+          put(m_analytic.transient_K(0, m_times[k]));
+          out << '\n';
+        }
+    internal::write_file(file, out.str());
   }
 
   void Comparison::write_metrics_csv(const std::string &file) const
   {
-    const std::string partial = file + ".part";
-    {
-      std::ofstream out(partial);
-      require(static_cast<bool>(out), "cannot write '" + file + "'");
-      out << std::setprecision(8)
-          << "method,tip,mode,rms_difference,max_difference,reference_peak,pd_peak,pd_peak_time,"
-             "fem_peak,fem_peak_time,pd_spread,fem_spread\n";
-      for (const auto &m : m_metrics)
-        out << m.method << ',' << m.tip << ',' << mode_name(m.mode) << ',' << m.difference.rms
-            << ',' << m.difference.max << ',' << m.reference << ',' << m.pd_peak.value << ','
-            << m.pd_peak.time << ',' << m.fem_peak.value << ',' << m.fem_peak.time << ','
-            << m.pd_spread << ',' << m.fem_spread << '\n';
-      out << "\ncheck,what,value,tolerance\n";
-      for (const auto &c : m_checks)
-        out << "check,\"" << c.what << "\"," << c.value << ',' << c.tolerance << '\n';
-      require(static_cast<bool>(out), "cannot write '" + file + "'");
-    }
-    std::filesystem::rename(partial, file);
+    std::ostringstream out;
+    out << std::setprecision(8)
+        << "method,tip,mode,rms_difference,max_difference,reference_peak,pd_peak,pd_peak_time,"
+           "fem_peak,fem_peak_time,pd_spread,fem_spread\n";
+    for (const auto &m : m_metrics)
+      out << m.method << ',' << m.tip << ',' << mode_name(m.mode) << ',' << m.difference.rms << ','
+          << m.difference.max << ',' << m.reference << ',' << m.pd_peak.value << ','
+          << m.pd_peak.time << ',' << m.fem_peak.value << ',' << m.fem_peak.time << ','
+          << m.pd_spread << ',' << m.fem_spread << '\n';
+    out << "\ncheck,what,value,tolerance\n";
+    for (const auto &c : m_checks)
+      out << "check,\"" << c.what << "\"," << c.value << ',' << c.tolerance << '\n';
+    internal::write_file(file, out.str());
   }
 } // namespace peridsif::crosscheck

@@ -1,6 +1,8 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/crosscheck/run_cross_check.h>
 
+#include "write_file.h"
+
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -124,16 +126,6 @@ namespace peridsif::crosscheck
                   << percent(check.tolerance) << ")\n";
         }
     }
-
-    void write_file(const fs::path &file, const std::string &content)
-    {
-      const fs::path partial = file.string() + ".part";
-      {
-        std::ofstream out(partial);
-        require(static_cast<bool>(out << content), "cannot write '" + file.string() + "'");
-      }
-      fs::rename(partial, file);
-    }
   } // namespace
 
   void write_variant_report(const VariantOutcome &v, const std::string &case_file,
@@ -212,7 +204,7 @@ namespace peridsif::crosscheck
            "Peridynamics/Arrangement; the FEM run uses the same file):\n\n"
         << "<details><summary>used parameters</summary>\n\n```\n"
         << v.used_parameters << "```\n\n</details>\n";
-    write_file(fs::path(v.directory) / "report.md", out.str());
+    internal::write_file(fs::path(v.directory) / "report.md", out.str());
   }
 
   void write_sweep_report(const CrossCheckOutcome &outcome, const std::vector<std::string> &plots)
@@ -243,7 +235,7 @@ namespace peridsif::crosscheck
     for (const auto &p : plots)
       out << "![" << fs::path(p).stem().string() << "](" << relative(p, outcome.directory)
           << ")\n\n";
-    write_file(fs::path(outcome.directory) / "report.md", out.str());
+    internal::write_file(fs::path(outcome.directory) / "report.md", out.str());
   }
 
   std::string summary_text(const CrossCheckOutcome &outcome)

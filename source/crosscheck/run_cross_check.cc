@@ -9,6 +9,8 @@
 #include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/solver/pd_solver.h>
 
+#include "write_file.h"
+
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/parameter_handler.h>
 
@@ -89,13 +91,6 @@ namespace peridsif::crosscheck
       prm.print_parameters(used, dealii::ParameterHandler::ShortPRM);
       s.used = used.str();
       return s;
-    }
-
-    void write_text(const fs::path &file, const std::string &content)
-    {
-      fs::create_directories(file.parent_path());
-      std::ofstream out(file);
-      require(static_cast<bool>(out << content), "cannot write '" + file.string() + "'");
     }
 
     /// The name of the entry an override sets ("Sub/Entry" of "Sub/Entry=value").
@@ -325,7 +320,7 @@ namespace peridsif::crosscheck
             }
           log << "cross-check " << outcome.case_title << ": " << record.title << " ("
               << record.resolution << ") -> " << record.directory << std::endl;
-          write_text(fs::path(record.directory) / "used_parameters.prm", s.used);
+          internal::write_file(fs::path(record.directory) / "used_parameters.prm", s.used);
           const auto start = Clock::now();
           try
             {
@@ -370,7 +365,7 @@ namespace peridsif::crosscheck
           {
             log << "cross-check " << outcome.case_title << ": FEM (" << record.resolution << ") -> "
                 << record.directory << std::endl;
-            write_text(fs::path(record.directory) / "used_parameters.prm", base.used);
+            internal::write_file(fs::path(record.directory) / "used_parameters.prm", base.used);
             fem::DsifOutputOptions options;
             options.domains              = base.dsif.domains;
             options.normalisation_length = base.dsif.normalisation_length;
@@ -426,7 +421,7 @@ namespace peridsif::crosscheck
         for (const auto &r : outcome.runs)
           runs << r.name << ",\"" << r.resolution << "\",\"" << r.size << "\"," << r.time_step
                << ',' << r.n_steps << ',' << r.wall_seconds << '\n';
-        write_text(directory / "runs.csv", runs.str());
+        internal::write_file(directory / "runs.csv", runs.str());
       }
 
       if (base.cross.plots)

@@ -33,7 +33,7 @@ namespace peridsif::geometry
   }
 
   GmshSession::GmshSession()
-    : lock(gmsh_mutex())
+      : lock(gmsh_mutex())
   {
     gmsh::initialize(0, nullptr, false);
     gmsh::option::setNumber("General.Terminal", 0);
@@ -51,17 +51,19 @@ namespace peridsif::geometry
         gmsh::onelab::clear();
       }
     catch (...)
-      {}
+      {
+      }
     try
       {
         gmsh::finalize();
       }
     catch (...)
-      {}
+      {
+      }
   }
 
-  void gmsh_call(const std::string &what, const std::string &file,
-                 const std::function<void()> &f, const std::string &context)
+  void gmsh_call(const std::string &what, const std::string &file, const std::function<void()> &f,
+                 const std::string &context)
   {
     std::string message;
     try
@@ -73,7 +75,7 @@ namespace peridsif::geometry
           if (line.rfind("Error", 0) == 0)
             {
               const std::size_t colon = line.find(':');
-              message = colon == std::string::npos ? line : line.substr(colon + 1);
+              message                 = colon == std::string::npos ? line : line.substr(colon + 1);
               break;
             }
         if (message.empty())

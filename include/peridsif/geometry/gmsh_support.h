@@ -57,8 +57,8 @@ namespace peridsif::geometry
    * "Error" line, into peridsif::Error("gmsh failed to <what> '<file>'<context>:
    * <message>") on one line; a peridsif::Error from @p f passes through.
    */
-  void gmsh_call(const std::string &what, const std::string &file,
-                 const std::function<void()> &f, const std::string &context = "");
+  void gmsh_call(const std::string &what, const std::string &file, const std::function<void()> &f,
+                 const std::string &context = "");
 
   /**
    * gmsh::open(@p file), with @p overrides of its DefineConstant values: if
