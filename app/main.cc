@@ -142,6 +142,21 @@ namespace
     return dsif;
   }
 
+  growth::CrackGrowthParameters parse_growth(dealii::ParameterHandler &prm,
+                                             const std::string        &case_file)
+  {
+    growth::CrackGrowthParameters growth;
+    try
+      {
+        growth.parse_parameters(prm);
+      }
+    catch (const dealii::ExceptionBase &e)
+      {
+        throw Error("case file '" + case_file + "': Crack growth: " + e.get_exc_name());
+      }
+    return growth;
+  }
+
   int run_pd(const Arguments &args)
   {
     require(!args.case_file.empty(), "pd needs a case file (see peridsif --help)");
@@ -153,12 +168,16 @@ namespace
       args.output_directory.empty() ? c.output.directory : args.output_directory;
     write_used_parameters(prm, directory);
     solver::PdSolver solver(c, directory);
+    solver.set_crack_growth(parse_growth(prm, args.case_file));
     const auto       extractor =
       coupling::attach_to_solver(solver, dsif, c.peridynamics.horizon(), directory);
     solver.run();
     std::cout << "DSIF: " << extractor->n_extractions() << " extractions, "
               << extractor->extraction_seconds() << " s (set-up "
-              << extractor->setup_seconds() << " s); pd_dsif.csv" << std::endl;
+              << extractor->setup_seconds() << " s";
+    if (solver.growth())
+      std::cout << ", " << extractor->n_rebuilds() << " rebuilds of a running tip's samples";
+    std::cout << "); pd_dsif.csv" << std::endl;
     std::cout << "results in " << directory << std::endl;
     return 0;
   }

@@ -158,6 +158,7 @@ namespace peridsif::coupling
     fracture::QDomain         q_domain;
     fracture::Samples         samples;
     std::vector<unsigned int> particle; // nodal integration: the particle of each sample
+    std::vector<unsigned int> cloud;    // the particles of the MLS cloud
     meshfree::ShapeFunctions  shape;    // columns: particle indices of the whole set
   };
 
@@ -184,91 +185,169 @@ namespace peridsif::coupling
     require(!parameters.domains.empty(), "DSIF: no q-domain is given (DSIF/Domains)");
     require(parameters.mls_support > 0., "DSIF/MLS support must be > 0");
     material.validate();
+    m_horizon = horizon;
 
     m_frames = tip_frames(domain);
     require(!m_frames.empty(), "DSIF: the plate has no crack tip to extract K at");
+    m_speeds.assign(m_frames.size(), 0.);
 
     // Nominal spacing from the median particle volume (for the ramp-width warning).
     std::vector<double> sorted(volumes);
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double spacing = std::sqrt(std::max(sorted[sorted.size() / 2], 0.));
-    m_warnings = check_q_domains(domain, m_frames, parameters.domains, horizon, spacing);
+    m_spacing  = std::sqrt(std::max(sorted[sorted.size() / 2], 0.));
+    m_warnings = check_q_domains(domain, m_frames, parameters.domains, horizon, m_spacing);
     for (const auto &w : m_warnings)
       std::cerr << "warning: " << w << std::endl;
 
+    m_positions = positions;
+    m_volumes   = volumes;
+    m_blocks.resize(m_frames.size() * parameters.domains.size());
+    for (std::size_t t = 0; t < m_frames.size(); ++t)
+      build_tip(t, domain);
+    collect_stress_particles();
+    m_setup_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  void PdSifExtractor::build_tip(const std::size_t t, const geometry::Domain &domain)
+  {
     std::vector<meshfree::MlsCrack> cracks;
     const auto                      crack_segments = domain.crack_segments();
     for (const auto &crack : domain.cracks)
       cracks.push_back({crack.segments(), crack.tips});
     meshfree::MlsOptions options;
-    options.support_radius     = parameters.mls_support * horizon;
-    options.diffraction        = parameters.diffraction;
-    options.diffraction_lambda = parameters.diffraction_exponent;
+    options.support_radius     = m_parameters.mls_support * m_horizon;
+    options.diffraction        = m_parameters.diffraction;
+    options.diffraction_lambda = m_parameters.diffraction_exponent;
     const double R             = options.support_radius;
+    const auto  &positions     = m_positions;
 
-    for (std::size_t t = 0; t < m_frames.size(); ++t)
-      for (const auto &q : parameters.domains)
-        {
-          const auto &frame = m_frames[t];
-          Block       block;
-          block.tip      = t;
-          block.q_domain = q;
-          // The MLS cloud: the particles that can reach a sample. A particle
-          // on a crack line stays, at its own position: the crack rule
-          // (geometry::crack_separates), shared by the bonds and the MLS,
-          // puts it on the crack's left face in both.
-          const double              reach = q.support_radius() + R * (1. + 1e-9);
-          std::vector<Point2>       cloud;
-          std::vector<unsigned int> cloud_particle;
-          for (std::size_t i = 0; i < m_n_particles; ++i)
+    for (std::size_t k = 0; k < m_parameters.domains.size(); ++k)
+      {
+        const auto &q     = m_parameters.domains[k];
+        const auto &frame = m_frames[t];
+        Block       block;
+        block.tip      = t;
+        block.q_domain = q;
+        // The MLS cloud: the particles that can reach a sample. A particle
+        // on a crack line stays, at its own position: the crack rule
+        // (geometry::crack_separates), shared by the bonds and the MLS,
+        // puts it on the crack's left face in both.
+        const double              reach = q.support_radius() + R * (1. + 1e-9);
+        std::vector<Point2>       cloud;
+        std::vector<unsigned int> cloud_particle;
+        for (std::size_t i = 0; i < m_n_particles; ++i)
+          {
+            const Point2 x{positions[2 * i], positions[2 * i + 1]};
+            if ((x - frame.tip).norm() > reach)
+              continue;
+            cloud.push_back(x);
+            cloud_particle.push_back(static_cast<unsigned int>(i));
+          }
+        std::vector<Point2> points;
+        auto               &s = block.samples;
+        if (m_parameters.integration == DsifParameters::Integration::particles)
+          for (std::size_t c = 0; c < cloud.size(); ++c)
             {
-              const Point2 x{positions[2 * i], positions[2 * i + 1]};
-              if ((x - frame.tip).norm() > reach)
+              if (!q.in_support(frame.to_local(cloud[c])))
                 continue;
-              cloud.push_back(x);
-              cloud_particle.push_back(static_cast<unsigned int>(i));
+              points.push_back(cloud[c]);
+              s.weight.push_back(m_volumes[cloud_particle[c]]);
+              block.particle.push_back(cloud_particle[c]);
             }
-          std::vector<Point2> points;
-          auto               &s = block.samples;
-          if (parameters.integration == DsifParameters::Integration::particles)
-            for (std::size_t c = 0; c < cloud.size(); ++c)
-              {
-                if (!q.in_support(frame.to_local(cloud[c])))
-                  continue;
-                points.push_back(cloud[c]);
-                s.weight.push_back(volumes[cloud_particle[c]]);
-                block.particle.push_back(cloud_particle[c]);
-              }
-          else
-            {
-              const auto grid = fracture::integration_grid(frame, q, parameters.grid_orders);
-              for (std::size_t p = 0; p < grid.position.size(); ++p)
-                if (!on_segments(grid.position[p], crack_segments))
-                  {
-                    points.push_back(grid.position[p]);
-                    s.weight.push_back(grid.weight[p]);
-                  }
-            }
-          require(!points.empty(), "DSIF: q-domain '" + q.name + "' at tip " + std::to_string(t) +
-                                     " holds no particle");
-          block.shape = meshfree::mls_shape_functions(cloud, points, cracks, options);
-          for (auto &column : block.shape.particle)
-            column = cloud_particle[column];
-          block.shape.n_particles = m_n_particles;
-          s.position              = points;
-          s.resize(points.size(), true, false);
-          if (parameters.integration == DsifParameters::Integration::particles)
-            m_stress_particles.insert(m_stress_particles.end(), block.particle.begin(),
-                                      block.particle.end());
-          else
-            m_stress_particles.insert(m_stress_particles.end(), cloud_particle.begin(),
-                                      cloud_particle.end());
-          m_blocks.push_back(std::move(block));
-        }
+        else
+          {
+            const auto grid = fracture::integration_grid(frame, q, m_parameters.grid_orders);
+            for (std::size_t p = 0; p < grid.position.size(); ++p)
+              if (!on_segments(grid.position[p], crack_segments))
+                {
+                  points.push_back(grid.position[p]);
+                  s.weight.push_back(grid.weight[p]);
+                }
+          }
+        require(!points.empty(), "DSIF: q-domain '" + q.name + "' at tip " + std::to_string(t) +
+                                   " holds no particle");
+        block.shape = meshfree::mls_shape_functions(cloud, points, cracks, options);
+        for (auto &column : block.shape.particle)
+          column = cloud_particle[column];
+        block.shape.n_particles = m_n_particles;
+        s.position              = points;
+        s.resize(points.size(), true, false);
+        block.cloud = std::move(cloud_particle);
+        m_blocks[t * m_parameters.domains.size() + k] = std::move(block);
+      }
+  }
+
+  void PdSifExtractor::collect_stress_particles()
+  {
+    m_stress_particles.clear();
+    for (const auto &block : m_blocks)
+      {
+        const auto &list =
+          m_parameters.integration == DsifParameters::Integration::particles ? block.particle :
+                                                                               block.cloud;
+        m_stress_particles.insert(m_stress_particles.end(), list.begin(), list.end());
+      }
     std::sort(m_stress_particles.begin(), m_stress_particles.end());
     m_stress_particles.erase(std::unique(m_stress_particles.begin(), m_stress_particles.end()),
                              m_stress_particles.end());
-    m_setup_seconds =
+  }
+
+  void PdSifExtractor::set_growth(std::shared_ptr<const growth::PrescribedGrowth> growth,
+                                  const double                                    end_time)
+  {
+    m_growth = std::move(growth);
+    if (!m_growth || !m_growth->active())
+      return;
+    // The q-domains along the way: at 64 times up to the end and at the end.
+    double first = end_time;
+    for (const auto &path : m_growth->paths())
+      first = std::min(first, path.time_at(0.));
+    const geometry::Domain initial = m_growth->domain_at(0.);
+    for (int k = 0; k <= 64 && first < end_time; ++k)
+      {
+        const double t      = first + (end_time - first) * k / 64.;
+        const auto   states = m_growth->tips_at(t);
+        std::vector<fracture::TipFrame> frames;
+        for (const auto &path : m_growth->paths())
+          frames.emplace_back(states[path.tip()].position, states[path.tip()].direction);
+        try
+          {
+            check_q_domains(initial, frames, m_parameters.domains, m_horizon, 0.);
+          }
+        catch (const Error &e)
+          {
+            std::ostringstream message;
+            message << e.what() << " (a running tip reaches it at t = " << t << " s)";
+            throw Error(message.str());
+          }
+      }
+  }
+
+  void PdSifExtractor::move_tips(const double time)
+  {
+    if (!m_growth || !m_growth->active() || time == m_moved_to)
+      return;
+    const auto start  = std::chrono::steady_clock::now();
+    m_moved_to        = time;
+    const auto states = m_growth->tips_at(time);
+    bool       moved  = false;
+    std::unique_ptr<geometry::Domain> domain;
+    for (std::size_t t = 0; t < m_frames.size() && t < states.size(); ++t)
+      {
+        m_speeds[t] = states[t].speed;
+        if (states[t].position == m_frames[t].tip)
+          continue;
+        if (!domain)
+          domain = std::make_unique<geometry::Domain>(m_growth->domain_at(time));
+        m_frames[t] = fracture::TipFrame(states[t].position, states[t].direction);
+        build_tip(t, *domain);
+        ++m_n_rebuilds;
+        moved = true;
+      }
+    if (moved)
+      collect_stress_particles();
+    m_extraction_seconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
@@ -287,11 +366,13 @@ namespace peridsif::coupling
 
   std::vector<SifRow> PdSifExtractor::extract(const double               time,
                                               const std::vector<double> &u,
+                                              const std::vector<double> &velocity,
                                               const std::vector<double> &acceleration,
                                               const std::vector<double> &collapsed_stress)
   {
-    const auto start = std::chrono::steady_clock::now();
-    const std::size_t n = m_n_particles;
+    move_tips(time);
+    const auto        start = std::chrono::steady_clock::now();
+    const std::size_t n     = m_n_particles;
     require(u.size() == 2 * n, "DSIF: the displacement needs 2 values per particle");
     const bool dynamic = !acceleration.empty();
     require(!dynamic || acceleration.size() == 2 * n,
@@ -307,9 +388,13 @@ namespace peridsif::coupling
     rows.reserve(m_blocks.size());
     for (auto &block : m_blocks)
       {
-        auto             &s     = block.samples;
-        const auto       &shape = block.shape;
-        const std::size_t m     = s.size();
+        auto             &s       = block.samples;
+        const auto       &shape   = block.shape;
+        const std::size_t m       = s.size();
+        const double      speed   = m_speeds[block.tip];
+        const bool        running = speed > 0.;
+        require(!running || (dynamic && velocity.size() == 2 * n),
+                "DSIF: a running tip needs the velocity and acceleration, 2 values per particle");
         if (dynamic)
           {
             s.acceleration.resize(m);
@@ -320,10 +405,14 @@ namespace peridsif::coupling
             s.acceleration.clear();
             s.density.clear();
           }
+        s.velocity.resize(running ? m : 0);
+        s.velocity_gradient.resize(running ? m : 0);
         for (std::size_t p = 0; p < m; ++p)
           {
-            // grad u = sum_I u_I (x) grad phi_I; sigma, a = sum_I phi_I (.)_I
+            // grad u = sum_I u_I (x) grad phi_I; sigma, a, v = sum_I phi_I (.)_I;
+            // grad v = sum_I v_I (x) grad phi_I
             double g[4] = {0., 0., 0., 0.}, sigma[4] = {0., 0., 0., 0.}, a[2] = {0., 0.};
+            double v[2] = {0., 0.}, gv[4] = {0., 0., 0., 0.};
             for (std::size_t e = shape.offsets[p]; e < shape.offsets[p + 1]; ++e)
               {
                 const std::size_t I  = shape.particle[e];
@@ -332,6 +421,19 @@ namespace peridsif::coupling
                 g[1] += ux * shape.dy[e];
                 g[2] += uy * shape.dx[e];
                 g[3] += uy * shape.dy[e];
+                if (running)
+                  {
+                    const double vx = velocity[2 * I], vy = velocity[2 * I + 1];
+                    gv[0] += vx * shape.dx[e];
+                    gv[1] += vx * shape.dy[e];
+                    gv[2] += vy * shape.dx[e];
+                    gv[3] += vy * shape.dy[e];
+                    if (!nodal)
+                      {
+                        v[0] += shape.value[e] * vx;
+                        v[1] += shape.value[e] * vy;
+                      }
+                  }
                 if (!nodal)
                   {
                     const double phi = shape.value[e];
@@ -353,15 +455,26 @@ namespace peridsif::coupling
                     sigma[k] = collapsed_stress[4 * i + k];
                 if (dynamic)
                   a[0] = acceleration[2 * i], a[1] = acceleration[2 * i + 1];
+                if (running)
+                  v[0] = velocity[2 * i], v[1] = velocity[2 * i + 1];
               }
             s.displacement_gradient[p] = {{g[0], g[1], g[2], g[3]}};
             s.stress[p] = collapsed ? Tensor2{{sigma[0], sigma[1], sigma[2], sigma[3]}} :
                                       m_material.stress(s.displacement_gradient[p]);
             if (dynamic)
               s.acceleration[p] = {a[0], a[1]};
+            if (running)
+              {
+                s.velocity[p]          = {v[0], v[1]};
+                s.velocity_gradient[p] = {{gv[0], gv[1], gv[2], gv[3]}};
+              }
           }
-        const auto K = fracture::interaction_integral(s, m_frames[block.tip], block.q_domain,
-                                                      m_material);
+        const auto &frame = m_frames[block.tip];
+        const auto  K     = running ? fracture::interaction_integral(s, frame, block.q_domain,
+                                                                     m_material, nullptr, speed,
+                                                                     m_density) :
+                                      fracture::interaction_integral(s, frame, block.q_domain,
+                                                                     m_material);
         SifRow row;
         row.time      = time;
         row.tip       = static_cast<unsigned int>(block.tip);
@@ -370,6 +483,9 @@ namespace peridsif::coupling
         row.K_II      = K.K_II;
         row.K_I_norm  = K.K_I / norm;
         row.K_II_norm = K.K_II / norm;
+        row.tip_x     = frame.tip.x;
+        row.tip_y     = frame.tip.y;
+        row.speed     = speed;
         rows.push_back(row);
       }
     m_extraction_seconds +=
@@ -381,7 +497,7 @@ namespace peridsif::coupling
   // ------------------------------------------------------------ SifCsvWriter
   const char *SifCsvWriter::header()
   {
-    return "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm";
+    return "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed";
   }
 
   SifCsvWriter::SifCsvWriter(const std::string &file_name)
@@ -398,7 +514,8 @@ namespace peridsif::coupling
     m_stream << std::setprecision(10);
     for (const auto &r : rows)
       m_stream << r.time << ',' << r.tip << ',' << r.domain << ',' << r.K_I << ',' << r.K_II << ','
-               << r.K_I_norm << ',' << r.K_II_norm << '\n';
+               << r.K_I_norm << ',' << r.K_II_norm << ',' << r.tip_x << ',' << r.tip_y << ','
+               << r.speed << '\n';
     m_stream.flush();
     require(m_stream.good(), "cannot write to '" + m_file_name + "'");
   }
@@ -416,6 +533,8 @@ namespace peridsif::coupling
     auto extractor = std::make_shared<PdSifExtractor>(solver.positions(), solver.volumes(),
                                                       solver.domain(), material, pd.density,
                                                       horizon, parameters);
+    if (solver.growth())
+      extractor->set_growth(solver.growth(), solver.end_time());
     if (!output_directory.empty())
       {
         std::error_code error;
@@ -436,11 +555,12 @@ namespace peridsif::coupling
       const double tolerance = 1e-3 * solver.time_step();
       if (state.time + tolerance < *next_time)
         return;
+      extractor->move_tips(state.time);
       if (extractor->needs_collapsed_stress())
         solver.forces().collapsed_stress(state.displacement, extractor->stress_particles(),
                                          *stress);
-      writer->write(
-        extractor->extract(state.time, state.displacement, state.acceleration, *stress));
+      writer->write(extractor->extract(state.time, state.displacement, state.velocity,
+                                       state.acceleration, *stress));
       if (interval > 0.)
         {
           if (*next_time < 0.)

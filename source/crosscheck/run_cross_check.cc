@@ -5,6 +5,7 @@
 #include <peridsif/coupling/pd_sif_extractor.h>
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
+#include <peridsif/growth/crack_growth.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/solver/pd_solver.h>
@@ -74,6 +75,7 @@ namespace peridsif::crosscheck
       coupling::DsifParameters dsif;
       fem::FemParameters       fem;
       CrossCheckParameters     cross;
+      growth::CrackGrowthParameters growth;
       std::string              used; // ShortPRM
     };
 
@@ -86,6 +88,7 @@ namespace peridsif::crosscheck
       s.dsif  = parse_section<coupling::DsifParameters>(prm, case_file, "DSIF");
       s.fem   = parse_section<fem::FemParameters>(prm, case_file, "FEM");
       s.cross = parse_section<CrossCheckParameters>(prm, case_file, "Cross check");
+      s.growth = parse_section<growth::CrackGrowthParameters>(prm, case_file, "Crack growth");
       s.fem.validate();
       std::ostringstream used;
       prm.print_parameters(used, dealii::ParameterHandler::ShortPRM);
@@ -325,6 +328,7 @@ namespace peridsif::crosscheck
           try
             {
               solver::PdSolver solver(s.c, record.directory);
+              solver.set_crack_growth(s.growth);
               const auto       extractor = coupling::attach_to_solver(
                         solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
               domain      = solver.domain();
@@ -441,6 +445,7 @@ namespace peridsif::crosscheck
     coupling::DsifParameters::declare_parameters(prm);
     fem::FemParameters::declare_parameters(prm);
     CrossCheckParameters::declare_parameters(prm);
+    growth::CrackGrowthParameters::declare_parameters(prm);
   }
 
   bool CrossCheckOutcome::all_passed() const

@@ -77,6 +77,8 @@ namespace peridsif::dynamics
     for (std::size_t k = 0; k < n2; ++k)
       if (m_bc.fixed[k])
         state.displacement[k] = state.velocity[k] = 0.;
+    if (before_forces)
+      before_forces(state.time);
     m_forces.evaluate(state.displacement, state.force);
     const double load = m_load_factor(state.time);
     for (std::size_t k = 0; k < n2; ++k)
@@ -102,6 +104,8 @@ namespace peridsif::dynamics
         work += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
       }
     m_external_work += work;
+    if (before_forces)
+      before_forces(state.time + dt);
     m_forces.evaluate(state.displacement, state.force);
     for (std::size_t k = 0; k < n2; ++k)
       {

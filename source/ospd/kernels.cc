@@ -378,6 +378,20 @@ namespace peridsif::ospd
     m_b.assign(n, 0.);
   }
 
+  void ForceEvaluator::update_weighted_volume(const std::vector<std::uint32_t> &particles)
+  {
+    // The same sum, in the same order, as compute_weighted_volume().
+    for (const auto i : particles)
+      {
+        double m = 0.;
+        for_each_bond(m_bonds, m_positions.data(), i,
+                      [&](auto, double ex, double ey, double c, double) {
+                        m += c * (ex * ex + ey * ey);
+                      });
+        m_weighted_volume[i] = m;
+      }
+  }
+
   void ForceEvaluator::evaluate(const std::vector<double> &displacement,
                                 std::vector<double>       &force)
   {

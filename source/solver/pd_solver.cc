@@ -29,6 +29,12 @@ namespace peridsif::solver
 
   PdSolver::~PdSolver() = default;
 
+  void PdSolver::set_crack_growth(const growth::CrackGrowthParameters &growth)
+  {
+    require(!m_set_up, "PdSolver::set_crack_growth must be called before setup()");
+    m_growth_parameters = growth;
+  }
+
   void PdSolver::log(const std::string &line) const
   {
     std::cout << line << std::endl;
@@ -108,6 +114,16 @@ namespace peridsif::solver
     require(m_domain.cracks.empty() || n_cut > 0,
             "the crack cuts no bond: it lies outside the particles or is shorter than the "
             "particle spacing");
+    if (m_growth_parameters.active())
+      {
+        require(m_parameters.time.analysis == "dynamic",
+                "Crack growth/Mode = prescribed needs Time/Analysis = dynamic");
+        auto growth = std::make_shared<growth::PrescribedGrowth>(m_growth_parameters, m_domain);
+        m_cutter    = std::make_unique<growth::BondCutter>(
+          *growth, m_bonds, m_positions,
+          p.horizon() + (p.partial_volumes ? 0.5 * p.particle_spacing : 0.));
+        m_growth = growth;
+      }
     m_forces = std::make_unique<ospd::ForceEvaluator>(m_bonds, m_positions, m_material);
   }
 
@@ -185,6 +201,13 @@ namespace peridsif::solver
     dynamics::CentralDifference integrator(*m_forces, m_bc, m_volumes, m_material.density,
                                            m_time_step,
                                            [&loads](double t) { return loads.time_factor(t); });
+    if (m_cutter)
+      integrator.before_forces = [this](const double t) {
+        const auto start = std::chrono::steady_clock::now();
+        m_cutter->cut_until(t, m_bonds, *m_forces);
+        m_cut_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      };
     integrator.initialize(m_state);
     output_results();
     const double interval = m_parameters.output.field_interval;
@@ -228,6 +251,9 @@ namespace peridsif::solver
     line << "done: " << m_n_steps << " steps in " << elapsed << " s ("
          << (elapsed > 0. ? m_n_steps / elapsed : 0.) << " steps/s); energy " << e.total()
          << " J/m, work of the loads " << e.external_work << " J/m";
+    if (m_cutter)
+      line << "; crack growth: " << m_cutter->n_cut() << " of " << m_cutter->n_scheduled()
+           << " scheduled bonds cut in " << m_cut_seconds << " s";
     log(line.str());
   }
 

@@ -27,6 +27,7 @@
 #include <peridsif/fracture/interaction_integral.h>
 #include <peridsif/fracture/tip_frame.h>
 #include <peridsif/geometry/domain.h>
+#include <peridsif/growth/crack_growth.h>
 
 #include <cstddef>
 #include <fstream>
@@ -51,6 +52,9 @@ namespace peridsif::coupling
     double       K_II = 0.;  ///< Pa m^0.5
     double       K_I_norm  = 0.; ///< K_I / (sigma_0 sqrt(pi a))
     double       K_II_norm = 0.; ///< K_II / (sigma_0 sqrt(pi a))
+    double       tip_x     = 0.; ///< the tip's position (m)
+    double       tip_y     = 0.;
+    double       speed     = 0.; ///< the tip's speed (m/s); 0 for a stationary tip
   };
 
   /**
@@ -108,9 +112,26 @@ namespace peridsif::coupling
     PdSifExtractor(PdSifExtractor &&) noexcept;
 
     /**
+     * Let the tips of @p growth run: from now on the samples and MLS shape
+     * functions of a running tip are rebuilt at each extraction time at which
+     * it has moved, about its current position and direction, with the MLS
+     * visibility and diffraction of the crack grown so far
+     * (PrescribedGrowth::domain_at), and K comes from the moving-crack
+     * interaction integral at the tip's speed. The q-domains are checked
+     * against the plate along the paths up to @p end_time now.
+     * @throws peridsif::Error if a q-domain would leave the plate on the way
+     */
+    void set_growth(std::shared_ptr<const growth::PrescribedGrowth> growth, double end_time);
+    /// Rebuild the samples of the tips that have moved by @p time (extract()
+    /// does it too; call it first when stress_particles() must be current).
+    void move_tips(double time);
+
+    /**
      * K_I, K_II at every tip and domain (tips outer, domains inner).
      * @param[in] time the time of the fields (s), copied into the rows
      * @param[in] displacement interleaved per particle (m)
+     * @param[in] velocity interleaved per particle (m/s); needed when a tip
+     *   runs (its gradient enters the moving-crack integral), else may be empty
      * @param[in] acceleration interleaved per particle (m/s^2); empty = static
      * @param[in] collapsed_stress 4 per particle, row-major (Pa); needed only
      *   when needs_collapsed_stress(), else may be empty
@@ -118,8 +139,17 @@ namespace peridsif::coupling
      */
     std::vector<SifRow> extract(double                     time,
                                 const std::vector<double> &displacement,
+                                const std::vector<double> &velocity,
                                 const std::vector<double> &acceleration,
                                 const std::vector<double> &collapsed_stress);
+    /// extract() of fields without velocities (stationary tips only).
+    std::vector<SifRow> extract(double                     time,
+                                const std::vector<double> &displacement,
+                                const std::vector<double> &acceleration,
+                                const std::vector<double> &collapsed_stress)
+    {
+      return extract(time, displacement, {}, acceleration, collapsed_stress);
+    }
 
     /// Whether extract() needs the PD collapsed stress (Stress = collapsed).
     bool needs_collapsed_stress() const;
@@ -130,8 +160,10 @@ namespace peridsif::coupling
      * pass far cheaper than ForceEvaluator::collapsed_stress() over all.
      */
     const std::vector<unsigned int> &stress_particles() const { return m_stress_particles; }
-    /// The tips, in output order.
+    /// The tips, in output order (at their current positions).
     const std::vector<fracture::TipFrame> &frames() const { return m_frames; }
+    /// Number of times a running tip's samples were rebuilt.
+    std::size_t n_rebuilds() const { return m_n_rebuilds; }
     /// The skin-effect warnings found at construction.
     const std::vector<std::string> &warnings() const { return m_warnings; }
     /// Number of samples of tip @p tip and domain @p domain.
@@ -144,7 +176,18 @@ namespace peridsif::coupling
 
   private:
     struct Block;
+    /// (Re)build the blocks of tip @p tip about m_frames[tip] with the cracks of @p domain.
+    void build_tip(std::size_t tip, const geometry::Domain &domain);
+    void collect_stress_particles();
+
     std::size_t                     m_n_particles = 0;
+    std::vector<double>             m_positions, m_volumes;
+    double                          m_horizon = 0.;
+    double                          m_spacing = 0.;
+    std::shared_ptr<const growth::PrescribedGrowth> m_growth;
+    std::vector<double>             m_speeds;     // per tip, at the last move_tips()
+    double                          m_moved_to = -1.;
+    std::size_t                     m_n_rebuilds = 0;
     fracture::ElasticConstants      m_material;
     double                          m_density = 0.;
     DsifParameters                  m_parameters;
@@ -157,7 +200,8 @@ namespace peridsif::coupling
     std::size_t                     m_n_extractions      = 0;
   };
 
-  /// Writer of pd_dsif.csv: header `time,tip,domain,K_I,K_II,K_I_norm,K_II_norm`.
+  /// Writer of pd_dsif.csv: header
+  /// `time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed`.
   class SifCsvWriter
   {
   public:

@@ -72,6 +72,10 @@ namespace peridsif::dynamics
 
     double       time_step() const { return m_time_step; }
     unsigned int check_interval = 10;
+    /// If set, called in each step with the new time t + dt before the
+    /// forces at t + dt are evaluated (e.g. to cut the bonds a running crack
+    /// tip has passed by then).
+    std::function<void(double)> before_forces;
 
   private:
     void check_stability(const State &state);

@@ -12,6 +12,7 @@
 #include <peridsif/bonds/bond_list.h>
 #include <peridsif/ospd/material.h>
 
+#include <cstdint>
 #include <vector>
 
 namespace peridsif::ospd
@@ -65,6 +66,9 @@ namespace peridsif::ospd
     void evaluate(const std::vector<double> &displacement, std::vector<double> &force);
 
     const std::vector<double> &weighted_volume() const { return m_weighted_volume; }
+    /// Recompute the weighted volume of the listed @p particles from their
+    /// current bond weights (after bonds were cut during a run).
+    void update_weighted_volume(const std::vector<std::uint32_t> &particles);
     const std::vector<double> &dilatation() const { return m_dilatation; }
 
     /// The collapsed stress sigma_i = 1/2 sum_j (T_ij - T_ji) (x) xi V_j beta_j

@@ -11,6 +11,8 @@
 #include <peridsif/dynamics/boundary_conditions.h>
 #include <peridsif/dynamics/integrator.h>
 #include <peridsif/geometry/domain.h>
+#include <peridsif/growth/bond_cutting.h>
+#include <peridsif/growth/crack_growth.h>
 #include <peridsif/ospd/kernels.h>
 
 #include <functional>
@@ -25,6 +27,13 @@ namespace peridsif::solver
   public:
     PdSolver(const parameters::Case &parameters, const std::string &output_directory);
     ~PdSolver();
+
+    /**
+     * Let cracks grow as @p growth says (call before setup()): the bonds
+     * the running tips pass are cut at the exact times the tips reach them
+     * (growth::BondCutter). Mode = none leaves the cracks stationary.
+     */
+    void set_crack_growth(const growth::CrackGrowthParameters &growth);
 
     /// Geometry, particles, bonds, loads and time step.
     void setup();
@@ -43,6 +52,12 @@ namespace peridsif::solver
     const dynamics::BoundaryConditions &boundary_conditions() const { return m_bc; }
     ospd::ForceEvaluator               &forces() { return *m_forces; }
     const ospd::Material               &material() const { return m_material; }
+    /// The prescribed growth (null for stationary cracks).
+    std::shared_ptr<const growth::PrescribedGrowth> growth() const { return m_growth; }
+    /// The bond cutter of the prescribed growth (null for stationary cracks).
+    const growth::BondCutter *bond_cutter() const { return m_cutter.get(); }
+    /// Time/End time (s).
+    double      end_time() const { return m_parameters.time.end_time; }
     double      time_step() const { return m_time_step; }
     double      critical_time_step() const { return m_critical_time_step; }
     std::size_t n_steps() const { return m_n_steps; }
@@ -67,6 +82,10 @@ namespace peridsif::solver
     bonds::BondList                       m_bonds;
     ospd::Material                        m_material;
     std::unique_ptr<ospd::ForceEvaluator> m_forces;
+    growth::CrackGrowthParameters         m_growth_parameters;
+    std::shared_ptr<const growth::PrescribedGrowth> m_growth;
+    std::unique_ptr<growth::BondCutter>   m_cutter;
+    double                                m_cut_seconds = 0.;
     dynamics::BoundaryConditions          m_bc;
     dynamics::State                       m_state;
     double                                m_max_eigenvalue     = 0.;
