@@ -11,8 +11,10 @@ namespace peridsif::crosscheck
 {
   namespace
   {
-    const std::string expected_header = "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm";
-  }
+    /// The header of stationary runs before running cracks, and the current one.
+    const std::string stationary_header = "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm";
+    const std::string expected_header   = stationary_header + ",tip_x,tip_y,speed";
+  } // namespace
 
   double interpolate(const Series &series, const double t)
   {
@@ -43,9 +45,13 @@ namespace peridsif::crosscheck
     std::ifstream in(csv_file);
     require(static_cast<bool>(in), "cannot read the DSIF history '" + csv_file + "'");
     std::string line;
-    require(static_cast<bool>(std::getline(in, line)) && text::trim(line) == expected_header,
+    const bool  has_header = static_cast<bool>(std::getline(in, line));
+    const auto  header     = text::trim(line);
+    require(has_header && (header == expected_header || header == stationary_header),
             "'" + csv_file + "' is not a DSIF history (its first line must be '" + expected_header +
-                "')");
+                "', or '" + stationary_header + "' from a stationary run)");
+    m_has_tip_motion           = header == expected_header;
+    const std::size_t n_fields = m_has_tip_motion ? 10 : 7;
 
     // Rows come grouped by time; within one time, tips outer and domains inner.
     struct Row
@@ -54,6 +60,7 @@ namespace peridsif::crosscheck
       std::size_t tip;
       std::string domain;
       double      k_i, k_ii;
+      double      tip_x, tip_y, speed;
     };
     std::vector<Row> rows;
     std::size_t      line_number = 1;
@@ -68,8 +75,8 @@ namespace peridsif::crosscheck
         for (std::size_t end; (end = line.find(',', begin)) != std::string::npos; begin = end + 1)
           fields.push_back(text::trim(line.substr(begin, end - begin)));
         fields.push_back(text::trim(line.substr(begin)));
-        require(fields.size() == 7,
-                where + ": expected 7 fields, found " + std::to_string(fields.size()));
+        require(fields.size() == n_fields, where + ": expected " + std::to_string(n_fields) +
+                                               " fields, found " + std::to_string(fields.size()));
         auto number = [&](const std::size_t k) {
           const auto v = text::to_double(fields[k]);
           require(v.has_value() && std::isfinite(*v),
@@ -79,7 +86,15 @@ namespace peridsif::crosscheck
         const double tip = number(1);
         require(tip >= 0. && tip == std::floor(tip), where + ": the tip must be an index");
         require(!fields[2].empty(), where + ": empty domain name");
-        rows.push_back({number(0), std::size_t(tip), fields[2], number(5), number(6)});
+        Row row{number(0), std::size_t(tip), fields[2], number(5), number(6), 0., 0., 0.};
+        if (m_has_tip_motion)
+          {
+            row.tip_x = number(7);
+            row.tip_y = number(8);
+            row.speed = number(9);
+            require(row.speed >= 0., where + ": the speed " + fields[9] + " is negative");
+          }
+        rows.push_back(row);
       }
     require(!rows.empty(), "'" + csv_file + "' holds no rows");
 
@@ -114,6 +129,7 @@ namespace peridsif::crosscheck
               }
             m_times.push_back(r.time);
             m_values.resize(2 * per_time * m_times.size(), 0.);
+            m_motion.resize(m_n_tips * m_times.size(), {{0., 0., 0.}});
             seen.assign(per_time, false);
           }
         const auto d = domain_index.find(r.domain);
@@ -128,12 +144,15 @@ namespace peridsif::crosscheck
         const std::size_t at = (m_times.size() - 1) * per_time + slot;
         m_values[2 * at]     = r.k_i;
         m_values[2 * at + 1] = r.k_ii;
+        if (d->second == 0)
+          m_motion[(m_times.size() - 1) * m_n_tips + r.tip] = {{r.tip_x, r.tip_y, r.speed}};
       }
     // A run killed half way may leave its last output time incomplete: drop it.
     if (!std::all_of(seen.begin(), seen.end(), [](bool b) { return b; }))
       {
         m_times.pop_back();
         m_values.resize(2 * per_time * m_times.size());
+        m_motion.resize(m_n_tips * m_times.size());
         require(!m_times.empty(), "'" + csv_file + "' holds no complete output time");
       }
   }
@@ -153,6 +172,38 @@ namespace peridsif::crosscheck
     for (std::size_t k = 0; k < m_times.size(); ++k)
       s.value[k] = m_values[2 * (k * per_time + slot) + mode];
     return s;
+  }
+
+  Series DsifHistory::tip_position(const std::size_t tip, const unsigned int axis) const
+  {
+    require(tip < m_n_tips, "'" + m_file + "' has no tip " + std::to_string(tip));
+    require(axis < 2, "tip_position: axis must be 0 (x) or 1 (y)");
+    require(m_has_tip_motion, "'" + m_file +
+                                  "' has the 7-column header of a stationary run: it does not "
+                                  "say where the tips are");
+    Series s;
+    s.time = m_times;
+    s.value.resize(m_times.size());
+    for (std::size_t k = 0; k < m_times.size(); ++k)
+      s.value[k] = m_motion[k * m_n_tips + tip][axis];
+    return s;
+  }
+
+  Series DsifHistory::speed(const std::size_t tip) const
+  {
+    require(tip < m_n_tips, "'" + m_file + "' has no tip " + std::to_string(tip));
+    Series s;
+    s.time = m_times;
+    s.value.resize(m_times.size());
+    for (std::size_t k = 0; k < m_times.size(); ++k)
+      s.value[k] = m_motion[k * m_n_tips + tip][2];
+    return s;
+  }
+
+  bool DsifHistory::has_running_tip() const
+  {
+    return std::any_of(m_motion.begin(), m_motion.end(),
+                       [](const std::array<double, 3> &m) { return m[2] > 0.; });
   }
 
   std::vector<double> common_time_axis(const std::vector<const DsifHistory *> &histories,

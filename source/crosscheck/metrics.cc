@@ -93,4 +93,40 @@ namespace peridsif::crosscheck
       empty_window(window);
     return largest / reference;
   }
+
+  double sqrt_fit(const std::vector<double> &times, const std::vector<double> &values,
+                  const double origin, const Window &window)
+  {
+    check_sizes(times, values);
+    double      sum_vs = 0., sum_ss = 0.;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < times.size(); ++k)
+      if (window.contains(times[k]) && times[k] > origin)
+        {
+          const double s2 = times[k] - origin;
+          sum_vs += values[k] * std::sqrt(s2);
+          sum_ss += s2;
+          ++n;
+        }
+    if (n == 0)
+      empty_window(Window{std::max(window.start, origin), window.end});
+    return sum_vs / sum_ss;
+  }
+
+  Drop sqrt_drop(const std::vector<double> &times, const std::vector<double> &values,
+                 const double origin, const double change, const double exclusion, const double end)
+  {
+    require(origin < change && exclusion >= 0. && change + exclusion < end,
+            "cross-check metrics: the drop at " + std::to_string(change) +
+                " s needs origin < change < change + exclusion < end (origin " +
+                std::to_string(origin) + " s, exclusion " + std::to_string(exclusion) + " s, end " +
+                std::to_string(end) + " s)");
+    Drop drop;
+    drop.before =
+        sqrt_fit(times, values, origin, Window{origin, std::nextafter(change, -HUGE_VAL)});
+    drop.after = sqrt_fit(times, values, origin, Window{change + exclusion, end});
+    require(drop.before != 0.,
+            "cross-check metrics: K is zero before the change at " + std::to_string(change) + " s");
+    return drop;
+  }
 } // namespace peridsif::crosscheck

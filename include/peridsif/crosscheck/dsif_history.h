@@ -2,9 +2,12 @@
 /**
  * @file dsif_history.h
  * A DSIF history as pd_dsif.csv and fem_dsif.csv hold it (header
- * `time,tip,domain,K_I,K_II,K_I_norm,K_II_norm`), read back for comparison,
- * and the resampling of its curves onto a common time axis.
+ * `time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed`, or the
+ * 7-column header without the tip's position and speed that stationary runs
+ * wrote before running cracks), read back for comparison, and the
+ * resampling of its curves onto a common time axis.
  */
+#include <array>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -25,15 +28,19 @@ namespace peridsif::crosscheck
    */
   double interpolate(const Series &series, double t);
 
-  /// Every normalised K of one run: per tip, per q-domain, per mode.
+  /// Every normalised K of one run: per tip, per q-domain, per mode; and
+  /// per tip its position and speed.
   class DsifHistory
   {
   public:
     /**
-     * Read @p csv_file.
+     * Read @p csv_file, with either header. The tip position and speed are
+     * those of the tip's first q-domain row at each time (every domain of a
+     * tip shares them).
      * @throws peridsif::Error (one line naming the file and line) on a missing
-     *   file, another header, a malformed row, a time that goes backwards, or
-     *   a tip/domain pair missing at some output time
+     *   file, another header, a malformed row (as many fields as the header
+     *   names), a time that goes backwards, a negative speed, or a
+     *   tip/domain pair missing at some output time
      */
     explicit DsifHistory(const std::string &csv_file);
 
@@ -50,6 +57,24 @@ namespace peridsif::crosscheck
      */
     Series normalised(std::size_t tip, const std::string &domain, unsigned int mode) const;
 
+    /// Whether the file has the columns tip_x, tip_y, speed (false for the
+    /// 7-column header of stationary runs).
+    bool has_tip_motion() const { return m_has_tip_motion; }
+    /**
+     * The position of @p tip along x (@p axis 0) or y (@p axis 1) (m).
+     * @throws peridsif::Error on an unknown tip or axis, or a file with the
+     *   7-column header (it does not say where the tips are)
+     */
+    Series tip_position(std::size_t tip, unsigned int axis) const;
+    /**
+     * The speed of @p tip (m/s): zero throughout for a file with the
+     * 7-column header (only stationary runs wrote it).
+     * @throws peridsif::Error on an unknown tip
+     */
+    Series speed(std::size_t tip) const;
+    /// Whether any tip has a nonzero speed at any time.
+    bool has_running_tip() const;
+
   private:
     std::string              m_file;
     std::size_t              m_n_tips = 0;
@@ -57,6 +82,9 @@ namespace peridsif::crosscheck
     std::vector<double>      m_times;
     // m_values[(time * n_tips + tip) * n_domains + domain][mode]
     std::vector<double> m_values;
+    bool                m_has_tip_motion = false;
+    // m_motion[time * n_tips + tip] = {tip_x, tip_y, speed}
+    std::vector<std::array<double, 3>> m_motion;
   };
 
   /**
