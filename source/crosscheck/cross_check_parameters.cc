@@ -51,7 +51,25 @@ namespace peridsif::crosscheck
                       "stress (2 where the waves from both loaded edges meet at the crack).");
     prm.declare_entry("Freund validity", "0", Double(0.),
                       "How long after the arrival Freund's solution holds (s): until the first "
-                      "wave from another feature (far tip, hole, edge) reaches the tip.");
+                      "wave from another feature (far tip, hole, edge, the loaded edges' "
+                      "corners) reaches the tip; for a running tip, computed along its path.");
+    prm.declare_entry("Freund tolerance", "0", Double(0.),
+                      "Largest accepted RMS of (model - Freund) over Freund's window, as a "
+                      "fraction of Freund's peak in it, for every run and tip; 0 = reported, not "
+                      "scored.");
+    prm.declare_entry(
+        "Freund exclusion", "0.5e-6", Double(0.),
+        "For a crack that runs (Crack growth/Mode = prescribed, a constant speed): the time "
+        "after the start of motion (s) left out of the Freund scores and of the fit after the "
+        "drop. Freund's K drops to k(v) K_stat at once; the discrete crack advances bond by "
+        "bond (PD) and node by node (FEM), and the fields near the tip need a few wave "
+        "transits of the tip region to become those of a running crack.");
+    prm.declare_entry("Drop tolerance", "0.03", Double(0.),
+                      "For a crack that runs at a constant speed: the largest accepted |K(after) "
+                      "/ K(before) / k(v) - 1| of the drop of K_I at the start of motion "
+                      "(least-squares fits of c sqrt(t - Freund arrival time) before the start "
+                      "and after the start plus the exclusion, up to the end of Freund's "
+                      "validity); 0 = reported, not scored.");
     prm.declare_entry("Symmetric tips", "false", Bool(),
                       "Whether the two tips are symmetric images, so that their K must agree "
                       "(reported as a check).");
@@ -94,6 +112,9 @@ namespace peridsif::crosscheck
     freund_validity     = prm.get_double("Freund validity");
     require(freund_arrival_time == 0. || freund_validity > 0.,
             "Cross check/Freund validity must be positive when Freund arrival time is set");
+    freund_tolerance     = prm.get_double("Freund tolerance");
+    freund_exclusion     = prm.get_double("Freund exclusion");
+    drop_tolerance       = prm.get_double("Drop tolerance");
     symmetric_tips       = prm.get_bool("Symmetric tips");
     pure_mode_I          = prm.get_bool("Pure mode I");
     difference_tolerance = prm.get_double("Difference tolerance");

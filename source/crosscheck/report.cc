@@ -85,6 +85,32 @@ namespace peridsif::crosscheck
             << (c.domains().size() > 1 ? percent(m.fem_spread) : std::string("-")) << " |\n";
     }
 
+    /// The runs against Freund's running crack (running cases only).
+    void freund_table(std::ostream &out, const VariantOutcome &v)
+    {
+      const auto &c = *v.comparison;
+      const auto &a = c.analytic();
+      out << "| tip | run | RMS(run - Freund) / Freund's peak | max abs(run - Freund) / peak | "
+             "K / K_stat before | K / K_stat after | after / before | k(v) | abs(after / before "
+             "/ k(v) - 1) |\n"
+          << "|---|---|---|---|---|---|---|---|---|\n";
+      for (const auto &f : c.freund_metrics())
+        {
+          out << "| "
+              << (f.tip < v.tip_labels.size() ? v.tip_labels[f.tip] : std::to_string(f.tip + 1))
+              << " | " << run_title(f.method) << " | " << percent(f.difference.rms) << " | "
+              << percent(f.difference.max) << " | ";
+          if (f.has_drop)
+            out << fixed(f.drop.before / a.coefficient, 4) << " | "
+                << fixed(f.drop.after / a.coefficient, 4) << " | " << fixed(f.drop.ratio(), 4)
+                << " | " << fixed(a.speed_factor, 4) << " | "
+                << percent(std::abs(f.drop.ratio() / a.speed_factor - 1.)) << " |\n";
+          else
+            out << "- | - | - | " << (a.runs(f.tip) ? fixed(a.speed_factor, 4) : std::string("-"))
+                << " | " << (f.drop_note.empty() ? std::string("-") : f.drop_note) << " |\n";
+        }
+    }
+
     std::size_t n_failed(const Comparison &c)
     {
       std::size_t n = 0;
@@ -168,9 +194,10 @@ namespace peridsif::crosscheck
                                    : "**EXCEEDS**")
               << " |\n";
         const auto &a = c.analytic();
-        if (a.has_static() || a.has_transient())
+        if (a.has_static() || a.has_transient() || !a.transient_note.empty())
           {
-            out << "\n## Analytic references (THEORY.md sec. 4)\n\n";
+            out << "\n## Analytic references (THEORY.md sec. 4"
+                << (a.running_tips.empty() ? "" : ", RUNNING_CRACKS.md sec. 1") << ")\n\n";
             if (a.has_static())
               out << "- " << a.static_label << ": K_I / K_0 = " << fixed(a.static_value[0], 4)
                   << ", K_II / K_0 = " << fixed(a.static_value[1], 4)
@@ -180,6 +207,27 @@ namespace peridsif::crosscheck
                   << " us (until waves from other features arrive): K_I / K_0 = "
                   << fixed(a.coefficient * 1e-3, 4) << " sqrt((t - " << us(a.arrival_time)
                   << " us) / 1 us); its RMS differences are in the checks.\n";
+            if (a.has_transient() && !a.running_tips.empty())
+              {
+                out << "- Freund's running crack: the running tips' K_I = k(v) K_stat(t - "
+                    << us(a.arrival_time) << " us) from the start of motion at " << us(a.start_time)
+                    << " us, K_stat before it; v = " << fixed(a.speed, 2)
+                    << " m/s = " << fixed(a.speed / a.rayleigh_speed, 4)
+                    << " c_R (c_R = " << fixed(a.rayleigh_speed, 1)
+                    << " m/s), k(v) = " << fixed(a.speed_factor, 4)
+                    << " (the exact integral, fracture::freund_k). The scores leave out "
+                    << us(c.freund_exclusion()) << " us after the start of motion (Cross "
+                    << "check/Freund exclusion): the discrete crack advances bond by bond (PD) "
+                    << "and node by node (FEM), and the fields near the tip need a few wave "
+                    << "transits of the tip region to become those of a running crack. The drop "
+                    << "is measured as the ratio of least-squares fits of K = c sqrt(t - "
+                    << us(a.arrival_time) << " us) after the start (less the exclusion, to the "
+                    << "end of Freund's validity) and before it; K_0 = sigma_0 sqrt(pi a) = "
+                    << fixed(a.K0 * 1e-6, 4) << " MPa m^0.5.\n\n";
+                freund_table(out, v);
+              }
+            if (!a.transient_note.empty())
+              out << "- **" << a.transient_note << "**\n";
           }
       }
     out << "\n## Plots\n\n";
@@ -227,6 +275,13 @@ namespace peridsif::crosscheck
           {
             agreement_table(out, v, true);
             out << "\n";
+            if (v.comparison->running() && !v.comparison->freund_metrics().empty())
+              {
+                freund_table(out, v);
+                out << "\n";
+              }
+            if (!v.comparison->analytic().transient_note.empty())
+              out << "**" << v.comparison->analytic().transient_note << "**\n\n";
           }
       }
     out << "## Overlaid plots\n\n";
@@ -260,6 +315,16 @@ namespace peridsif::crosscheck
               << std::setw(7) << fixed(m.pd_peak.value, 4) << " (" << std::setw(5)
               << us(m.pd_peak.time) << ")   " << std::setw(7) << fixed(m.fem_peak.value, 4) << " ("
               << std::setw(5) << us(m.fem_peak.time) << ")\n";
+        if (c.running())
+          for (const auto &f : c.freund_metrics())
+            out << "  against Freund, tip " << f.tip + 1 << ", " << std::left << std::setw(13)
+                << run_title(f.method) << std::right << "RMS " << percent(f.difference.rms)
+                << (f.has_drop ? ", drop " + fixed(f.drop.ratio(), 4) +
+                                     " against k(v) = " + fixed(c.analytic().speed_factor, 4)
+                               : std::string())
+                << "\n";
+        if (!c.analytic().transient_note.empty())
+          out << "  " << c.analytic().transient_note << "\n";
         const std::size_t failed = n_failed(c);
         out << "  "
             << (failed == 0 ? "all " + std::to_string(n_scored(c)) +

@@ -5,9 +5,9 @@
 #include <peridsif/coupling/pd_sif_extractor.h>
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
-#include <peridsif/growth/crack_growth.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/geometry/mesh_reader.h>
+#include <peridsif/growth/crack_growth.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include "write_file.h"
@@ -71,12 +71,12 @@ namespace peridsif::crosscheck
     /// Everything read from the case file under one set of overrides.
     struct CaseSetup
     {
-      parameters::Case         c;
-      coupling::DsifParameters dsif;
-      fem::FemParameters       fem;
-      CrossCheckParameters     cross;
+      parameters::Case              c;
+      coupling::DsifParameters      dsif;
+      fem::FemParameters            fem;
+      CrossCheckParameters          cross;
       growth::CrackGrowthParameters growth;
-      std::string              used; // ShortPRM
+      std::string                   used; // ShortPRM
     };
 
     CaseSetup read_setup(const std::string &case_file, const std::vector<std::string> &overrides)
@@ -84,10 +84,10 @@ namespace peridsif::crosscheck
       dealii::ParameterHandler prm;
       declare_case_file(prm);
       CaseSetup s;
-      s.c     = parameters::read_case(prm, case_file, overrides);
-      s.dsif  = parse_section<coupling::DsifParameters>(prm, case_file, "DSIF");
-      s.fem   = parse_section<fem::FemParameters>(prm, case_file, "FEM");
-      s.cross = parse_section<CrossCheckParameters>(prm, case_file, "Cross check");
+      s.c      = parameters::read_case(prm, case_file, overrides);
+      s.dsif   = parse_section<coupling::DsifParameters>(prm, case_file, "DSIF");
+      s.fem    = parse_section<fem::FemParameters>(prm, case_file, "FEM");
+      s.cross  = parse_section<CrossCheckParameters>(prm, case_file, "Cross check");
       s.growth = parse_section<growth::CrackGrowthParameters>(prm, case_file, "Crack growth");
       s.fem.validate();
       std::ostringstream used;
@@ -193,9 +193,20 @@ namespace peridsif::crosscheck
       if (!transient_label.empty())
         command += " --transient-label " + shell_quote(transient_label);
       if (freund && freund->has_transient())
-        command += " --freund " + shell_quote(exact(freund->arrival_time)) + " " +
-                   shell_quote(exact(freund->arrival_time + freund->validity)) + " " +
-                   shell_quote(exact(freund->coefficient));
+        {
+          command += " --freund " + shell_quote(exact(freund->arrival_time)) + " " +
+                     shell_quote(exact(freund->arrival_time + freund->validity)) + " " +
+                     shell_quote(exact(freund->coefficient));
+          if (!freund->running_tips.empty())
+            {
+              std::string tips;
+              for (const auto tip : freund->running_tips)
+                tips += (tips.empty() ? "" : ",") + std::to_string(tip);
+              command += " --freund-running " + shell_quote(exact(freund->start_time)) + " " +
+                         shell_quote(exact(freund->speed_factor)) + " " + shell_quote(tips) +
+                         " --exclusion " + shell_quote(exact(p.freund_exclusion));
+            }
+        }
       for (const auto &[label, file] : curves)
         command += " --curves " + shell_quote(label) + " " + shell_quote(file);
       const std::string log = (fs::path(directory) / "plot.log").string();
@@ -329,8 +340,8 @@ namespace peridsif::crosscheck
             {
               solver::PdSolver solver(s.c, record.directory);
               solver.set_crack_growth(s.growth);
-              const auto       extractor = coupling::attach_to_solver(
-                        solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
+              const auto extractor = coupling::attach_to_solver(
+                  solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
               domain      = solver.domain();
               record.size = thousands(solver.volumes().size()) + " particles, " +
                             fixed(double(solver.bonds().n_bonds()) * 1e-6, 2) + " M bonds";
@@ -414,7 +425,7 @@ namespace peridsif::crosscheck
           interval      = t.size() > 1 ? (t.back() - t.front()) / double(t.size() - 1) : 1.;
         }
       outcome.comparison.emplace(fem_history, pd, base.cross, window, interval,
-                                 analytic_reference(base.cross, base.c, domain,
+                                 analytic_reference(base.cross, base.c, base.growth, domain,
                                                     base.dsif.normalisation_length,
                                                     base.dsif.reference_stress));
       outcome.comparison->write_csv((directory / "comparison.csv").string());

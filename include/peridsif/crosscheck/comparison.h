@@ -2,8 +2,9 @@
 /**
  * @file comparison.h
  * PD and FEM DSIF histories of one case on a common time axis, the analytic
- * references that apply to the case, and every metric and verdict of the
- * cross-check (the content of comparison.csv and of report.md's tables).
+ * references that apply to the case (Freund's stationary or running crack
+ * among them), and every metric and verdict of the cross-check (the content
+ * of comparison.csv and of report.md's tables).
  */
 #include <peridsif/crosscheck/cross_check_parameters.h>
 #include <peridsif/crosscheck/dsif_history.h>
@@ -24,10 +25,14 @@ namespace peridsif::geometry
 {
   class Domain;
 }
+namespace peridsif::growth
+{
+  struct CrackGrowthParameters;
+}
 
 namespace peridsif::crosscheck
 {
-  /// The analytic K / K_0 of THEORY.md sec. 4 that apply to a case.
+  /// The analytic K / K_0 of THEORY.md sec. 4 and RUNNING_CRACKS.md sec. 1 that apply to a case.
   struct AnalyticReference
   {
     /// Static solution: its name (empty = none) and K_I / K_0, K_II / K_0.
@@ -39,24 +44,64 @@ namespace peridsif::crosscheck
     double      arrival_time = 0.;
     double      validity     = 0.;
     double      coefficient  = 0.;
+    /**
+     * Freund's running crack: the tips listed (indices in Domain::tips())
+     * start to run at @p start_time (absolute, s) at the constant @p speed
+     * (m/s); from then on their K_I / K_0 is speed_factor = k(v)
+     * (fracture::freund_k) times coefficient sqrt(t - arrival), t still
+     * measured from the arrival. Empty: every tip is stationary.
+     */
+    std::vector<std::size_t> running_tips;
+    double                   start_time     = 0.;
+    double                   speed          = 0.;
+    double                   speed_factor   = 1.;
+    double                   rayleigh_speed = 0.; ///< c_R of the case (m/s), for the labels
+    /// K_0 = sigma_0 sqrt(pi a), the K every value here is divided by (Pa m^0.5).
+    double K0 = 0.;
+    /// Why the case has no Freund reference although it sets Freund arrival
+    /// time (e.g. a speed table: k(v) holds for a constant speed only); empty otherwise.
+    std::string transient_note;
 
     bool has_static() const { return !static_label.empty(); }
     bool has_transient() const { return !transient_label.empty(); }
+    /// Whether Freund's reference of @p tip is that of a running crack.
+    bool runs(std::size_t tip) const;
     /// The static K of @p mode, NaN if none.
     double static_K(unsigned int mode) const;
-    /// Freund's K of @p mode at @p t, NaN outside its window or if none.
+    /// Freund's K of @p mode at @p t for a tip that does not run, NaN outside
+    /// its window or if none.
     double transient_K(unsigned int mode, double t) const;
+    /// Freund's K of @p mode at @p t for @p tip: k(v) times the stationary
+    /// value from the start time on if the tip runs (RUNNING_CRACKS.md sec.
+    /// 1); NaN outside the window or if none.
+    double transient_K(unsigned int mode, double t, std::size_t tip) const;
   };
 
   /**
    * The references @p parameters asks for, for the plate @p domain of
    * @p case_parameters, normalised by @p reference_stress sqrt(pi
-   * @p normalisation_length).
+   * @p normalisation_length); every crack stationary.
    * @throws peridsif::Error if griffith is asked for a plate without exactly one
    *   crack with two tips, or tada centre for a crack that is not horizontal
    */
   AnalyticReference analytic_reference(const CrossCheckParameters &parameters,
                                        const parameters::Case     &case_parameters,
+                                       const geometry::Domain &domain, double normalisation_length,
+                                       double reference_stress);
+
+  /**
+   * The same with the case's crack growth @p growth: with Mode = prescribed,
+   * a constant speed v and Freund arrival time set, Freund's reference of the
+   * running tips is that of a crack that starts to run at the Start time,
+   * with k(v) from fracture::freund_k (the exact function, not the crude
+   * approximation). With a speed table there is no Freund reference
+   * (transient_note says why); the static references stay.
+   * @throws peridsif::Error as above, on a running tip the plate does not
+   *   have, or a speed fracture::freund_k refuses (>= c_R)
+   */
+  AnalyticReference analytic_reference(const CrossCheckParameters          &parameters,
+                                       const parameters::Case              &case_parameters,
+                                       const growth::CrackGrowthParameters &growth,
                                        const geometry::Domain &domain, double normalisation_length,
                                        double reference_stress);
 
@@ -80,6 +125,21 @@ namespace peridsif::crosscheck
     Difference   difference;     ///< (PD - FEM) / reference over the window
     Peak         pd_peak, fem_peak;
     double       pd_spread = 0., fem_spread = 0.; ///< between the q-domains, / reference
+  };
+
+  /// One run against Freund's solution, for one tip (K_I).
+  struct FreundMetrics
+  {
+    std::size_t tip = 0;
+    std::string method;         ///< "fem", "pd_regular", ...
+    double      reference = 0.; ///< Freund's peak |K_I / K_0| over its window
+    Difference  difference;     ///< (run - Freund) / reference over the scored samples
+    /// Running tips: the sqrt(t - arrival) fits before and after the start of
+    /// motion (K / K_0 per sqrt(s)), their ratio against k(v), and whether
+    /// they could be measured (why not: drop_note).
+    bool        has_drop = false;
+    Drop        drop;
+    std::string drop_note;
   };
 
   /// Every curve and metric of one cross-check.
@@ -107,14 +167,25 @@ namespace peridsif::crosscheck
     const std::vector<double> &curve(std::size_t method, std::size_t tip, unsigned int mode) const;
     const AnalyticReference   &analytic() const { return m_analytic; }
     const std::vector<ModeMetrics> &metrics() const { return m_metrics; }
-    const std::vector<Check>       &checks() const { return m_checks; }
+    /// Every run against Freund (empty without a Freund reference).
+    const std::vector<FreundMetrics> &freund_metrics() const { return m_freund; }
+    /// The time after the start of motion left out of the Freund scores (s).
+    double freund_exclusion() const { return m_freund_exclusion; }
+    /// Whether any run has a tip with a nonzero speed.
+    bool running() const { return m_running; }
+    /// The tip's x (@p what 0), y (1) (m) or speed (2, m/s) of @p method on
+    /// times(); NaN for the position of a history without the tip columns.
+    const std::vector<double> &motion(std::size_t method, std::size_t tip, unsigned int what) const;
+    const std::vector<Check>  &checks() const { return m_checks; }
     /// Whether every scored check passed.
     bool all_passed() const;
 
     /**
      * comparison.csv: one row per time and tip, columns time (s), tip, then
      * K_I_<method>, K_II_<method> for each method (main q-domain), then
-     * K_I_static, K_II_static, K_I_freund ("nan" where there is none).
+     * K_I_static, K_II_static, K_I_freund ("nan" where there is none; Freund's
+     * running curve for a running tip); if running(), then tip_x_<method>,
+     * tip_y_<method> (m), speed_<method> (m/s) for each method.
      */
     void write_csv(const std::string &file) const;
 
@@ -122,7 +193,10 @@ namespace peridsif::crosscheck
      * metrics.csv: one row per PD run, tip and mode: method,tip,mode,
      * rms_difference,max_difference (fractions of reference_peak),
      * reference_peak,pd_peak,pd_peak_time,fem_peak,fem_peak_time,pd_spread,
-     * fem_spread, then one row per check ("check",what,value,tolerance).
+     * fem_spread, then one row per check ("check",what,value,tolerance); if
+     * running() and there is a Freund reference, then one row per run and tip
+     * against Freund: freund,method,tip,rms,max,reference_peak,fit_before,
+     * fit_after,ratio,k (fits in K / K_0 per sqrt(s); nan where not measured).
      */
     void write_metrics_csv(const std::string &file) const;
 
@@ -137,6 +211,11 @@ namespace peridsif::crosscheck
     AnalyticReference                                                         m_analytic;
     std::vector<ModeMetrics>                                                  m_metrics;
     std::vector<Check>                                                        m_checks;
+    std::vector<FreundMetrics>                                                m_freund;
+    bool                                                                      m_running = false;
+    double m_freund_exclusion                                                           = 0.;
+    // m_motion[method][tip][x, y, speed]
+    std::vector<std::vector<std::array<std::vector<double>, 3>>> m_motion;
   };
 
   /// "K_I" or "K_II".

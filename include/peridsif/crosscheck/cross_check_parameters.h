@@ -3,8 +3,10 @@
  * @file cross_check_parameters.h
  * The case-file subsection "Cross check": which PD runs pair with the FEM
  * run, the time window of the metrics, their tolerances, the analytic
- * references of THEORY.md sec. 4 that apply to the case, variants (a sweep,
- * e.g. over crack angles) and the plots.
+ * references of THEORY.md sec. 4 that apply to the case (with Freund's
+ * running crack of RUNNING_CRACKS.md sec. 1 when the case's Crack growth
+ * runs its tips at a constant speed), variants (a sweep, e.g. over crack
+ * angles or speeds) and the plots.
  */
 #include <string>
 #include <vector>
@@ -46,6 +48,17 @@ namespace peridsif::crosscheck
     double freund_pressure = 2.;
     /// How long after the arrival Freund's solution holds (s).
     double freund_validity = 0.;
+    /// Largest accepted RMS(model - Freund) over Freund's window, as a
+    /// fraction of Freund's peak there; 0 = reported only.
+    double freund_tolerance = 0.;
+    /// For a running crack: how long after the start of motion (s) is left
+    /// out of the Freund scores (the discrete crack advances bond by bond and
+    /// node by node, and the fields need a few wave transits of the tip
+    /// region to become the running-crack field).
+    double freund_exclusion = 0.5e-6;
+    /// Largest accepted |K(after) / K(before) / k(v) - 1| of the drop at the
+    /// start of motion; 0 = reported only.
+    double drop_tolerance = 0.03;
     /// Whether the tips are symmetric images (their K must agree).
     bool symmetric_tips = false;
     /// Whether the case is pure mode I (K_II must vanish).
