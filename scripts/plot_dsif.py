@@ -5,11 +5,17 @@ Called by `peridsif cross-check`; also usable by hand:
 
     plot_dsif.py --output DIR --title TITLE [--window T0 T1] [--tip LABEL]...
                  [--static-label TEXT] [--transient-label TEXT]
+                 [--freund T0 T1 C [--freund-running TS KV TIPS --exclusion E]]
                  --curves LABEL FILE [--curves LABEL FILE]...
 
 One panel per crack tip; K normalised by sigma_0 sqrt(pi a) against time in
 microseconds. With one --curves (empty label) the runs are told apart by colour;
 with several (a sweep) each variant has its colour and the runs their line style.
+When a tip runs (comparison.csv has speed_<run> columns, not all zero), a
+second row of panels shows the tip speed of every run against the same time
+axis, and Freund's running curve (K_stat before the start of motion TS, k(v)
+K_stat after it, for the tips TIPS, 0-based, comma-separated) is drawn over
+its window with the excluded interval [TS, TS + E] hatched.
 """
 import argparse
 import csv
@@ -55,6 +61,32 @@ def runs_of(columns):
             c not in ("K_I_static", "K_I_freund")]
 
 
+def line_style(run, variant, sweep, colours):
+    """Colour, line style and width of a run: by run alone, or in a sweep by variant and run."""
+    if sweep:
+        return colours[variant % len(colours)], SWEEP_STYLE.get(run, ":"), 1.4
+    return RUN_STYLE.get(run, ("tab:green", ":", 1.4))
+
+
+def running(data):
+    """Whether any run of any file has a tip with a nonzero speed."""
+    return any(any(v > 0.0 for v in col[c]) for _, tips in data for col in tips.values()
+               for c in col if c.startswith("speed_"))
+
+
+def freund_points(t0, t1, c, start=None, k=1.0):
+    """Freund's K_I/K_0 on [t0, t1] (us): c sqrt(t - t0), times k from start on."""
+    if start is None or not t0 < start < t1:
+        factor = k if start is not None and start <= t0 else 1.0
+        return [(1e6 * (t0 + (t1 - t0) * j / 200), factor * c * math.sqrt((t1 - t0) * j / 200))
+                for j in range(201)]
+    before = [(1e6 * (t0 + (start - t0) * j / 100), c * math.sqrt((start - t0) * j / 100))
+              for j in range(101)]
+    after = [(1e6 * (start + (t1 - start) * j / 100),
+              k * c * math.sqrt(start - t0 + (t1 - start) * j / 100)) for j in range(101)]
+    return before + after
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--output", required=True)
@@ -65,6 +97,11 @@ def main():
     p.add_argument("--transient-label", default="")
     p.add_argument("--freund", nargs=3, type=float, metavar=("T0", "T1", "C"),
                    help="draw K_I/K_0 = C sqrt(t - T0) on [T0, T1] (s) as a smooth curve")
+    p.add_argument("--freund-running", nargs=3, metavar=("TS", "KV", "TIPS"),
+                   help="the tips TIPS (0-based, comma-separated) start to run at TS (s): "
+                   "Freund's curve drops by the factor KV there")
+    p.add_argument("--exclusion", type=float, default=0.0,
+                   help="the time after TS left out of the Freund scores (s), hatched")
     p.add_argument("--curves", nargs=2, action="append", required=True, metavar=("LABEL", "FILE"))
     a = p.parse_args()
 
@@ -72,10 +109,21 @@ def main():
     n_tips = max(len(tips) for _, tips in data)
     sweep = len(data) > 1
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    moving = running(data)
+    start = factor = None
+    running_tips = set()
+    if a.freund_running:
+        start, factor = float(a.freund_running[0]), float(a.freund_running[1])
+        running_tips = {int(x) for x in a.freund_running[2].split(",") if x.strip()}
 
     for mode in ("K_I", "K_II"):
-        fig, axes = plt.subplots(1, n_tips, figsize=(5.6 * n_tips + 0.6, 4.4), sharey=True,
-                                 squeeze=False)
+        if moving:
+            fig, axes = plt.subplots(2, n_tips, figsize=(5.6 * n_tips + 0.6, 6.2), sharey="row",
+                                     sharex="col", squeeze=False,
+                                     gridspec_kw={"height_ratios": [3.0, 1.1]})
+        else:
+            fig, axes = plt.subplots(1, n_tips, figsize=(5.6 * n_tips + 0.6, 4.4), sharey=True,
+                                     squeeze=False)
         for tip in range(n_tips):
             ax = axes[0][tip]
             if a.window:
@@ -87,12 +135,8 @@ def main():
                 col = tips[tip]
                 t = [x * 1e6 for x in col["time"]]
                 for run in runs_of(col):
-                    if sweep:
-                        colour, style, width = colours[v % len(colours)], SWEEP_STYLE.get(run, ":"), 1.4
-                        name = f"{label}, {run_title(run)}"
-                    else:
-                        colour, style, width = RUN_STYLE.get(run, ("tab:green", ":", 1.4))
-                        name = run_title(run)
+                    colour, style, width = line_style(run, v, sweep, colours)
+                    name = f"{label}, {run_title(run)}" if sweep else run_title(run)
                     ax.plot(t, col[f"{mode}_{run}"], color=colour, linestyle=style,
                             linewidth=width, label=name)
                 static = col.get(f"{mode}_static", [])
@@ -104,28 +148,55 @@ def main():
                 pts = [(x, y) for x, y in zip(t, freund) if not math.isnan(y)]
                 if a.freund and mode == "K_I" and not sweep:
                     t0, t1, c = a.freund
-                    pts = [(1e6 * (t0 + (t1 - t0) * k / 100),
-                            c * math.sqrt((t1 - t0) * k / 100)) for k in range(101)]
+                    if tip in running_tips:
+                        pts = freund_points(t0, t1, c, start, factor)
+                        if a.exclusion > 0.0 and v == 0:
+                            ax.axvspan(start * 1e6, (start + a.exclusion) * 1e6, facecolor="none",
+                                       edgecolor="tab:green", hatch="///", linewidth=0.0,
+                                       alpha=0.5, zorder=0, label="left out of the Freund score")
+                    else:
+                        pts = freund_points(t0, t1, c)
                 if pts:
                     ax.plot([x for x, _ in pts], [y for _, y in pts],
                             color="tab:green" if not sweep else colours[v % len(colours)],
                             linestyle=(0, (1, 1)), linewidth=3.0, alpha=0.8,
                             label=a.transient_label or f"{label}, Freund")
             ax.axhline(0.0, color="0.7", linewidth=0.6, zorder=1)
-            ax.set_xlabel(r"time $t$ ($\mu$s)")
             if tip == 0:
                 ax.set_ylabel(MODE_LABEL[mode])
+            if moving:
+                # The tip speed of every run, below the K panel.
+                sp = axes[1][tip]
+                for v, (_, tips) in enumerate(data):
+                    col = tips.get(tip, {})
+                    for run in [r for r in runs_of(col) if f"speed_{r}" in col]:
+                        colour, style, width = line_style(run, v, sweep, colours)
+                        sp.plot([x * 1e6 for x in col["time"]], col[f"speed_{run}"],
+                                color=colour, linestyle=style, linewidth=width)
+                sp.set_ylim(bottom=0.0)
+                sp.grid(True, linewidth=0.4, alpha=0.5)
+                sp.set_xlabel(r"time $t$ ($\mu$s)")
+                if tip == 0:
+                    sp.set_ylabel("tip speed (m/s)")
+                sp.set_xlim(left=0.0)
+            else:
+                ax.set_xlabel(r"time $t$ ($\mu$s)")
             if tip < len(a.tip):
                 ax.set_title(a.tip[tip], fontsize=10)
             ax.grid(True, linewidth=0.4, alpha=0.5)
             ax.set_xlim(left=0.0)
         handles, labels = axes[0][0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8,
+        if moving:  # long labels on their own lines, two columns per tip at most
+            labels = [x.replace("; ", ";\n") for x in labels]
+        columns = min(4 if not moving else 2 * n_tips, len(labels))
+        fig.legend(handles, labels, loc="lower center", ncol=columns, fontsize=8,
                    frameon=False, bbox_to_anchor=(0.5, 0.0))
         tex = {"K_I": "$K_I$", "K_II": "$K_{II}$"}[mode]
         fig.suptitle(f"{a.title}: {tex}" if a.title else tex)
-        rows = math.ceil(len(labels) / min(4, len(labels)))
-        fig.tight_layout(rect=(0, 0.03 + 0.045 * rows, 1, 1))
+        rows = math.ceil(len(labels) / columns)
+        if moving:
+            rows += sum(x.count("\n") for x in labels[1::columns]) // 2 + 1
+        fig.tight_layout(rect=(0, 0.03 + (0.032 if moving else 0.045) * rows, 1, 1))
         out = os.path.join(a.output, f"{mode}.png")
         fig.savefig(out, dpi=150)
         plt.close(fig)
