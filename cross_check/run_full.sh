@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The full-resolution cross-checks behind the README's tables (not part of CI:
-# about 45 minutes on two cores). Each case at the resolution of CASES.md, the
+# about 45 minutes on two cores for the stationary cases; the running cracks of
+# cases 5 and 6 come on top, not yet measured). Each case at the resolution of CASES.md, the
 # convergence of case 1 (PD at d = 0.2, 0.1, 0.05 mm against the FEM run) and
 # the FEM's own change under one refinement; then the tables, into
 # OUTDIR/README_table.md.
@@ -34,6 +35,10 @@ run inclined_crack cross-check "$here/inclined_crack.prm" "${nofields[@]}" -o "$
 run chen cross-check "$here/chen.prm" "${nofields[@]}" -o "$out/chen"
 run l_plate cross-check "$here/l_plate.prm" "${nofields[@]}" -o "$out/l_plate"
 run hole_cracks cross-check "$here/hole_cracks.prm" "${nofields[@]}" -o "$out/hole_cracks"
+# Running cracks (issue 9): case 5, the three speeds of its sweep, against Freund; case 6.
+run running_crack cross-check "$here/running_crack.prm" "${nofields[@]}" -o "$out/running_crack"
+run inclined_crack_running cross-check "$here/inclined_crack_running.prm" "${nofields[@]}" \
+  -o "$out/inclined_crack_running"
 
 # Convergence of case 1: PD (regular) at coarser spacings against the same FEM.
 for d in 2e-4 1e-4; do
