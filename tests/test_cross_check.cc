@@ -5,17 +5,25 @@
  * analytic references against THEORY.md sec. 4, the case-file subsection, and
  * coarse versions of the four cases of CASES.md run end to end, checking the
  * files, the metrics (with tolerances stated for the coarse resolution) and
- * the plots.
+ * the plots. Running cracks (issue 9): both DSIF headers, Freund's running
+ * crack as the reference, the drop at the start of motion, the scores against
+ * Freund and the numbers of the running case files, on synthetic histories
+ * (no run).
  */
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/parameters.h>
+#include <peridsif/coupling/dsif_parameters.h>
 #include <peridsif/crosscheck/comparison.h>
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/geometry/domain.h>
+#include <peridsif/growth/crack_growth.h>
+
+#include <deal.II/base/parameter_handler.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -258,6 +266,453 @@ TEST(Analytic, GriffithTadaAndFreundAsInTheory)
   p.static_reference = CrossCheckParameters::StaticReference::tada_centre;
   EXPECT_NE(message_of([&] { analytic_reference(p, c, plate, 7e-3, 1e6); }).find("horizontal"),
             std::string::npos);
+}
+
+// ------------------------------------------------------------ running cracks
+
+namespace
+{
+  const std::string running_header =
+      "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
+
+  // The seed material in plane strain, from the formulas of RUNNING_CRACKS.md
+  // (independently of fracture::wave_speeds).
+  const double E = 199.992e9, nu = 0.3, rho = 5000.;
+  const double G   = E / (2. * (1. + nu));
+  const double c_d = std::sqrt(E * (1. - nu) / (rho * (1. + nu) * (1. - 2. * nu)));
+  const double c_s = std::sqrt(G / rho);
+
+  /// c_R by bisection on (2 - x)^2 - 4 sqrt(1 - x) sqrt(1 - x c_s^2/c_d^2), x = (c_R/c_s)^2.
+  double rayleigh_speed()
+  {
+    const double k = c_s * c_s / (c_d * c_d);
+    auto         f = [&](const double x) {
+      return (2. - x) * (2. - x) - 4. * std::sqrt(1. - x) * std::sqrt(1. - k * x);
+    };
+    double lo = 0.5, hi = 0.99;
+    for (int i = 0; i < 200; ++i)
+      (f(lo) * f(0.5 * (lo + hi)) <= 0. ? hi : lo) = 0.5 * (lo + hi);
+    return c_s * std::sqrt(0.5 * (lo + hi));
+  }
+
+  /**
+   * Freund's k(v) of RUNNING_CRACKS.md sec. 1 by a quadrature of its own: the
+   * integral of S split at eta = 1/(sqrt 2 c_s), each half mapped by
+   * eta = end + (middle - end) s^2 from its square-root end, 20,000-point
+   * midpoint rule on each (error about 1e-9 in k).
+   */
+  double independent_k(const double v)
+  {
+    const double a = 1. / c_d, b = 1. / c_s, m = 1. / (std::sqrt(2.) * c_s), c_R = rayleigh_speed();
+    auto         theta = [&](const double eta) {
+      return std::atan2(4. * eta * eta * std::sqrt(std::max(0., eta * eta - a * a)) *
+                                    std::sqrt(std::max(0., b * b - eta * eta)),
+                                std::pow(b * b - 2. * eta * eta, 2));
+    };
+    double    integral = 0.;
+    const int n        = 20000;
+    for (const double end : {a, b})
+      for (int i = 0; i < n; ++i)
+        {
+          const double s   = (i + 0.5) / n;
+          const double eta = end + (m - end) * s * s;
+          integral += theta(eta) / (1. / v - eta) * std::abs(2. * (m - end) * s) / n;
+        }
+    return (1. - v / c_R) / std::sqrt(1. - v / c_d) * std::exp(integral / M_PI);
+  }
+
+  /// A plate with an edge crack along y = 0 from x = -80 mm to the tip at the origin.
+  geometry::Domain edge_crack_plate()
+  {
+    geometry::Domain plate;
+    plate.rings = {{{-0.08, -0.03}, {0.08, -0.03}, {0.08, 0.03}, {-0.08, 0.03}}};
+    geometry::Crack crack;
+    crack.vertices       = {{-0.08, 0.}, {0., 0.}};
+    crack.tips           = {{0., 0.}};
+    crack.tip_directions = {{1., 0.}};
+    plate.cracks         = {crack};
+    return plate;
+  }
+
+  growth::CrackGrowthParameters constant_speed(const double start, const double v)
+  {
+    growth::CrackGrowthParameters g;
+    g.mode        = growth::CrackGrowthParameters::Mode::prescribed;
+    g.tips        = {0};
+    g.start_time  = start;
+    g.speed_table = {{start, v}};
+    g.speed_text  = std::to_string(v);
+    return g;
+  }
+} // namespace
+
+TEST(DsifHistory, ReadsBothHeadersAndTheTipsMotion)
+{
+  const auto dir = scratch("motion");
+  // Two tips, two domains; tip 2 runs from t = 1 at 2 m/s (positions along x).
+  std::ostringstream s;
+  s << running_header;
+  for (int k = 0; k < 4; ++k)
+    for (int tip = 0; tip < 2; ++tip)
+      for (const char *d : {"A", "B"})
+        {
+          const double v = tip == 1 && k >= 1 ? 2. : 0.,
+                       x = tip == 1 ? 0.5 + 2. * std::max(0, k - 1) : -0.5;
+          s << k << ',' << tip << ',' << d << ",0,0," << k + tip << ",0," << x << ",0.25," << v
+            << '\n';
+        }
+  const DsifHistory h(write(dir / "running.csv", s.str()));
+  EXPECT_TRUE(h.has_tip_motion());
+  EXPECT_TRUE(h.has_running_tip());
+  EXPECT_EQ(h.domains(), (std::vector<std::string>{"A", "B"}));
+  EXPECT_EQ(h.normalised(1, "B", 0).value, (std::vector<double>{1., 2., 3., 4.}));
+  EXPECT_EQ(h.speed(1).value, (std::vector<double>{0., 2., 2., 2.}));
+  EXPECT_EQ(h.speed(0).value, (std::vector<double>{0., 0., 0., 0.}));
+  EXPECT_EQ(h.tip_position(1, 0).value, (std::vector<double>{0.5, 0.5, 2.5, 4.5}));
+  EXPECT_EQ(h.tip_position(0, 1).value, (std::vector<double>{0.25, 0.25, 0.25, 0.25}));
+
+  // The 7-column header of stationary runs (--compare-only on old results):
+  // speed zero, no position.
+  const DsifHistory old(history(dir / "old.csv", 1e-7, 5, 0.));
+  EXPECT_FALSE(old.has_tip_motion());
+  EXPECT_FALSE(old.has_running_tip());
+  EXPECT_EQ(old.speed(1).value, std::vector<double>(5, 0.));
+  EXPECT_NE(message_of([&] { old.tip_position(0, 0); }).find("7-column header"), std::string::npos);
+
+  auto error = [&](const std::string &text) {
+    return message_of([&] { DsifHistory(write(dir / "bad.csv", text)); });
+  };
+  EXPECT_NE(error(running_header + "0,0,A,0,0,1,1\n").find("line 2: expected 10 fields, found 7"),
+            std::string::npos);
+  EXPECT_NE(error(header + "0,0,A,0,0,1,1,0,0,0\n").find("line 2: expected 7 fields, found 10"),
+            std::string::npos);
+  EXPECT_NE(error(running_header + "0,0,A,0,0,1,1,0,0,-3\n").find("negative"), std::string::npos);
+  EXPECT_NE(error(running_header + "0,0,A,0,0,1,1,0,x,0\n").find("'x' is not a finite number"),
+            std::string::npos);
+}
+
+TEST(Analytic, FreundRunningCrackWithTheExactK)
+{
+  parameters::Case     c; // the seed material, plane strain
+  const auto           plate = edge_crack_plate();
+  CrossCheckParameters p;
+  const double         t0 = 0.03 / c_d, start = t0 + 1e-6, K0 = 1e6 * std::sqrt(M_PI * 0.08);
+  const double         c_R = rayleigh_speed();
+  p.freund_arrival_time    = t0;
+  p.freund_validity        = 6.7577656e-6;
+  const auto running = analytic_reference(p, c, constant_speed(start, 0.3 * c_R), plate, 0.08, 1e6);
+  ASSERT_TRUE(running.has_transient());
+  EXPECT_TRUE(running.runs(0));
+  EXPECT_NEAR(running.rayleigh_speed, c_R, 1e-9 * c_R); // both bisections, to round-off
+  // k(v) from fracture::freund_k against this file's quadrature (1e-9
+  // accurate; the fracture side's Gauss-Legendre is better than 1e-12) and
+  // against the 4 digits of RUNNING_CRACKS.md's table.
+  const double k = running.speed_factor;
+  EXPECT_NEAR(k, independent_k(0.3 * c_R), 1e-8);
+  EXPECT_NEAR(k, 0.8106, 5e-5);
+  // K_stat written out (RUNNING_CRACKS.md sec. 1, plane strain), sigma* = 2 sigma_0.
+  auto K_stat = [&](const double t) {
+    return 2. * 2e6 * std::sqrt(c_d * t * (1. - 2. * nu) / M_PI) / (1. - nu) / K0;
+  };
+  // Before the start: the stationary K; from the start on: k(v) times it, t
+  // still measured from the arrival (round-off: the same formula in other terms).
+  for (const double t : {t0 + 0.3e-6, start - 1e-9})
+    EXPECT_NEAR(running.transient_K(0, t, 0), K_stat(t - t0), 1e-12 * K_stat(t - t0)) << t;
+  for (const double t : {start, start + 0.2e-6, t0 + 6.7e-6})
+    EXPECT_NEAR(running.transient_K(0, t, 0), k * K_stat(t - t0), 1e-12 * K_stat(t - t0)) << t;
+  EXPECT_EQ(running.transient_K(1, start + 1e-6, 0), 0.);
+  EXPECT_TRUE(std::isnan(running.transient_K(0, t0 + 6.8e-6, 0))); // past its validity
+  EXPECT_TRUE(std::isnan(running.transient_K(0, t0 - 1e-9, 0)));
+  EXPECT_NE(running.transient_label.find("k(v) = 0.8106"), std::string::npos)
+      << running.transient_label;
+  // 0.1 and 0.5 c_R, the sweep's other speeds: the table's 4 digits.
+  EXPECT_NEAR(
+      analytic_reference(p, c, constant_speed(start, 0.1 * c_R), plate, 0.08, 1e6).speed_factor,
+      0.9406, 5e-5);
+  EXPECT_NEAR(
+      analytic_reference(p, c, constant_speed(start, 0.5 * c_R), plate, 0.08, 1e6).speed_factor,
+      0.6599, 5e-5);
+
+  // A speed of zero: Freund's stationary crack, as without crack growth.
+  const auto zero = analytic_reference(p, c, constant_speed(start, 0.), plate, 0.08, 1e6);
+  const auto none = analytic_reference(p, c, plate, 0.08, 1e6);
+  EXPECT_FALSE(zero.runs(0));
+  EXPECT_EQ(zero.transient_K(0, start + 1e-6, 0), none.transient_K(0, start + 1e-6));
+  EXPECT_EQ(zero.transient_label, none.transient_label);
+
+  // A speed table: no Freund reference, and the reason.
+  auto table         = constant_speed(start, 500.);
+  table.speed_table  = {{start, 500.}, {start + 2e-6, 1500.}};
+  table.speed_text   = "5.09e-6 500; 7.09e-6 1500";
+  const auto varying = analytic_reference(p, c, table, plate, 0.08, 1e6);
+  EXPECT_FALSE(varying.has_transient());
+  EXPECT_TRUE(std::isnan(varying.transient_K(0, start, 0)));
+  EXPECT_NE(varying.transient_note.find("No Freund reference: Crack growth/Speed is a table"),
+            std::string::npos);
+  // A running tip the plate does not have.
+  auto wrong = constant_speed(start, 500.);
+  wrong.tips = {1};
+  EXPECT_NE(message_of([&] { analytic_reference(p, c, wrong, plate, 0.08, 1e6); }).find("no tip 2"),
+            std::string::npos);
+}
+
+TEST(Metrics, SqrtDropOfAKnownHistory)
+{
+  // K = 3 sqrt(t - 1) before t = 2, 0.8 x that from 2.5 on, and anything in
+  // between (a ringing transition, excluded): the fits are exact to round-off.
+  std::vector<double> t, K;
+  for (int k = 0; k <= 60; ++k)
+    {
+      t.push_back(0.1 * k);
+      const double s = std::sqrt(std::max(0., t.back() - 1.));
+      K.push_back(t.back() < 2.    ? 3. * s
+                  : t.back() < 2.5 ? 7. * std::sin(40. * t.back())
+                                   : 2.4 * s);
+    }
+  const auto drop = sqrt_drop(t, K, 1., 2., 0.5, 6.);
+  EXPECT_NEAR(drop.before, 3., 1e-13);
+  EXPECT_NEAR(drop.after, 2.4, 1e-13);
+  EXPECT_NEAR(drop.ratio(), 0.8, 1e-13);
+  // Without the exclusion the ringing enters the fit after the change.
+  EXPECT_GT(std::abs(sqrt_drop(t, K, 1., 2., 0., 6.).ratio() - 0.8), 1e-3);
+  // The fit weighs by sqrt(t - origin): a 1 % error of one sample next to
+  // the origin moves it by far less than 1 %.
+  auto near = K;
+  near[11] *= 1.01; // t = 1.1
+  EXPECT_LT(std::abs(sqrt_fit(t, near, 1., Window{1., 1.95}) / 3. - 1.), 2e-3);
+  EXPECT_NE(message_of([&] { sqrt_drop(t, K, 1., 2., 5., 6.); }).find("origin < change"),
+            std::string::npos);
+  EXPECT_NE(message_of([&] {
+              sqrt_fit(t, K, 1., Window{0., 0.5});
+            }).find("no sample"),
+            std::string::npos);
+}
+
+namespace
+{
+  /**
+   * A running-crack DSIF history of one tip, domain A: K_I_norm = the
+   * reference's running Freund curve times (1 + before) before the start of
+   * motion and (1 + after) from the start plus 0.5 us on, an arbitrary bump in
+   * between; speed v from the start.
+   */
+  std::string running_history(const fs::path &file, const AnalyticReference &a, const double v,
+                              const double before, const double after)
+  {
+    std::ostringstream s;
+    s << running_header << std::setprecision(17);
+    for (int k = 0; k <= 120; ++k)
+      {
+        const double t     = k * 1e-7;
+        const double exact = t < a.arrival_time ? 0.
+                             : t < a.start_time
+                                 ? a.coefficient * std::sqrt(t - a.arrival_time)
+                                 : a.speed_factor * a.coefficient * std::sqrt(t - a.arrival_time);
+        const bool   bump  = t >= a.start_time && t < a.start_time + 0.5e-6;
+        const double K     = bump ? 0.1 : exact * (t < a.start_time ? 1. + before : 1. + after);
+        const double x     = t < a.start_time ? 0. : v * (t - a.start_time);
+        s << t << ",0,A,0,0," << K << ",0," << x << ",0," << (t < a.start_time ? 0. : v) << '\n';
+      }
+    return write(file, s.str());
+  }
+} // namespace
+
+TEST(Comparison, ScoresTheRunningCrackAgainstFreund)
+{
+  // FEM: Freund +1 % before and after (RMS 1 %, drop exact); PD: +0 % before,
+  // +6 % after (RMS about 4 %, drop 6 % above k(v)). Freund tolerance 2 %,
+  // drop tolerance 3 %: FEM within, PD EXCEEDS both; the bump inside the
+  // exclusion counts in neither.
+  const auto           dir = scratch("running");
+  parameters::Case     c;
+  const auto           plate = edge_crack_plate();
+  const double         t0 = 0.03 / c_d, start = t0 + 1e-6, v = 0.3 * rayleigh_speed();
+  CrossCheckParameters p;
+  p.freund_arrival_time = t0;
+  p.freund_validity     = 6.7577656e-6;
+  p.freund_tolerance    = 0.02;
+  p.pure_mode_I         = true;
+  const auto        a   = analytic_reference(p, c, constant_speed(start, v), plate, 0.08, 1e6);
+  const DsifHistory fem(running_history(dir / "fem.csv", a, v, 0.01, 0.01));
+  std::vector<std::pair<std::string, DsifHistory>> pd;
+  pd.emplace_back("pd_regular", DsifHistory(running_history(dir / "pd.csv", a, v, 0., 0.06)));
+  const Comparison comparison(fem, pd, p, Window{4e-6, 12e-6}, 1e-7, a);
+  EXPECT_TRUE(comparison.running());
+  ASSERT_EQ(comparison.freund_metrics().size(), 2u);
+
+  // FEM's RMS, written out: 0.01 x the RMS of Freund's curve over the scored
+  // samples (the window less [start, start + 0.5 us)), over its peak.
+  double      sum = 0., top = 0.;
+  std::size_t n = 0;
+  for (int k = 0; k <= 120; ++k)
+    {
+      const double t = k * 1e-7, K = a.transient_K(0, t, 0);
+      if (std::isnan(K))
+        continue;
+      top = std::max(top, K);
+      if (t >= start && t < start + 0.5e-6)
+        continue;
+      sum += K * K;
+      ++n;
+    }
+  const auto &f = comparison.freund_metrics()[0];
+  EXPECT_EQ(f.method, "fem");
+  EXPECT_NEAR(f.reference, top, 1e-14);
+  EXPECT_NEAR(f.difference.rms, 0.01 * std::sqrt(sum / n) / top, 1e-12);
+  ASSERT_TRUE(f.has_drop);
+  EXPECT_NEAR(f.drop.ratio(), a.speed_factor, 1e-12); // +1 % on both sides
+  const auto &g = comparison.freund_metrics()[1];
+  ASSERT_TRUE(g.has_drop);
+  EXPECT_NEAR(g.drop.ratio(), 1.06 * a.speed_factor, 1e-12);
+
+  const std::string window = " (4.09 us to 10.85 us, without 5.09 us to 5.59 us)";
+  const std::string drop   = "drop at the start of motion, abs(K after / K before / k(v) - 1), ";
+  std::map<std::string, Check> checks;
+  for (const auto &check : comparison.checks())
+    checks[check.what] = check;
+  ASSERT_EQ(checks.count("RMS(FEM - Freund) / Freund's peak, K_I" + window), 1u);
+  EXPECT_TRUE(checks.at("RMS(FEM - Freund) / Freund's peak, K_I" + window).passed());
+  EXPECT_FALSE(checks.at("RMS(PD regular - Freund) / Freund's peak, K_I" + window).passed());
+  EXPECT_TRUE(checks.at(drop + "FEM").passed());
+  EXPECT_NEAR(checks.at(drop + "FEM").value, 0., 1e-12);
+  EXPECT_FALSE(checks.at(drop + "PD regular").passed());
+  EXPECT_NEAR(checks.at(drop + "PD regular").value, 0.06, 1e-12);
+  EXPECT_EQ(checks.at(drop + "FEM").tolerance, 0.03);
+  EXPECT_FALSE(comparison.all_passed());
+
+  // Tolerances 0: reported, not scored.
+  p.freund_tolerance = 0.;
+  p.drop_tolerance   = 0.;
+  EXPECT_TRUE(Comparison(fem, pd, p, Window{4e-6, 12e-6}, 1e-7, a).all_passed());
+
+  // The files: comparison.csv with Freund's running curve and the tips'
+  // motion, metrics.csv with the Freund rows, report.md with EXCEEDS exactly
+  // where a check exceeds, and the plot with its speed panel.
+  comparison.write_csv((dir / "comparison.csv").string());
+  comparison.write_metrics_csv((dir / "metrics.csv").string());
+  std::ifstream in(dir / "comparison.csv");
+  std::string   first, row;
+  std::getline(in, first);
+  EXPECT_EQ(first, "time,tip,K_I_fem,K_II_fem,K_I_pd_regular,K_II_pd_regular,K_I_static,"
+                   "K_II_static,K_I_freund,tip_x_fem,tip_y_fem,speed_fem,tip_x_pd_regular,"
+                   "tip_y_pd_regular,speed_pd_regular");
+  for (int k = 0; k <= 100; ++k) // t = 10 us
+    std::getline(in, row);
+  std::istringstream  fields(row);
+  std::vector<double> values;
+  for (std::string field; std::getline(fields, field, ',');)
+    values.push_back(std::stod(field));
+  ASSERT_EQ(values.size(), 15u);
+  EXPECT_NEAR(values[8], a.transient_K(0, 1e-5, 0), 1e-9);
+  EXPECT_NEAR(values[9], v * (1e-5 - start), 1e-9);
+  EXPECT_NEAR(values[11], v, 1e-9 * v); // 10 digits in the file
+  std::ifstream      metrics_in(dir / "metrics.csv");
+  std::ostringstream metrics;
+  metrics << metrics_in.rdbuf();
+  EXPECT_NE(metrics.str().find("\nfreund,method,tip,rms,max,reference_peak,fit_before,fit_after,"
+                               "ratio,k\nfreund,fem,0,"),
+            std::string::npos);
+
+  VariantOutcome variant;
+  variant.directory   = dir.string();
+  variant.case_title  = "running_crack";
+  variant.tip_labels  = {"tip 1 at (0.000, 0.000) mm"};
+  variant.main_domain = "A";
+  variant.comparison.emplace(comparison);
+  write_variant_report(variant, "running_crack.prm", {}, "");
+  std::ifstream      report_in(dir / "report.md");
+  std::ostringstream report;
+  report << report_in.rdbuf();
+  for (const auto &check : comparison.checks())
+    {
+      const auto at = report.str().find("| " + check.what + " |");
+      ASSERT_NE(at, std::string::npos) << check.what;
+      const auto line = report.str().substr(at, report.str().find('\n', at) - at);
+      EXPECT_EQ(line.find("**EXCEEDS**") != std::string::npos, !check.passed()) << line;
+    }
+  EXPECT_NE(report.str().find("k(v) = 0.8106 (the exact integral"), std::string::npos);
+  // PD's row of the Freund table: K / K_stat before 1, after 1.06 k(v), their ratio, k(v), 6 %.
+  std::ostringstream pd_row;
+  pd_row << std::fixed << std::setprecision(4) << "| PD regular | 4.31 % | 6.00 % | 1.0000 | "
+         << 1.06 * a.speed_factor << " | " << 1.06 * a.speed_factor << " | " << a.speed_factor
+         << " | 6.00 % |";
+  EXPECT_NE(report.str().find(pd_row.str()), std::string::npos) << pd_row.str();
+
+  const std::string command =
+      CrossCheckParameters().plot_interpreter + " " + PERIDSIF_SOURCE_DIR +
+      "/scripts/plot_dsif.py --output " + dir.string() + " --title running --window 4e-6 12e-6" +
+      " --freund " + std::to_string(a.arrival_time) + " " +
+      std::to_string(a.arrival_time + a.validity) + " " + std::to_string(a.coefficient) +
+      " --freund-running " + std::to_string(a.start_time) + " " + std::to_string(a.speed_factor) +
+      " 0 --exclusion 5e-7 --curves '' " + (dir / "comparison.csv").string() + " > " +
+      (dir / "plot.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  EXPECT_TRUE(is_png(dir / "K_I.png"));
+}
+
+// The case files of running cracks: the numbers their comments derive,
+// recomputed here from the material (1e-7: they are written to 8 digits).
+TEST(CaseFiles, RunningCrackNumbers)
+{
+  const double c_R = rayleigh_speed(), t0 = 0.03 / c_d;
+  auto         read = [](const std::string &name, const std::vector<std::string> &overrides,
+                 growth::CrackGrowthParameters &growth, CrossCheckParameters &cross) {
+    dealii::ParameterHandler prm;
+    declare_case_file(prm);
+    const auto c = parameters::read_case(
+                prm, std::string(PERIDSIF_SOURCE_DIR) + "/cross_check/" + name, overrides);
+    growth.parse_parameters(prm);
+    cross.parse_parameters(prm);
+    return c;
+  };
+  growth::CrackGrowthParameters growth;
+  CrossCheckParameters          cross;
+  const auto                    c = read("running_crack.prm", {}, growth, cross);
+  EXPECT_EQ(c.peridynamics.particle_spacing, 5e-5); // full resolution by default
+  EXPECT_NEAR(c.time.end_time, 12e-6, 1e-18);
+  EXPECT_NEAR(cross.freund_arrival_time, t0, 1e-7 * t0);
+  EXPECT_NEAR(growth.start_time, t0 + 1e-6, 1e-7 * t0);
+  EXPECT_NEAR(growth.speed_table.at(0).second, 0.3 * c_R, 1e-7 * c_R);
+  EXPECT_NEAR(cross.freund_exclusion, 0.5e-6, 1e-18);
+  // Every variant: its speed and the validity up to the corner wave, c_d t =
+  // |(80 mm, 30 mm) - (x(t), 0)| with x(t) = v (t - start).
+  ASSERT_EQ(cross.variants.size(), 3u);
+  const double fractions[] = {0.1, 0.3, 0.5};
+  for (std::size_t k = 0; k < 3; ++k)
+    {
+      growth::CrackGrowthParameters g;
+      CrossCheckParameters          x;
+      read("running_crack.prm", cross.variants[k].overrides, g, x);
+      const double v = g.speed_table.at(0).second;
+      EXPECT_NEAR(v, fractions[k] * c_R, 1e-7 * c_R) << cross.variants[k].label;
+      double lo = g.start_time, hi = 20e-6;
+      for (int i = 0; i < 200; ++i)
+        {
+          const double t                                                        = 0.5 * (lo + hi);
+          (c_d * t > std::hypot(0.08 - v * (t - g.start_time), 0.03) ? hi : lo) = t;
+        }
+      EXPECT_NEAR(x.freund_validity, lo - t0, 1e-7 * lo) << cross.variants[k].label;
+      EXPECT_LT(lo, 12e-6); // inside the run
+    }
+  // The q-domains' inner radius at least the horizon of the coarse runs (d = 0.2 mm).
+  dealii::ParameterHandler prm;
+  declare_case_file(prm);
+  parameters::read_case(prm, std::string(PERIDSIF_SOURCE_DIR) + "/cross_check/running_crack.prm",
+                        {});
+  coupling::DsifParameters dsif;
+  dsif.parse_parameters(prm);
+  for (const auto &d : dsif.domains)
+    EXPECT_GE(d.inner, 0.8e-3) << d.name; // circles: inner = r1
+
+  // Case 6: both tips from 6 us at 0.2 c_R.
+  const auto six = read("inclined_crack_running.prm", {}, growth, cross);
+  EXPECT_EQ(growth.tips, (std::vector<unsigned int>{0, 1}));
+  EXPECT_NEAR(growth.start_time, 6e-6, 1e-18);
+  EXPECT_NEAR(growth.speed_table.at(0).second, 0.2 * c_R, 1e-7 * c_R);
+  EXPECT_NEAR(six.time.end_time, 16e-6, 1e-18);
+  EXPECT_NEAR(cross.window_start, 6e-6, 1e-18);
+  EXPECT_NEAR(cross.window_end, 16e-6, 1e-18);
+  EXPECT_EQ(cross.difference_tolerance, 0.05);
 }
 
 // ------------------------------------------------------------- the subsection
