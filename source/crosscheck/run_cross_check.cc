@@ -415,6 +415,23 @@ namespace peridsif::crosscheck
       for (const auto &r : outcome.runs)
         if (r.name != "fem")
           pd.emplace_back(r.name, DsifHistory(r.dsif_file));
+      // A case whose tips run must have runs whose tips ran (else a model
+      // that does not honour Crack growth would be compared as if it did).
+      if (base.growth.active() &&
+          growth::SpeedHistory(base.growth.start_time, base.growth.speed_table)
+                  .arc_length(base.c.time.end_time) > 0.)
+        for (const auto &r : outcome.runs)
+          {
+            const auto         pd_run = std::find_if(pd.begin(), pd.end(),
+                                                     [&](const auto &run) { return run.first == r.name; });
+            const DsifHistory &h      = pd_run != pd.end() ? pd_run->second : fem_history;
+            require(h.has_running_tip(),
+                    "cross-check: the tips of the " + r.title + " run (" + r.dsif_file +
+                        ") did not move, although Crack growth/Mode = prescribed runs them from " +
+                        fixed(base.growth.start_time * 1e6, 3) + " us at " +
+                        base.growth.speed_text +
+                        " m/s: does this build's model honour Crack growth?");
+          }
       const Window window{base.cross.window_start, base.cross.window_end > 0.
                                                        ? base.cross.window_end
                                                        : base.c.time.end_time};
