@@ -14,7 +14,9 @@
 #include <peridsif/dynamics/boundary_conditions.h>
 #include <peridsif/dynamics/integrator.h>
 #include <peridsif/fracture/analytic.h>
+#include <peridsif/fracture/running_crack.h>
 #include <peridsif/fracture/williams.h>
+#include <peridsif/growth/crack_growth.h>
 #include <peridsif/geometry/domain.h>
 #include <peridsif/ospd/kernels.h>
 #include <peridsif/particles/seeding.h>
@@ -123,6 +125,24 @@ namespace
     }
     std::size_t size() const { return volumes.size(); }
   };
+
+  /// The rows of a pd_dsif.csv after its header.
+  std::vector<coupling::SifRow> read_rows(std::istream &in)
+  {
+    std::vector<coupling::SifRow> rows;
+    std::string                   line;
+    while (std::getline(in, line))
+      {
+        std::replace(line.begin(), line.end(), ',', ' ');
+        std::istringstream fields(line);
+        coupling::SifRow   r;
+        fields >> r.time >> r.tip >> r.domain >> r.K_I >> r.K_II >> r.K_I_norm >> r.K_II_norm >>
+          r.tip_x >> r.tip_y >> r.speed;
+        EXPECT_FALSE(fields.fail()) << line;
+        rows.push_back(r);
+      }
+    return rows;
+  }
 
   const char *arrangement_name(const particles::Arrangement a)
   {
@@ -304,14 +324,15 @@ TEST(SifCsvWriter, HeaderAndRows)
     coupling::SifRow       row;
     row.time = 1e-6, row.tip = 1, row.domain = "B", row.K_I = 2e5, row.K_II = -3e4;
     row.K_I_norm = 1.5, row.K_II_norm = -0.25;
+    row.tip_x = 1e-3, row.tip_y = -2e-3, row.speed = 727.5;
     writer.write({row, row});
   }
   std::ifstream in(file);
   std::string   line;
   std::getline(in, line);
-  EXPECT_EQ(line, "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm");
+  EXPECT_EQ(line, "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed");
   std::getline(in, line);
-  EXPECT_EQ(line, "1e-06,1,B,200000,-30000,1.5,-0.25");
+  EXPECT_EQ(line, "1e-06,1,B,200000,-30000,1.5,-0.25,0.001,-0.002,727.5");
   std::filesystem::remove(file);
   EXPECT_THROW(coupling::SifCsvWriter("/nonexistent-folder/x/pd_dsif.csv"), Error);
 }
@@ -461,6 +482,85 @@ TEST(PdPipeline, ImposedWilliamsField)
                           force_seconds);
             }
       }
+}
+
+TEST(PdPipeline, ImposedRunningCrackField)
+{
+  // The particle pipeline at a running tip: a crack that started at tip0
+  // and has run at v along its direction (30 degrees) to the tip at
+  // (13, -21) um by t = 0.25 us. The exact steady running-crack fields of
+  // RUNNING_CRACKS.md sec. 2 (K_I = 2, K_II = 1 MPa sqrt(m)) are imposed on
+  // every particle: displacement, velocity -v u_,1 and acceleration
+  // v^2 u_,11. The extractor, told of the growth, rebuilds the samples and
+  // the MLS about the current tip with the grown crack (visibility,
+  // diffraction) and applies the moving-crack interaction integral with the
+  // velocity gradient from the same MLS gradients. Gauss points, MLS stress
+  // (the imposed field is not a PD solution, so the collapsed stress would
+  // add its skin-layer error, see ImposedWilliamsField).
+  // Tolerance 1 % (the issue's): the MLS error on the sqrt(r) fields, as
+  // for the stationary field (0.05 % there), now also in the velocity
+  // gradient and the acceleration; measured below.
+  const double d = 5e-5;
+  auto         domain = rectangle(-2e-3, -2e-3, 2e-3, 2e-3);
+  const Point2 tip{13e-6, -21e-6};
+  const double phi = M_PI / 6.;
+  const Point2 direction{std::cos(phi), std::sin(phi)};
+  const double c_R  = fracture::wave_speeds(elastic(), rho).rayleigh;
+  const double time = 0.25e-6; // the initial tip's q-domains stay in the patch
+  DsifParameters parameters;
+  parameters.domains = DsifParameters::parse_domains("A: circle 0.8e-3 1.0e-3; C: square 1.5e-3 1.7e-3");
+  parameters.stress  = DsifParameters::StressSource::mls;
+  const fracture::SifPair K{2e6, 1e6};
+  for (const double fraction : {0.3, 0.6})
+    {
+      const double v    = fraction * c_R;
+      const Point2 tip0 = tip - direction * (v * time);
+      auto         g    = domain;
+      g.cracks.push_back(crack(tip - direction * 3e-3, tip0, false, true));
+      growth::CrackGrowthParameters p;
+      p.mode        = growth::CrackGrowthParameters::Mode::prescribed;
+      p.tips        = {0};
+      p.start_time  = 0.;
+      p.speed_table = {{0., v}};
+      auto growth   = std::make_shared<growth::PrescribedGrowth>(p, g);
+      const fracture::TipFrame frame(tip, direction);
+      for (const auto arrangement :
+           {particles::Arrangement::regular, particles::Arrangement::irregular})
+        {
+          // the bonds of the grown crack (they do not enter K with the MLS stress)
+          Plate               plate(growth->domain_at(time), d, arrangement);
+          const std::size_t   n = plate.size();
+          std::vector<double> u(2 * n), vel(2 * n), acc(2 * n);
+          for (std::size_t i = 0; i < n; ++i)
+            {
+              const auto f = fracture::running_crack_field(
+                {plate.positions[2 * i], plate.positions[2 * i + 1]}, frame, K, v, elastic(), rho);
+              u[2 * i] = f.displacement.x, u[2 * i + 1] = f.displacement.y;
+              vel[2 * i] = f.velocity.x, vel[2 * i + 1] = f.velocity.y;
+              acc[2 * i] = f.acceleration.x, acc[2 * i + 1] = f.acceleration.y;
+            }
+          coupling::PdSifExtractor extractor(plate.positions, plate.volumes, g, elastic(), rho,
+                                             plate.horizon, parameters);
+          extractor.set_growth(growth, time);
+          const auto rows = extractor.extract(time, u, vel, acc, {});
+          EXPECT_EQ(extractor.n_rebuilds(), 1u);
+          ASSERT_EQ(rows.size(), 2u);
+          for (const auto &row : rows)
+            {
+              const double e_I = row.K_I / K.K_I - 1., e_II = row.K_II / K.K_II - 1.;
+              std::printf("running v = %.1f c_R %-9s %s: K_I %+.3f %%, K_II %+.3f %%\n", fraction,
+                          arrangement_name(arrangement), row.domain.c_str(), 100. * e_I,
+                          100. * e_II);
+              EXPECT_NEAR(e_I, 0., 1e-2);
+              EXPECT_NEAR(e_II, 0., 1e-2);
+              EXPECT_NEAR(row.tip_x, tip.x, 1e-12);
+              EXPECT_NEAR(row.tip_y, tip.y, 1e-12);
+              EXPECT_EQ(row.speed, v);
+            }
+          // Without the velocity a running tip cannot be extracted.
+          EXPECT_THROW(extractor.extract(time, u, {}, acc, {}), Error);
+        }
+    }
 }
 
 TEST(PdPipeline, ParticlesOnTheCrackLine)
@@ -1020,17 +1120,8 @@ TEST(PdSolverCoupling, ChenProblemWritesTheCsv)
   ASSERT_TRUE(in.good());
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm");
-  std::vector<coupling::SifRow> rows;
-  while (std::getline(in, line))
-    {
-      std::replace(line.begin(), line.end(), ',', ' ');
-      std::istringstream fields(line);
-      coupling::SifRow   r;
-      fields >> r.time >> r.tip >> r.domain >> r.K_I >> r.K_II >> r.K_I_norm >> r.K_II_norm;
-      ASSERT_FALSE(fields.fail()) << line;
-      rows.push_back(r);
-    }
+  EXPECT_EQ(line, "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed");
+  const auto rows = read_rows(in);
   const double dt = solver.time_step();
   ASSERT_EQ(rows.size(), 13u * 4u); // t = 0, 0.5, ..., 6 us; 2 tips x 2 domains
   EXPECT_EQ(extractor->n_extractions(), 13u);
@@ -1045,6 +1136,10 @@ TEST(PdSolverCoupling, ChenProblemWritesTheCsv)
         EXPECT_GE(r.time, n * 0.5e-6 - 1e-3 * dt);
         EXPECT_LT(r.time, n * 0.5e-6 + dt);
         EXPECT_NEAR(r.K_I_norm, r.K_I / (1e6 * std::sqrt(M_PI * 2.4e-3)), 1e-9 * std::abs(r.K_I_norm));
+        // stationary tips: where the crack ends, speed 0
+        EXPECT_NEAR(r.tip_x, (k / 2 == 0 ? -1. : 1.) * 2.4e-3, 1e-12);
+        EXPECT_EQ(r.tip_y, 0.);
+        EXPECT_EQ(r.speed, 0.);
         if (r.time < 2.5e-6)
           {
             EXPECT_LT(std::abs(r.K_I), 1e-3 * K_final);
@@ -1061,5 +1156,142 @@ TEST(PdSolverCoupling, ChenProblemWritesTheCsv)
               "%.2f s)\n",
               rows.back().K_I_norm, extractor->n_extractions(), extractor->extraction_seconds(),
               extractor->setup_seconds());
+  std::filesystem::remove_all(directory);
+}
+
+TEST(PdSolverCoupling, ZeroSpeedGivesTheStationaryRunBitForBit)
+{
+  // Chen's plate at d = 0.2 mm to 4 us, once with stationary cracks and once
+  // with both tips "running" at 0 m/s from t = 0: no bond is scheduled, no
+  // layout changes, so every K is the same double (EXPECT_EQ).
+  parameters::Case c;
+  c.geometry.mesh_file            = std::string(PERIDSIF_SOURCE_DIR) + "/meshes/chen.geo";
+  c.geometry.crack_groups         = {"crack"};
+  c.peridynamics.particle_spacing = 2e-4;
+  c.loads.tractions               = {{"top", 0., 1e6}, {"bottom", 0., -1e6}};
+  c.time.end_time                 = 4e-6;
+  c.output.write_fields           = false;
+  c.output.progress_interval      = 0.;
+  DsifParameters p;
+  p.domains         = DsifParameters::parse_domains("A: circle 0.8e-3 1.2e-3");
+  p.output_interval = 0.5e-6;
+  std::vector<std::vector<coupling::SifRow>> runs;
+  for (const bool prescribed : {false, true})
+    {
+      const std::string directory =
+        (std::filesystem::temp_directory_path() / "peridsif_test_zero_speed").string();
+      std::filesystem::remove_all(directory);
+      solver::PdSolver solver(c, directory);
+      growth::CrackGrowthParameters g;
+      if (prescribed)
+        {
+          g.mode        = growth::CrackGrowthParameters::Mode::prescribed;
+          g.tips        = {0, 1};
+          g.speed_table = {{0., 0.}};
+        }
+      solver.set_crack_growth(g);
+      coupling::attach_to_solver(solver, p, c.peridynamics.horizon(), directory);
+      solver.run();
+      EXPECT_EQ(solver.bond_cutter() != nullptr, prescribed);
+      if (prescribed)
+        EXPECT_EQ(solver.bond_cutter()->n_scheduled(), 0u);
+      std::ifstream in(directory + "/pd_dsif.csv");
+      std::string   header;
+      std::getline(in, header);
+      runs.push_back(read_rows(in));
+      std::filesystem::remove_all(directory);
+    }
+  ASSERT_EQ(runs[0].size(), runs[1].size());
+  ASSERT_GT(runs[0].size(), 0u);
+  for (std::size_t k = 0; k < runs[0].size(); ++k)
+    {
+      EXPECT_EQ(runs[0][k].K_I, runs[1][k].K_I);
+      EXPECT_EQ(runs[0][k].K_II, runs[1][k].K_II);
+    }
+}
+
+TEST(PdSolverCoupling, RunningCrackCaseFive)
+{
+  // CASES.md case 5 at d = 0.2 mm (delta = 0.8 mm, 240 000 particles): the
+  // edge crack's tip at the origin starts to run along +x at v = 0.3 c_R at
+  // t_s = t0 + 1 us, t0 = 30 mm / c_d the arrival of the two step waves.
+  // Reference: Freund's K_I = K_stat(t - t0) before t_s and
+  // k(v) K_stat(t - t0) after (sigma* = 2 sigma_0, k exact), valid until
+  // the waves diffracted at the right-hand corners of the loaded edges reach
+  // the running tip (10.8 us; computed below).
+  // Tolerance 5 % (the issue's) on every output time of the window
+  // t0 + 0.5 us to 10.8 us, except the 0.5 us after the start of motion: the
+  // first 0.5 us of the wave front (the PD front is smeared over a few
+  // horizons, 0.8 mm = 0.11 us here, and the field near the tip takes a few
+  // transits of the q-domain to reach Freund's sqrt(t) form), and the 0.5 us
+  // after t_s, in which the discrete crack, cut bond by bond, and the near-tip
+  // field pass from the stationary to the running form (the q-domain's outer
+  // radius, 3.2 mm, is crossed by shear waves in 1 us; the fields inside it
+  // change first). Measured deviations are printed.
+  const fracture::ElasticConstants material = elastic();
+  const auto   speeds = fracture::wave_speeds(material, rho);
+  const double t0     = 0.03 / speeds.dilatational;
+  const double t_s    = t0 + 1e-6;
+  const double v      = 0.3 * speeds.rayleigh;
+  // The corner (80, 30) mm radiates from t = 0; it reaches the tip at
+  // x(t) = v (t - t_s) when c_d t = |(80 mm - x(t), 30 mm)|.
+  double t_valid = t_s;
+  while (speeds.dilatational * t_valid <
+         std::hypot(0.08 - v * (t_valid - t_s), 0.03))
+    t_valid += 1e-9;
+  parameters::Case c;
+  c.geometry.mesh_file            = std::string(PERIDSIF_SOURCE_DIR) + "/meshes/running_crack.geo";
+  c.geometry.crack_groups         = {"crack"};
+  c.peridynamics.particle_spacing = 2e-4;
+  c.loads.tractions               = {{"top", 0., 1e6}, {"bottom", 0., -1e6}};
+  c.time.end_time                 = t_valid;
+  c.output.write_fields           = false;
+  c.output.progress_interval      = 0.;
+  const std::string directory =
+    (std::filesystem::temp_directory_path() / "peridsif_test_running_crack").string();
+  std::filesystem::remove_all(directory);
+  solver::PdSolver solver(c, directory);
+  growth::CrackGrowthParameters g;
+  g.mode        = growth::CrackGrowthParameters::Mode::prescribed;
+  g.tips        = {0};
+  g.start_time  = t_s;
+  g.speed_table = {{t_s, v}};
+  solver.set_crack_growth(g);
+  DsifParameters p;
+  p.domains              = DsifParameters::parse_domains("B: circle 2.4e-3 3.2e-3");
+  p.output_interval      = 1e-7;
+  p.normalisation_length = 0.08;
+  const auto extractor   = coupling::attach_to_solver(solver, p, c.peridynamics.horizon(), directory);
+  solver.run();
+  std::ifstream in(directory + "/pd_dsif.csv");
+  std::string   header;
+  std::getline(in, header);
+  const auto   rows = read_rows(in);
+  const double k    = fracture::freund_k(v, material, rho);
+  double       worst = 0., sum2 = 0.;
+  std::size_t  n     = 0;
+  for (const auto &r : rows)
+    {
+      // the tip is where the path says, with the speed it has
+      const double x = r.time > t_s ? v * (r.time - t_s) : 0.;
+      EXPECT_NEAR(r.tip_x, x, 1e-9);                        // the CSV's 10 digits
+      EXPECT_NEAR(r.speed, r.time > t_s ? v : 0., 1e-9 * v);
+      if (r.time < t0 + 0.5e-6 || (r.time > t_s && r.time < t_s + 0.5e-6))
+        continue;
+      const double K_stat = fracture::freund_mode_I_sif(2e6, r.time - t0, material, rho);
+      const double ref    = r.time > t_s ? k * K_stat : K_stat;
+      const double e      = r.K_I / ref - 1.;
+      worst               = std::max(worst, std::abs(e));
+      sum2 += e * e;
+      ++n;
+      EXPECT_NEAR(e, 0., 0.05) << "t = " << r.time;
+      EXPECT_LT(std::abs(r.K_II), 0.01 * ref); // pure mode I
+    }
+  EXPECT_GT(n, 40u);
+  std::printf("case 5, d = 0.2 mm, v = 0.3 c_R: K_I against Freund (k = %.4f) over %.2f to %.2f us: "
+              "RMS %.2f %%, max %.2f %% (%zu times); %zu of %zu bonds cut; DSIF %.2f s\n",
+              k, (t0 + 0.5e-6) * 1e6, t_valid * 1e6, 100. * std::sqrt(sum2 / n), 100. * worst, n,
+              solver.bond_cutter()->n_cut(), solver.bond_cutter()->n_scheduled(),
+              extractor->extraction_seconds());
   std::filesystem::remove_all(directory);
 }
