@@ -32,6 +32,8 @@ namespace peridsif::fracture
     std::vector<Point2>  acceleration;          ///< u_tt (m/s^2), or empty
     std::vector<double>  density;               ///< rho (kg/m^3), or empty
     std::vector<Point2>  body_force;            ///< b (N/m^3), or empty
+    std::vector<Point2>  velocity;              ///< u_t (m/s), or empty (a stationary tip)
+    std::vector<Tensor2> velocity_gradient;     ///< d u_t_i / d x_j, row-major (1/s), or empty
 
     /// Number of samples (the size of position).
     std::size_t size() const { return position.size(); }
