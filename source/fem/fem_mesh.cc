@@ -150,6 +150,42 @@ namespace peridsif::fem
         geometry::open_with_overrides(file, overrides, directory.path / "fem_overrides.geo");
       });
 
+      // The running paths: straight curves from the tip's gmsh point through
+      // the polyline (built-in kernel, as the .geo files), synchronised before
+      // the groups are read.
+      std::vector<std::vector<int>> path_curves(options.paths.size());
+      std::vector<int>              path_crack(options.paths.size(), -1);
+      if (!options.paths.empty())
+        gmsh_call("add the running paths to", file, [&] {
+          gmsh::vectorpair points;
+          gmsh::model::getEntities(points, 0);
+          for (std::size_t p = 0; p < options.paths.size(); ++p)
+            {
+              const auto &path = options.paths[p];
+              require(path.size() >= 2, "a running path needs at least two points");
+              for (std::size_t c = 0; c < domain.cracks.size(); ++c)
+                for (const Point2 &tip : domain.cracks[c].tips)
+                  if ((tip - path.front()).norm() <= tolerance)
+                    path_crack[p] = static_cast<int>(c);
+              int start = 0;
+              for (const auto &[dim, tag] : points)
+                if ((point_coordinates(tag) - path.front()).norm() <= tolerance)
+                  start = tag;
+              require(path_crack[p] >= 0 && start != 0,
+                      "the running path from (" + std::to_string(path.front().x) + ", " +
+                        std::to_string(path.front().y) + ") does not start at a crack tip of '" +
+                        file + "'");
+              int previous = start;
+              for (std::size_t k = 1; k < path.size(); ++k)
+                {
+                  const int next = gmsh::model::geo::addPoint(path[k].x, path[k].y, 0.);
+                  path_curves[p].push_back(gmsh::model::geo::addLine(previous, next));
+                  previous = next;
+                }
+            }
+          gmsh::model::geo::synchronize();
+        });
+
       std::vector<int> crack_tags(domain.cracks.size(), 0);
       std::vector<std::vector<int>> crack_curves(domain.cracks.size());
       // Physical point group of the crack ends on the boundary (0: none).
@@ -186,6 +222,26 @@ namespace peridsif::fem
               gmsh::model::mesh::embed(1, curves, 2, plate_surfaces.front());
           }
 
+        if (!options.paths.empty())
+          {
+            require(plate_surfaces.size() == 1,
+                    "'" + file + "' has " + std::to_string(plate_surfaces.size()) +
+                      " plate surfaces: a running path needs a single one");
+            for (std::size_t p = 0; p < options.paths.size(); ++p)
+              {
+                gmsh::model::mesh::embed(1, path_curves[p], 2, plate_surfaces.front());
+                // The path joins its crack's group, so that Plugin(Crack)
+                // opens both in one run (the tip between them is opened too).
+                const int   c    = path_crack[p];
+                std::vector<int> curves;
+                gmsh::model::getEntitiesForPhysicalGroup(1, crack_tags[c], curves);
+                curves.insert(curves.end(), path_curves[p].begin(), path_curves[p].end());
+                gmsh::model::removePhysicalGroups({{1, crack_tags[c]}});
+                gmsh::model::addPhysicalGroup(1, curves, crack_tags[c]);
+                gmsh::model::setPhysicalName(1, crack_tags[c], domain.cracks[c].name);
+              }
+          }
+
         // Tip points (size field) and crack ends on the boundary (opened).
         std::vector<double> tip_points;
         for (std::size_t c = 0; c < domain.cracks.size(); ++c)
@@ -218,6 +274,23 @@ namespace peridsif::fem
           {
             const int distance = gmsh::model::mesh::field::add("Distance");
             gmsh::model::mesh::field::setNumbers(distance, "PointsList", tip_points);
+            std::vector<double> curves;
+            double              longest = 0.;
+            for (std::size_t p = 0; p < options.paths.size(); ++p)
+              {
+                curves.insert(curves.end(), path_curves[p].begin(), path_curves[p].end());
+                for (std::size_t k = 1; k < options.paths[p].size(); ++k)
+                  longest = std::max(longest, (options.paths[p][k] - options.paths[p][k - 1]).norm());
+              }
+            if (!curves.empty())
+              {
+                // The distance to a curve is sampled at NumPointsPerCurve points:
+                // four per tip element along the longest path segment.
+                gmsh::model::mesh::field::setNumbers(distance, "CurvesList", curves);
+                gmsh::model::mesh::field::setNumber(
+                  distance, "NumPointsPerCurve",
+                  std::ceil(4. * longest / options.tip_element_size) + 1.);
+              }
             const int threshold = gmsh::model::mesh::field::add("Threshold");
             gmsh::model::mesh::field::setNumber(threshold, "InField", distance);
             gmsh::model::mesh::field::setNumber(threshold, "SizeMin", 2. * options.tip_element_size);
@@ -312,6 +385,44 @@ namespace peridsif::fem
     for (const auto &[tag, name] : curve_names)
       if (!name.empty())
         boundary_ids[name] = static_cast<dealii::types::boundary_id>(tag);
+
+    // The faces of the running paths: crack faces with both ends on a path.
+    if (!options.paths.empty())
+      {
+        require(!boundary_ids.count(path_boundary_name),
+                "'" + file + "' names a curve '" + path_boundary_name +
+                  "', the name of the running paths' faces in the FEM mesh");
+        dealii::types::boundary_id path_id = 0;
+        for (const auto &[id, length] : length_on_id)
+          path_id = std::max<dealii::types::boundary_id>(path_id, id + 1);
+        std::set<dealii::types::boundary_id> crack_ids;
+        for (const auto &crack : domain.cracks)
+          crack_ids.insert(boundary_ids.at(crack.name));
+        double on_paths = 0., expected = 0.;
+        for (const auto &path : options.paths)
+          expected += 2. * polyline_length(path);
+        for (const auto &cell : triangulation.active_cell_iterators())
+          for (const unsigned int f : cell->face_indices())
+            if (cell->face(f)->at_boundary() && crack_ids.count(cell->face(f)->boundary_id()))
+              {
+                const auto   face = cell->face(f);
+                const Point2 a{face->vertex(0)[0], face->vertex(0)[1]};
+                const Point2 b{face->vertex(1)[0], face->vertex(1)[1]};
+                for (const auto &path : options.paths)
+                  if (distance_to_polyline(a, path) <= tolerance &&
+                      distance_to_polyline(b, path) <= tolerance)
+                    {
+                      face->set_boundary_id(path_id);
+                      on_paths += face->measure();
+                      break;
+                    }
+              }
+        std::ostringstream message;
+        message << "gmsh could not open the running paths of '" << file << "': their lips have length "
+                << on_paths << " m, expected " << expected << " m";
+        require(std::abs(on_paths - expected) <= 1e-6 * expected, message.str());
+        boundary_ids[path_boundary_name] = path_id;
+      }
     for (const auto &crack : domain.cracks)
       {
         const double length = polyline_length(crack.vertices);

@@ -17,6 +17,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 namespace peridsif::fem
 {
@@ -36,7 +37,22 @@ namespace peridsif::fem
     /// Radius about each tip meshed at tip_element_size (m), > 0; the size then
     /// grows linearly (slope 0.25) to element_size.
     double refinement_radius = 2e-3;
+    /**
+     * Paths of running tips (crack growth), one polyline each, its first point
+     * a crack tip (m). Each is added to the gmsh model as a chain of straight
+     * curves from that tip, embedded in the plate, meshed at tip_element_size
+     * within refinement_radius of it (the Distance field covers the path
+     * curves and the tips) and opened by Plugin(Crack) together with its crack
+     * (the path's last point stays sealed): its nodes come in coincident
+     * pairs, to be tied ahead of the tip. Its faces (both lips) get the
+     * boundary id boundary_ids["path"]. The .geo file does not know the paths
+     * (geometry::read_domain() sees the initial cracks only).
+     */
+    std::vector<std::vector<Point2>> paths;
   };
+
+  /// The name, in create_cracked_mesh()'s boundary_ids, of the faces of the running paths.
+  inline const std::string path_boundary_name = "path";
 
   /**
    * Mesh the plate of @p options with opened cracks.
@@ -51,6 +67,10 @@ namespace peridsif::fem
    * since the subdivision halves every element), runs Plugin(Crack) once per
    * crack group (with OpenBoundaryPhysicalGroup = the crack ends that lie on
    * the boundary), and writes MSH 2.2 for GridIn<2>::read_msh(std::istream&).
+   *
+   * With options.paths, the paths are added before meshing (see
+   * FemMeshOptions::paths); a single plate surface is required, and each path
+   * must start at a crack tip and end inside the plate.
    *
    * The crack faces are boundary faces with the crack group's physical tag as
    * boundary id (both lips), listed in @p boundary_ids under the crack's name.
