@@ -19,6 +19,7 @@
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
+#include <peridsif/growth/crack_growth.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <deal.II/base/exceptions.h>
@@ -168,6 +169,8 @@ namespace
     require(!args.case_file.empty(), "fem needs a case file (see peridsif --help)");
     dealii::ParameterHandler prm;
     declare_all(prm);
+    // The subsection "Crack growth" (until the case file declares it for every command).
+    growth::CrackGrowthParameters::declare_parameters(prm);
     const auto          c    = parameters::read_case(prm, args.case_file, args.overrides);
     const auto          dsif = parse_dsif(prm, args.case_file);
     fem::FemParameters  f;
@@ -180,6 +183,15 @@ namespace
         throw Error("case file '" + args.case_file + "': FEM: " + e.get_exc_name());
       }
     f.validate();
+    growth::CrackGrowthParameters growth;
+    try
+      {
+        growth.parse_parameters(prm);
+      }
+    catch (const dealii::ExceptionBase &e)
+      {
+        throw Error("case file '" + args.case_file + "': Crack growth: " + e.get_exc_name());
+      }
     const std::string directory =
       args.output_directory.empty() ? c.output.directory : args.output_directory;
     write_used_parameters(prm, directory);
@@ -188,7 +200,7 @@ namespace
     options.normalisation_length = dsif.normalisation_length;
     options.reference_stress     = dsif.reference_stress;
     options.output_interval      = dsif.output_interval;
-    const auto summary           = fem::run_fem(c, f, options, directory);
+    const auto summary           = fem::run_fem(c, f, options, directory, growth);
     std::cout << "peridsif fem: " << summary.n_dofs << " DoFs, " << summary.n_steps
               << " steps of " << summary.time_step << " s, " << summary.seconds_per_step
               << " s per step, " << summary.total_seconds << " s in all; fem_dsif.csv"

@@ -37,7 +37,27 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <sstream>
+
+// TEMPORARY, until fracture::interaction_integral() takes the tip speed and the
+// density (the moving-crack integral of RUNNING_CRACKS.md sec. 3, being added
+// in the fracture module): this overload has the final signature and
+// forwards to the stationary integral, so a running tip is evaluated with the
+// STATIONARY auxiliary fields and without the velocity terms. When the real
+// overload lands, the call below becomes ambiguous and this block must go.
+namespace peridsif::fracture
+{
+  static SifPair interaction_integral(const Samples &samples, const TipFrame &frame,
+                                      const QDomain &domain, const ElasticConstants &material,
+                                      InteractionIntegralTerms *terms, const double tip_speed,
+                                      const double density)
+  {
+    (void)tip_speed;
+    (void)density;
+    return interaction_integral(samples, frame, domain, material, terms);
+  }
+} // namespace peridsif::fracture
 
 namespace peridsif::fem
 {
@@ -647,12 +667,244 @@ namespace peridsif::fem
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     current_time = 0.;
     dynamic      = true;
+    if (!ties.empty())
+      setup_ties();
+  }
+
+  template <int dim>
+  std::vector<typename ElasticModel<dim>::NodePair>
+  ElasticModel<dim>::node_pairs(const dealii::types::boundary_id boundary_id) const
+  {
+    require(dof_handler.n_dofs() > 0, "ElasticModel: call setup_system() before node_pairs()");
+    // The two components of each node on the faces, keyed by the node's DoF
+    // of component 0; coincident nodes found by sorting their support points.
+    struct Node
+    {
+      Point2                           position;
+      std::array<global_dof_index, 2> dofs;
+    };
+    std::map<global_dof_index, Node> nodes;
+    const std::vector<dealii::Point<dim>> &unit_points = fe.get_unit_support_points();
+    std::vector<global_dof_index>          dofs(fe.n_dofs_per_cell());
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      for (const unsigned int f : cell->face_indices())
+        if (cell->face(f)->at_boundary() && cell->face(f)->boundary_id() == boundary_id)
+          {
+            cell->get_dof_indices(dofs);
+            for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+              {
+                if (!fe.has_support_on_face(i, f) || fe.system_to_component_index(i).first != 0)
+                  continue;
+                const unsigned int base = fe.system_to_component_index(i).second;
+                unsigned int       j    = 0;
+                while (!(fe.system_to_component_index(j).first == 1 &&
+                         fe.system_to_component_index(j).second == base))
+                  ++j;
+                const Point2 p = to_point2(mapping.transform_unit_to_real_cell(cell, unit_points[i]));
+                nodes[dofs[i]] = {p, {{dofs[i], dofs[j]}}};
+              }
+          }
+    std::vector<Node> sorted;
+    for (const auto &[dof, node] : nodes)
+      sorted.push_back(node);
+    std::sort(sorted.begin(), sorted.end(), [](const Node &a, const Node &b) {
+      return a.position.x < b.position.x || (a.position.x == b.position.x && a.position.y < b.position.y);
+    });
+    const auto   box       = dealii::GridTools::compute_bounding_box(triangulation);
+    const double tolerance = 1e-9 * box.get_boundary_points().first.distance(box.get_boundary_points().second);
+    std::vector<NodePair> pairs;
+    std::vector<bool>     used(sorted.size(), false);
+    for (std::size_t k = 0; k < sorted.size(); ++k)
+      {
+        if (used[k])
+          continue;
+        std::vector<std::size_t> same = {k};
+        for (std::size_t l = k + 1; l < sorted.size() && sorted[l].position.x - sorted[k].position.x <= tolerance; ++l)
+          if (!used[l] && (sorted[l].position - sorted[k].position).norm() <= tolerance)
+            same.push_back(l);
+        for (const std::size_t l : same)
+          used[l] = true;
+        if (same.size() == 2)
+          pairs.push_back({sorted[k].position, sorted[same[0]].dofs, sorted[same[1]].dofs});
+        else
+          require(same.size() == 1, "ElasticModel::node_pairs: more than two nodes at one point of a path");
+      }
+    return pairs;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::set_ties(std::vector<Tie> new_ties)
+  {
+    require(dof_handler.n_dofs() > 0, "ElasticModel: call setup_system() before set_ties()");
+    std::vector<bool> tied(dof_handler.n_dofs(), false);
+    for (const Tie &tie : new_ties)
+      for (const auto &node : {tie.nodes.first, tie.nodes.second})
+        for (const global_dof_index dof : node)
+          {
+            require(dof < dof_handler.n_dofs() && !constraints.is_constrained(dof),
+                    "ElasticModel::set_ties: a tied node is constrained (a path on a clamped edge?)");
+            require(!tied[dof], "ElasticModel::set_ties: a node is tied twice");
+            tied[dof] = true;
+          }
+    // Decreasing release time: the ties in force are always a prefix.
+    std::stable_sort(new_ties.begin(), new_ties.end(),
+                     [](const Tie &a, const Tie &b) { return a.release_time > b.release_time; });
+    ties     = std::move(new_ties);
+    n_active = ties.size();
+    ramping.clear();
+    release_log.clear();
+    schur_factor.clear();
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::setup_ties()
+  {
+    const auto        start = std::chrono::steady_clock::now();
+    const std::size_t m     = 2 * ties.size();
+    const auto row_dofs = [this](const std::size_t r) {
+      const Tie &tie = ties[r / 2];
+      return std::make_pair(tie.nodes.first[r % 2], tie.nodes.second[r % 2]);
+    };
+    // S = B A^-1 B^T, column by column: z = A^-1 b_j, S_ij = z_first(i) - z_second(i).
+    std::vector<double>    schur(m * m);
+    dealii::Vector<double> b(dof_handler.n_dofs()), z(dof_handler.n_dofs());
+    for (std::size_t j = 0; j < m; ++j)
+      {
+        const auto [p, q] = row_dofs(j);
+        b      = 0.;
+        b(p)   = 1.;
+        b(q)   = -1.;
+        solve_linear(effective_matrix, z, b);
+        for (std::size_t i = 0; i < m; ++i)
+          {
+            const auto [pi, qi] = row_dofs(i);
+            schur[i * m + j]    = z(pi) - z(qi);
+          }
+      }
+    // Cholesky S = L L^T (lower, row-major), symmetrised first.
+    schur_factor.assign(m * m, 0.);
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = 0; j <= i; ++j)
+        {
+          double sum = 0.5 * (schur[i * m + j] + schur[j * m + i]);
+          for (std::size_t k = 0; k < j; ++k)
+            sum -= schur_factor[i * m + k] * schur_factor[j * m + k];
+          if (i == j)
+            {
+              require(sum > 0., "ElasticModel: the Schur complement of the ties is not positive definite");
+              schur_factor[i * m + i] = std::sqrt(sum);
+            }
+          else
+            schur_factor[i * m + j] = sum / schur_factor[j * m + j];
+        }
+    multipliers.assign(m, 0.);
+    work.assign(m, 0.);
+    tied_rhs.reinit(dof_handler.n_dofs());
+    tie_setup_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::do_tied_timestep(const double load_factor)
+  {
+    using clock        = std::chrono::steady_clock;
+    const double t_new = current_time + dt;
+    const double beta_dt2 = 0.25 * dt * dt;
+    const std::size_t m   = 2 * ties.size();
+
+    // Releases: the ties whose release time this step reaches; each keeps the
+    // force of its last tied step (on the first node -lambda, on the second +lambda).
+    const auto release_start = clock::now();
+    while (n_active > 0 && ties[n_active - 1].release_time <= t_new)
+      {
+        --n_active;
+        ramping.push_back({n_active, multipliers[2 * n_active], multipliers[2 * n_active + 1]});
+        multipliers[2 * n_active] = multipliers[2 * n_active + 1] = 0.;
+        release_log.push_back({ties[n_active].release_time, t_new, ties[n_active].nodes.position});
+      }
+    release_time_spent += std::chrono::duration<double>(clock::now() - release_start).count();
+
+    predictor = solution;
+    predictor.add(dt, velocity_vector, beta_dt2, acceleration_vector);
+    velocity_vector.add(0.5 * dt, acceleration_vector);
+    stiffness_matrix.vmult(rhs, predictor);
+    rhs.sadd(-1., load_factor, unit_load);
+    // The released forces, ramped down linearly from the release time.
+    const auto ramp_start = clock::now();
+    for (std::size_t k = 0; k < ramping.size();)
+      {
+        const Tie   &tie = ties[ramping[k].tie];
+        const double elapsed = t_new - tie.release_time;
+        const double factor  = std::isinf(tie.ramp_time) ? 1. :
+                               tie.ramp_time > 0.        ? std::max(0., 1. - elapsed / tie.ramp_time) :
+                                                           0.;
+        if (factor == 0.)
+          {
+            ramping[k] = ramping.back();
+            ramping.pop_back();
+            continue;
+          }
+        rhs(tie.nodes.first[0]) -= factor * ramping[k].force_x;
+        rhs(tie.nodes.first[1]) -= factor * ramping[k].force_y;
+        rhs(tie.nodes.second[0]) += factor * ramping[k].force_x;
+        rhs(tie.nodes.second[1]) += factor * ramping[k].force_y;
+        ++k;
+      }
+    release_time_spent += std::chrono::duration<double>(clock::now() - ramp_start).count();
+    constraints.set_zero(rhs);
+    solve_linear(effective_matrix, acceleration_vector, rhs);
+
+    const auto tie_start = clock::now();
+    const std::size_t n_rows = 2 * n_active;
+    if (n_rows > 0)
+      {
+        // c = B_C a0 + B_C u* / (dt^2/4); L y = c, L^T lambda = y (leading block).
+        for (std::size_t r = 0; r < n_rows; ++r)
+          {
+            const Tie &tie = ties[r / 2];
+            const auto p = tie.nodes.first[r % 2], q = tie.nodes.second[r % 2];
+            work[r] = acceleration_vector(p) - acceleration_vector(q) +
+                      (predictor(p) - predictor(q)) / beta_dt2;
+          }
+        for (std::size_t i = 0; i < n_rows; ++i)
+          {
+            double sum = work[i];
+            for (std::size_t k = 0; k < i; ++k)
+              sum -= schur_factor[i * m + k] * work[k];
+            work[i] = sum / schur_factor[i * m + i];
+          }
+        for (std::size_t i = n_rows; i-- > 0;)
+          {
+            double sum = work[i];
+            for (std::size_t k = i + 1; k < n_rows; ++k)
+              sum -= schur_factor[k * m + i] * multipliers[k];
+            multipliers[i] = sum / schur_factor[i * m + i];
+          }
+        tied_rhs = rhs;
+        for (std::size_t r = 0; r < n_rows; ++r)
+          {
+            const Tie &tie = ties[r / 2];
+            tied_rhs(tie.nodes.first[r % 2]) -= multipliers[r];
+            tied_rhs(tie.nodes.second[r % 2]) += multipliers[r];
+          }
+        tie_step_time += std::chrono::duration<double>(clock::now() - tie_start).count();
+        solve_linear(effective_matrix, acceleration_vector, tied_rhs);
+      }
+    constraints.set_zero(acceleration_vector);
+    solution = predictor;
+    solution.add(beta_dt2, acceleration_vector);
+    velocity_vector.add(0.5 * dt, acceleration_vector);
+    current_time = t_new;
   }
 
   template <int dim>
   void ElasticModel<dim>::do_timestep(const double load_factor)
   {
     require(dynamic, "ElasticModel: call initialise_dynamics() before do_timestep()");
+    if (!ties.empty())
+      {
+        do_tied_timestep(load_factor);
+        return;
+      }
     // Predictor u* = u + dt v + dt^2/4 a, v* = v + dt/2 a.
     predictor = solution;
     predictor.add(dt, velocity_vector, 0.25 * dt * dt, acceleration_vector);
@@ -723,12 +975,15 @@ namespace peridsif::fem
   fracture::Samples ElasticModel<dim>::samples(const fracture::TipFrame     &frame,
                                                const fracture::QDomain      &domain,
                                                const dealii::Vector<double> &displacement_field,
-                                               const dealii::Vector<double> *acceleration_field) const
+                                               const dealii::Vector<double> *acceleration_field,
+                                               const dealii::Vector<double> *velocity_field) const
   {
     require(displacement_field.size() == dof_handler.n_dofs() &&
-              (!acceleration_field || acceleration_field->size() == dof_handler.n_dofs()),
+              (!acceleration_field || acceleration_field->size() == dof_handler.n_dofs()) &&
+              (!velocity_field || velocity_field->size() == dof_handler.n_dofs()),
             "ElasticModel::samples: field vectors do not match the DoFs");
     const bool with_inertia = acceleration_field != nullptr;
+    const bool with_velocity = velocity_field != nullptr;
     domain.validate();
     const double             support = domain.support_radius();
     const dealii::Point<dim> tip(frame.tip.x, frame.tip.y);
@@ -743,6 +998,8 @@ namespace peridsif::fem
     const dealii::FEValuesExtractors::Vector displacement(0);
     std::vector<dealii::Tensor<2, dim>>      gradients(fine_rule.size());
     std::vector<dealii::Tensor<1, dim>>      accelerations(fine_rule.size());
+    std::vector<dealii::Tensor<1, dim>>      velocities(fine_rule.size());
+    std::vector<dealii::Tensor<2, dim>>      velocity_gradients(fine_rule.size());
 
     fracture::Samples result;
     bool              tip_in_mesh = false;
@@ -766,6 +1023,13 @@ namespace peridsif::fem
         fe_values[displacement].get_function_gradients(displacement_field, gradients);
         if (with_inertia)
           fe_values[displacement].get_function_values(*acceleration_field, accelerations);
+        if (with_velocity)
+          {
+            velocities.resize(n_q);
+            velocity_gradients.resize(n_q);
+            fe_values[displacement].get_function_values(*velocity_field, velocities);
+            fe_values[displacement].get_function_gradients(*velocity_field, velocity_gradients);
+          }
         for (unsigned int q = 0; q < n_q; ++q)
           {
             const Point2 x = to_point2(fe_values.quadrature_point(q));
@@ -781,6 +1045,12 @@ namespace peridsif::fem
               {
                 result.acceleration.push_back({accelerations[q][0], accelerations[q][1]});
                 result.density.push_back(density);
+              }
+            if (with_velocity)
+              {
+                const auto &vg = velocity_gradients[q];
+                result.velocity.push_back({velocities[q][0], velocities[q][1]});
+                result.velocity_gradient.push_back(Tensor2{{vg[0][0], vg[0][1], vg[1][0], vg[1][1]}});
               }
           }
       }
@@ -807,10 +1077,15 @@ namespace peridsif::fem
   fracture::SifPair ElasticModel<dim>::interaction_integral(
     const fracture::TipFrame &frame, const fracture::QDomain &domain,
     const dealii::Vector<double> &displacement_field, const dealii::Vector<double> *acceleration_field,
-    fracture::InteractionIntegralTerms *terms) const
+    fracture::InteractionIntegralTerms *terms, const dealii::Vector<double> *velocity_field,
+    const double tip_speed) const
   {
-    return fracture::interaction_integral(samples(frame, domain, displacement_field, acceleration_field),
-                                          frame, domain, material, terms);
+    if (tip_speed == 0.)
+      return fracture::interaction_integral(samples(frame, domain, displacement_field, acceleration_field),
+                                            frame, domain, material, terms);
+    return fracture::interaction_integral(
+      samples(frame, domain, displacement_field, acceleration_field, velocity_field), frame, domain,
+      material, terms, tip_speed, density);
   }
 
   template <int dim>
@@ -856,6 +1131,46 @@ namespace peridsif::fem
     require(courant_number > 0. && element_size > 0. && degree > 0 && dilatational_speed > 0.,
             "default_time_step: all arguments must be > 0");
     return courant_number * element_size / (degree * dilatational_speed);
+  }
+
+  std::vector<NodeRelease> release_schedule(const growth::TipPath &path,
+                                            const std::vector<Point2> &positions)
+  {
+    std::vector<NodeRelease> schedule;
+    const auto              &v = path.vertices();
+    for (const Point2 &p : positions)
+      {
+        // The nearest point of the path, as an arc length.
+        double best = std::numeric_limits<double>::max(), arc = 0., before = 0.;
+        for (std::size_t k = 0; k + 1 < v.size(); ++k)
+          {
+            const Point2 d = v[k + 1] - v[k];
+            const double f = std::clamp(dot(p - v[k], d) / d.norm_square(), 0., 1.);
+            const double distance = (p - (v[k] + d * f)).norm();
+            if (distance < best)
+              {
+                best = distance;
+                arc  = before + f * d.norm();
+              }
+            before += d.norm();
+          }
+        schedule.push_back({p, arc, path.time_at(arc), 0.});
+      }
+    std::sort(schedule.begin(), schedule.end(),
+              [](const NodeRelease &a, const NodeRelease &b) { return a.arc_length < b.arc_length; });
+    const double same = 1e-9 * std::max(path.length(), 1e-300);
+    for (std::size_t k = 0; k < schedule.size(); ++k)
+      {
+        std::size_t next = k + 1;
+        while (next < schedule.size() && schedule[next].arc_length - schedule[k].arc_length <= same)
+          ++next;
+        schedule[k].ramp_time = next < schedule.size() ?
+                                  schedule[next].release_time - schedule[k].release_time :
+                                  std::numeric_limits<double>::infinity();
+        if (std::isnan(schedule[k].ramp_time))
+          schedule[k].ramp_time = std::numeric_limits<double>::infinity();
+      }
+    return schedule;
   }
 
   void validate_q_domain(const geometry::Domain &plate, const fracture::TipFrame &frame,
@@ -920,7 +1235,8 @@ namespace peridsif::fem
   } // namespace
 
   FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
-                        const DsifOutputOptions &dsif, const std::string &output_directory)
+                        const DsifOutputOptions &dsif, const std::string &output_directory,
+                        const growth::CrackGrowthParameters &growth)
   {
     using clock          = std::chrono::steady_clock;
     const auto start     = clock::now();
@@ -954,8 +1270,21 @@ namespace peridsif::fem
     mesh_options.refinement_radius =
       fem.refinement_radius > 0. ? fem.refinement_radius :
                                    std::max(1.25 * max_support, 4. * fem.tip_element_size);
+    const double end_time = case_parameters.time.end_time;
+    require(!growth.active() || is_dynamic,
+            "Crack growth/Mode = prescribed needs Time/Analysis = dynamic in the FEM model");
+    const fracture::WaveSpeeds speeds = fracture::wave_speeds(material, density);
+    if (growth.active())
+      {
+        std::ostringstream message;
+        message << "Crack growth/Speed: the largest speed " << growth.max_speed()
+                << " m/s is not below the Rayleigh speed c_R = " << speeds.rayleigh << " m/s";
+        require(growth.max_speed() < speeds.rayleigh, message.str());
+      }
     // The q-domains are checked on a coarse read of the plate first, so that a
-    // bad domain fails before the fine meshing.
+    // bad domain fails before the fine meshing; a running tip's domains all
+    // the way to its position at the end time. The meshed part of each path
+    // ends four tip elements beyond that position (or at the path's end).
     {
       geometry::MeshOptions coarse = mesh_options.geometry;
       const geometry::Domain plate = geometry::read_domain(coarse);
@@ -963,6 +1292,52 @@ namespace peridsif::fem
         for (std::size_t t = 0; t < crack.tips.size(); ++t)
           for (const auto &d : dsif.domains)
             validate_q_domain(plate, fracture::TipFrame(crack.tips[t], crack.tip_directions[t]), d);
+      const growth::PrescribedGrowth running(growth, plate);
+      for (const auto &path : running.paths())
+        {
+          const double s_end = path.advance(end_time);
+          if (s_end <= 0.)
+            continue;
+          const std::string where = "Crack growth/Path of tip " + std::to_string(path.tip() + 1);
+          const double      step  = std::max(fem.tip_element_size, 1e-3 * s_end);
+          for (double s = 0.;; s = std::min(s + step, s_end))
+            {
+              const double t = path.time_at(s);
+              try
+                {
+                  const growth::TipState state = path.state(t);
+                  for (const auto &d : dsif.domains)
+                    validate_q_domain(plate, fracture::TipFrame(state.position, state.direction), d);
+                }
+              catch (const Error &e)
+                {
+                  std::ostringstream message;
+                  message << where << ": the running tip at t = " << t << " s: " << e.what();
+                  throw Error(message.str());
+                }
+              if (s >= s_end)
+                break;
+            }
+          const double s_mesh = std::min(path.length(), s_end + 4. * fem.tip_element_size);
+          std::vector<Point2> polyline = {path.vertices().front()};
+          double              length   = 0.;
+          for (std::size_t k = 1; k < path.vertices().size(); ++k)
+            {
+              length += (path.vertices()[k] - path.vertices()[k - 1]).norm();
+              if (length >= s_mesh)
+                break;
+              polyline.push_back(path.vertices()[k]);
+            }
+          polyline.push_back(path.point_at(s_mesh));
+          std::ostringstream message;
+          message << where << ": the meshed path ends at (" << polyline.back().x << ", "
+                  << polyline.back().y
+                  << ") within a tip element of the plate's boundary (the tip would run out of it)";
+          require(plate.contains(polyline.back()) &&
+                    plate.distance_to_boundary(polyline.back()) > fem.tip_element_size,
+                  message.str());
+          mesh_options.paths.push_back(polyline);
+        }
     }
     dealii::Triangulation<2>                          triangulation;
     std::map<std::string, dealii::types::boundary_id> ids;
@@ -975,6 +1350,29 @@ namespace peridsif::fem
     for (const auto &frame : frames)
       for (const auto &d : dsif.domains)
         validate_q_domain(plate, frame, d);
+    const growth::PrescribedGrowth running(growth, plate);
+    /// The frame and speed of every tip at t: a tip that has not advanced
+    /// keeps its stationary frame (bit for bit).
+    struct TipNow
+    {
+      fracture::TipFrame frame;
+      double             speed;
+    };
+    const auto tips_now = [&](const double t) {
+      std::vector<TipNow> result;
+      for (std::size_t tip = 0; tip < frames.size(); ++tip)
+        {
+          const growth::TipPath *path = running.path_of(static_cast<unsigned int>(tip));
+          if (path == nullptr || path->advance(t) <= 0.)
+            result.push_back({frames[tip], 0.});
+          else
+            {
+              const growth::TipState state = path->state(t);
+              result.push_back({fracture::TipFrame(state.position, state.direction), state.speed});
+            }
+        }
+      return result;
+    };
 
     ElasticModel<2> model(triangulation, material, density, fem.degree, fem.solver,
                           fem.solver_tolerance);
@@ -994,6 +1392,47 @@ namespace peridsif::fem
     model.setup_system();
     model.assemble_system();
 
+    // Ties of the running paths' node pairs, released when the tip reaches them.
+    std::size_t n_ties = 0;
+    if (!mesh_options.paths.empty())
+      {
+        const auto   pairs     = model.node_pairs(ids.at(path_boundary_name));
+        const auto [lo, hi]    = plate.bounding_box();
+        const double tolerance = 1e-6 * (hi - lo).norm();
+        std::vector<ElasticModel<2>::Tie> ties;
+        for (const auto &path : running.paths())
+          {
+            std::vector<Point2> positions;
+            std::vector<std::size_t> which;
+            for (std::size_t k = 0; k < pairs.size(); ++k)
+              {
+                const Point2 p = pairs[k].position;
+                // On this path: its distance to the path's nearest point.
+                double best = std::numeric_limits<double>::max();
+                for (std::size_t v = 0; v + 1 < path.vertices().size(); ++v)
+                  {
+                    const Point2 a = path.vertices()[v], d = path.vertices()[v + 1] - a;
+                    const double f = std::clamp(dot(p - a, d) / d.norm_square(), 0., 1.);
+                    best           = std::min(best, (p - (a + d * f)).norm());
+                  }
+                if (best <= tolerance)
+                  {
+                    positions.push_back(p);
+                    which.push_back(k);
+                  }
+              }
+            const auto schedule = release_schedule(path, positions);
+            for (const NodeRelease &r : schedule)
+              for (std::size_t k = 0; k < positions.size(); ++k)
+                if (positions[k] == r.position)
+                  ties.push_back({pairs[which[k]], r.release_time, r.ramp_time});
+          }
+        require(ties.size() == pairs.size(),
+                "the FEM mesh has node pairs on the running paths that lie on no path");
+        n_ties = ties.size();
+        model.set_ties(std::move(ties));
+      }
+
     namespace fs = std::filesystem;
     std::error_code error;
     fs::create_directories(output_directory, error);
@@ -1002,14 +1441,14 @@ namespace peridsif::fem
     const std::string csv_name = (fs::path(output_directory) / "fem_dsif.csv").string();
     std::ofstream     csv(csv_name, std::ios::out | std::ios::trunc);
     require(csv.good(), "cannot open '" + csv_name + "' for writing");
-    csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm\n" << std::setprecision(10);
+    csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n" << std::setprecision(10);
     csv.flush();
     const double norm = dsif.reference_stress * std::sqrt(M_PI * dsif.normalisation_length);
     // The rows of one output time are computed on a second thread from a
     // snapshot of the fields, while the time loop goes on (the model only
     // reads its DoFHandler there); one output is in flight at a time.
     double                 dsif_seconds = 0.;
-    dealii::Vector<double> snapshot_displacement, snapshot_acceleration;
+    dealii::Vector<double> snapshot_displacement, snapshot_acceleration, snapshot_velocity;
     std::future<void>      pending;
     const auto             finish_rows = [&] {
       if (pending.valid())
@@ -1021,17 +1460,25 @@ namespace peridsif::fem
       const bool with_inertia = model.is_dynamic();
       if (with_inertia)
         snapshot_acceleration = model.acceleration();
-      pending = std::async(std::launch::async, [&, t, with_inertia] {
+      const std::vector<TipNow> now = tips_now(t);
+      bool                      moving = false;
+      for (const auto &tip : now)
+        moving = moving || tip.speed > 0.;
+      if (moving)
+        snapshot_velocity = model.velocity();
+      pending = std::async(std::launch::async, [&, t, with_inertia, now] {
         const auto         rows_start = clock::now();
         std::ostringstream text;
         text << std::setprecision(10);
-        for (std::size_t tip = 0; tip < frames.size(); ++tip)
+        for (std::size_t tip = 0; tip < now.size(); ++tip)
           for (const auto &d : dsif.domains)
             {
               const fracture::SifPair K = model.interaction_integral(
-                frames[tip], d, snapshot_displacement, with_inertia ? &snapshot_acceleration : nullptr);
+                now[tip].frame, d, snapshot_displacement, with_inertia ? &snapshot_acceleration : nullptr,
+                nullptr, now[tip].speed > 0. ? &snapshot_velocity : nullptr, now[tip].speed);
               text << t << ',' << tip << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
-                   << K.K_I / norm << ',' << K.K_II / norm << '\n';
+                   << K.K_I / norm << ',' << K.K_II / norm << ',' << now[tip].frame.tip.x << ','
+                   << now[tip].frame.tip.y << ',' << now[tip].speed << '\n';
             }
         csv << text.str();
         csv.flush();
@@ -1061,7 +1508,6 @@ namespace peridsif::fem
               << summary.n_dofs << " DoFs, " << frames.size() << " tips, solver " << fem.solver
               << std::endl;
 
-    const double end_time = case_parameters.time.end_time;
     if (!is_dynamic)
       {
         const double factor = loads.time_factor(end_time);
@@ -1076,7 +1522,7 @@ namespace peridsif::fem
         return summary;
       }
 
-    const double c_d = fracture::wave_speeds(material, density).dilatational;
+    const double c_d = speeds.dilatational;
     double dt = fem.time_step > 0. ? fem.time_step :
                                      default_time_step(fem.courant_number, fem.element_size,
                                                        fem.degree, c_d);
@@ -1126,6 +1572,19 @@ namespace peridsif::fem
     summary.seconds_per_step = n_steps > 0 ? seconds(loop_start, clock::now()) / n_steps : 0.;
     summary.solve_seconds    = model.solve_seconds();
     summary.dsif_seconds     = dsif_seconds;
+    summary.n_ties            = n_ties;
+    summary.n_releases        = model.releases().size();
+    summary.tie_setup_seconds = model.tie_setup_seconds();
+    summary.release_seconds   = model.release_seconds();
+    summary.tie_step_seconds  = model.tie_step_seconds();
+    for (const auto &r : model.releases())
+      summary.releases.push_back({r.position, r.release_time, r.step_time});
+    if (n_ties > 0)
+      std::cout << "FEM: running tips: " << n_ties << " node pairs tied, " << summary.n_releases
+                << " released (Schur complement of the ties " << summary.tie_setup_seconds
+                << " s once; releases and force ramps " << summary.release_seconds
+                << " s in all; multipliers " << summary.tie_step_seconds
+                << " s in the steps; no refactorisation)" << std::endl;
     std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
               << summary.total_seconds << " s (setup " << summary.setup_seconds
               << " s, back-substitutions " << summary.solve_seconds << " s, DSIF "

@@ -28,7 +28,9 @@
 #include <deal.II/lac/sparsity_pattern.h>
 #include <deal.II/lac/vector.h>
 
+#include <array>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -125,6 +127,70 @@ namespace peridsif::fem
     void run(double end_time, double time_step, const std::function<double(double)> &load_factor,
              const std::function<void(unsigned int, double)> &observer);
 
+    /// A node on each lip of an opened path at one support point: its x and y DoFs.
+    struct NodePair
+    {
+      Point2                                          position;
+      std::array<dealii::types::global_dof_index, 2> first, second;
+    };
+    /**
+     * The pairs of coincident support points on the faces with @p boundary_id
+     * (the two lips of an opened path), in no particular order; points where
+     * the lips meet (a single node) are left out. After setup_system().
+     */
+    std::vector<NodePair> node_pairs(dealii::types::boundary_id boundary_id) const;
+
+    /**
+     * A tie between the two nodes of a pair: u_first = u_second while
+     * t < release_time; at the first step that reaches release_time the tie
+     * is released and the force it carried in its last tied step is applied
+     * to both nodes (equal and opposite), ramped down linearly to zero over
+     * ramp_time (+inf: held).
+     */
+    struct Tie
+    {
+      NodePair nodes;
+      double   release_time = std::numeric_limits<double>::infinity(); ///< s
+      double   ramp_time    = 0.;                                       ///< s
+    };
+    /// A release as done: the tie's release_time and the time of the step that released it.
+    struct Release
+    {
+      double release_time = 0.;
+      double step_time    = 0.;
+      Point2 position;
+    };
+    /**
+     * Tie node pairs before initialise_dynamics() (dynamic runs only).
+     *
+     * The ties are Lagrange multipliers on the effective system, which is
+     * that of the fully opened mesh and stays factorised once: with B the
+     * rows u_first - u_second of the tied pairs and A = M + dt^2/4 K,
+     *   A a + B^T lambda = r,  B (u* + dt^2/4 a) = 0,
+     * solved with the Schur complement S = B A^-1 B^T (dense, m x m, m = 2 x
+     * the number of ties, formed once by m back-substitutions and Cholesky
+     * factorised once): a0 = A^-1 r, lambda = S_CC^-1 (B_C a0 + B_C u* / (dt^2/4)),
+     * a = A^-1 (r - B_C^T lambda), C the ties still in force. The ties are
+     * ordered by decreasing release time, so C is always a leading block of
+     * S and its Cholesky factor the leading block of S's: a release costs no
+     * factorisation at all (one more back-substitution per step while ties
+     * remain, and O(m^2) for the multipliers).
+     *
+     * @throws peridsif::Error if a tied DoF is constrained, a DoF is tied twice,
+     *   or the model is not set up
+     */
+    void set_ties(std::vector<Tie> ties);
+    /// The releases done so far, in order.
+    const std::vector<Release> &releases() const { return release_log; }
+    /// The ties still in force.
+    std::size_t n_active_ties() const { return n_active; }
+    /// Wall time of the ties' set-up: S by back-substitutions and its Cholesky factor (s).
+    double tie_setup_seconds() const { return tie_setup_time; }
+    /// Wall time spent releasing ties and ramping the released forces (s).
+    double release_seconds() const { return release_time_spent; }
+    /// Wall time of the ties in the steps: the second back-substitution and the multipliers (s).
+    double tie_step_seconds() const { return tie_step_time; }
+
     /// Current time (s).
     double time() const { return current_time; }
     /// The Newmark time step (s), 0 before initialise_dynamics().
@@ -152,15 +218,26 @@ namespace peridsif::fem
      * @param[in] displacement_field nodal displacements (n_dofs())
      * @param[in] acceleration_field nodal accelerations, or nullptr for a static field
      */
+    /// @param[in] velocity_field nodal velocities, or nullptr: then Samples::velocity and
+    ///   Samples::velocity_gradient stay empty (a stationary tip does not need them)
     fracture::Samples samples(const fracture::TipFrame &frame, const fracture::QDomain &domain,
                               const dealii::Vector<double> &displacement_field,
-                              const dealii::Vector<double> *acceleration_field) const;
-    /// fracture::interaction_integral() over samples(frame, domain, displacement_field, acceleration_field).
+                              const dealii::Vector<double> *acceleration_field,
+                              const dealii::Vector<double> *velocity_field = nullptr) const;
+    /**
+     * fracture::interaction_integral() over samples(frame, domain,
+     * displacement_field, acceleration_field, velocity_field) for a tip
+     * moving at @p tip_speed (m/s) along the frame's x axis; 0 = a stationary
+     * tip (then the velocity field is not sampled: the result is that of the
+     * stationary integral, bit for bit).
+     */
     fracture::SifPair interaction_integral(const fracture::TipFrame &frame,
                                            const fracture::QDomain  &domain,
                                            const dealii::Vector<double> &displacement_field,
                                            const dealii::Vector<double> *acceleration_field,
-                                           fracture::InteractionIntegralTerms *terms = nullptr) const;
+                                           fracture::InteractionIntegralTerms *terms = nullptr,
+                                           const dealii::Vector<double> *velocity_field = nullptr,
+                                           double tip_speed = 0.) const;
     /// fracture::interaction_integral() over samples(frame, domain).
     fracture::SifPair interaction_integral(const fracture::TipFrame &frame,
                                            const fracture::QDomain  &domain,
@@ -245,5 +322,23 @@ namespace peridsif::fem
     bool                   dynamic      = false;
     double                 factorisation_time = 0.;
     double                 solve_time         = 0.;
+
+    // Ties (set_ties()): ordered by decreasing release time, 2 rows each (x, y).
+    std::vector<Tie>     ties;
+    std::size_t          n_active = 0;        ///< ties[0, n_active) in force
+    std::vector<double>  schur_factor;        ///< lower Cholesky factor of S, row-major, m x m
+    std::vector<double>  multipliers, work;   ///< lambda of the last step (m), work (m)
+    dealii::Vector<double> tied_rhs;          ///< r - B_C^T lambda
+    /// Released ties still ramping: index into ties and the force at release (x, y).
+    struct RampingForce
+    {
+      std::size_t tie;
+      double      force_x, force_y;
+    };
+    std::vector<RampingForce> ramping;
+    std::vector<Release>      release_log;
+    double                    tie_setup_time = 0., release_time_spent = 0., tie_step_time = 0.;
+    void setup_ties();
+    void do_tied_timestep(double load_factor);
   };
 } // namespace peridsif::fem

@@ -10,6 +10,7 @@
 #include <peridsif/fracture/q_domain.h>
 #include <peridsif/fracture/tip_frame.h>
 #include <peridsif/geometry/domain.h>
+#include <peridsif/growth/crack_growth.h>
 
 #include <cstddef>
 #include <string>
@@ -42,7 +43,39 @@ namespace peridsif::fem
     double       total_seconds  = 0.;
     double       solve_seconds  = 0.; ///< of which linear solves in the time loop
     double       dsif_seconds   = 0.; ///< of which interaction integrals and fem_dsif.csv
+    std::size_t  n_ties         = 0;  ///< node pairs tied ahead of the running tips
+    std::size_t  n_releases     = 0;  ///< of which released during the run
+    double       tie_setup_seconds = 0.; ///< the ties' Schur complement and its factor
+    double       release_seconds   = 0.; ///< releasing ties and ramping their forces
+    double       tie_step_seconds  = 0.; ///< the ties' multipliers in the steps (second solve aside)
+    /// Every release done: the node, its scheduled (exact) time and the time of the step that did it.
+    struct Release
+    {
+      Point2 position;
+      double release_time = 0., step_time = 0.;
+    };
+    std::vector<Release> releases;
   };
+
+  /// A node of a running path and when the tip passes it.
+  struct NodeRelease
+  {
+    Point2 position;
+    double arc_length   = 0.; ///< along the path from the initial tip (m)
+    double release_time = 0.; ///< the exact time the tip reaches it (s), +inf if never
+    double ramp_time    = 0.; ///< until the tip reaches the next node (s), +inf after the last
+  };
+
+  /**
+   * The release schedule of the nodes at @p positions on @p path, ordered
+   * along it: arc length = the path's arc length at the node's nearest point,
+   * release_time = path.time_at(arc length) (the speed history's exact
+   * inverse), ramp_time = the next node's release time minus this one's (+inf
+   * for the last node, or where the tip never gets to the next one). Nodes at
+   * the same arc length (round-off) share the next distinct node's time.
+   */
+  std::vector<NodeRelease> release_schedule(const growth::TipPath &path,
+                                            const std::vector<Point2> &positions);
 
   /**
    * The default Newmark time step: @p courant_number x @p element_size /
@@ -73,8 +106,21 @@ namespace peridsif::fem
    * under time_factor(end time) (rigid body modes removed by point
    * constraints when no edge is constrained).
    *
+   * Crack growth (@p growth, Mode = prescribed; dynamic analysis only): each
+   * running tip's path, from the tip to where the tip is at the end time plus
+   * four tip elements, is embedded in the mesh, refined along (tip element
+   * size within the refinement radius) and opened; its node pairs are tied
+   * (ElasticModel::set_ties()) and released at the exact time the tip reaches
+   * them, the released force ramped down linearly until the tip reaches the
+   * next node. The K of a running tip come from the q-domains about its
+   * current position, with the tip's speed; a tip that has not moved (speed 0
+   * and no advance) is evaluated exactly as a stationary one, so a zero speed
+   * gives the stationary results bit for bit (no path is meshed when no tip
+   * advances before the end time).
+   *
    * Writes into @p output_directory (created): fem_dsif.csv with the header
-   * `time,tip,domain,K_I,K_II,K_I_norm,K_II_norm` (tip: index in
+   * `time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed` (tip
+   * position in m, its speed in m/s, 0 for a tip that does not move; tip: index in
    * Domain::tips() order; rows appended and flushed at every output time:
    * t = 0 and every @p dsif.output_interval), fem_fields_NNNN.vtu + fem_fields.pvd
    * (displacement, velocity, stress) at Output/Field interval (0: the end only;
@@ -82,8 +128,11 @@ namespace peridsif::fem
    * time per step to stdout.
    *
    * @throws peridsif::Error on invalid parameters, a crack gmsh cannot open, a
-   *   q-domain that leaves the plate, or an unknown edge name
+   *   q-domain that leaves the plate (about a running tip: anywhere on its way
+   *   to its position at the end time), an unknown edge name, crack growth in
+   *   a static analysis, a speed >= c_R, or a path that leaves the plate
    */
   FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
-                        const DsifOutputOptions &dsif, const std::string &output_directory);
+                        const DsifOutputOptions &dsif, const std::string &output_directory,
+                        const growth::CrackGrowthParameters &growth = growth::CrackGrowthParameters());
 } // namespace peridsif::fem
