@@ -146,6 +146,17 @@ namespace peridsif::fem
      * is released and the force it carried in its last tied step is applied
      * to both nodes (equal and opposite), ramped down linearly to zero over
      * ramp_time (+inf: held).
+     *
+     * This is the classical nodal-force release with a linear decay (as used
+     * by Keegstra, 1976, and by Kobayashi and co-workers in the 1970s): the
+     * released node's force goes from its tied value to zero while the tip
+     * moves on to the next node, so the crack opens gradually instead of
+     * node by node in one step (which radiates a stress pulse at every node).
+     * Chosen because the issue asks for it and it is the reference scheme;
+     * K still oscillates at the node-passage period (measured in test_fem's
+     * case 5). Rydholm, Fredriksson and Nilsson (1978) proposed a non-linear
+     * decay, derived from the near-tip fields, that reduces that oscillation:
+     * a candidate if it matters.
      */
     struct Tie
     {
