@@ -1,28 +1,36 @@
-// Case 5 of CASES.md: a crack that runs at a prescribed speed (Freund's problem
-// in a finite plate). A plate of width W and height H centred at the origin
-// with an edge crack along y = 0 from the left edge to the tip at (tip_x, 0).
-// Units: metres.
+// Case 5 of CASES.md: a crack that runs at a prescribed speed (Freund's
+// problem in a finite plate). A 160 mm x 60 mm plate, x from -L1 to L2, y from
+// -H/2 to H/2, with an edge crack along y = 0 from the left edge to the tip at
+// the origin (80 mm long). Units: metres.
 //
 // Physical groups: surface "plate"; curves "bottom", "right", "top", "left"
-// (the left edge in two pieces, below and above the crack mouth); crack curve
-// "crack" (from the mouth on the left edge to the tip). The crack curve is NOT
+// (the left edge, split at the crack mouth); crack curve "crack" (from the
+// mouth at (-L1, 0) to the tip at the origin). The crack curve is NOT
 // embedded in the surface (the particle code cuts bonds geometrically) unless
-// embed_crack = 1, which embeds it for the finite element model.
+// embed_crack = 1, which embeds it for the finite element model (to be opened
+// by the Crack plugin).
+//
+// The path the tip runs along is NOT part of this file: it comes from the case
+// file's subsection "Crack growth" (default: straight on along +x), and the
+// finite element model adds it to the gmsh model itself (embedded, refined
+// along and opened with the crack, its nodes tied ahead of the tip), so the
+// particle code, which reads this file through geometry::read_domain(), sees
+// the initial crack only.
 DefineConstant[
-  W = {0.160, Name "Plate width W (m)"},
+  L1 = {0.080, Name "Crack length = distance from the left edge to the tip (m)"},
+  L2 = {0.080, Name "Distance from the tip to the right edge (m)"},
   H = {0.060, Name "Plate height H (m)"},
-  tip_x = {0, Name "x of the crack tip (m)"},
   lc = {0.002, Name "Mesh size lc (m)"},
   embed_crack = {0, Choices {0, 1}, Name "Embed the crack curve in the surface"}
 ];
 
-// Plate, counter-clockwise from the lower-left corner; the crack mouth (5)
-// splits the left edge.
-Point(1) = {-W/2, -H/2, 0, lc};
-Point(2) = { W/2, -H/2, 0, lc};
-Point(3) = { W/2,  H/2, 0, lc};
-Point(4) = {-W/2,  H/2, 0, lc};
-Point(5) = {-W/2, 0, 0, lc};
+// Plate, counter-clockwise from the lower-left corner; the left edge is split
+// at the crack mouth so that the mouth is a boundary point.
+Point(1) = {-L1, -H/2, 0, lc};
+Point(2) = { L2, -H/2, 0, lc};
+Point(3) = { L2,  H/2, 0, lc};
+Point(4) = {-L1,  H/2, 0, lc};
+Point(5) = {-L1,  0,   0, lc};
 Line(1) = {1, 2};
 Line(2) = {2, 3};
 Line(3) = {3, 4};
@@ -32,7 +40,7 @@ Curve Loop(1) = {1, 2, 3, 4, 5};
 Plane Surface(1) = {1};
 
 // Crack, from the mouth to the tip.
-Point(6) = {tip_x, 0, 0, lc};
+Point(6) = {0, 0, 0, lc};
 Line(6) = {5, 6};
 If (embed_crack)
   Curve{6} In Surface{1};
@@ -46,7 +54,8 @@ Physical Curve("left") = {4, 5};
 Physical Curve("crack") = {6};
 
 // All quadrilaterals: frontal-Delaunay (6; 8 crashes in gmsh 4.8), recombined,
-// then each element split into quadrilaterals.
+// then each element split into quadrilaterals (so the final element size, and
+// the boundary segment length, is about lc/2).
 Mesh.Algorithm = 6;
 Mesh.RecombineAll = 1;
 Mesh.SubdivisionAlgorithm = 1;
