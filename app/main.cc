@@ -188,8 +188,6 @@ namespace
     require(!args.case_file.empty(), "fem needs a case file (see peridsif --help)");
     dealii::ParameterHandler prm;
     declare_all(prm);
-    // The subsection "Crack growth" (until the case file declares it for every command).
-    growth::CrackGrowthParameters::declare_parameters(prm);
     const auto          c    = parameters::read_case(prm, args.case_file, args.overrides);
     const auto          dsif = parse_dsif(prm, args.case_file);
     fem::FemParameters  f;
@@ -202,15 +200,7 @@ namespace
         throw Error("case file '" + args.case_file + "': FEM: " + e.get_exc_name());
       }
     f.validate();
-    growth::CrackGrowthParameters growth;
-    try
-      {
-        growth.parse_parameters(prm);
-      }
-    catch (const dealii::ExceptionBase &e)
-      {
-        throw Error("case file '" + args.case_file + "': Crack growth: " + e.get_exc_name());
-      }
+    const auto growth = parse_growth(prm, args.case_file);
     const std::string directory =
       args.output_directory.empty() ? c.output.directory : args.output_directory;
     write_used_parameters(prm, directory);

@@ -378,7 +378,8 @@ namespace peridsif::crosscheck
             const auto start             = Clock::now();
             try
               {
-                const auto summary = fem::run_fem(base.c, base.fem, options, record.directory);
+                const auto summary = fem::run_fem(base.c, base.fem, options, record.directory,
+                                                  base.growth);
                 record.size =
                     thousands(summary.n_dofs) + " DoFs, " + thousands(summary.n_cells) + " cells";
                 record.time_step = summary.time_step;
