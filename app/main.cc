@@ -19,6 +19,7 @@
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
+#include <peridsif/growth/crack_growth.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <deal.II/base/exceptions.h>
@@ -199,6 +200,7 @@ namespace
         throw Error("case file '" + args.case_file + "': FEM: " + e.get_exc_name());
       }
     f.validate();
+    const auto growth = parse_growth(prm, args.case_file);
     const std::string directory =
       args.output_directory.empty() ? c.output.directory : args.output_directory;
     write_used_parameters(prm, directory);
@@ -207,7 +209,7 @@ namespace
     options.normalisation_length = dsif.normalisation_length;
     options.reference_stress     = dsif.reference_stress;
     options.output_interval      = dsif.output_interval;
-    const auto summary           = fem::run_fem(c, f, options, directory);
+    const auto summary           = fem::run_fem(c, f, options, directory, growth);
     std::cout << "peridsif fem: " << summary.n_dofs << " DoFs, " << summary.n_steps
               << " steps of " << summary.time_step << " s, " << summary.seconds_per_step
               << " s per step, " << summary.total_seconds << " s in all; fem_dsif.csv"
