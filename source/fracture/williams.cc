@@ -1,6 +1,7 @@
 #include <peridsif/fracture/williams.h>
 
 #include <cmath>
+#include <complex>
 
 namespace peridsif::fracture
 {
@@ -44,6 +45,28 @@ namespace peridsif::fracture
     const double s12 = cr * (KI * sh * ch * c3h + KII * ch * (1. - sh * s3h));
     field.stress     = {{s11, s12, s12, s22}};
     return field;
+  }
+
+  Tensor2 williams_displacement_x1_gradient_local(const Point2 &local_point, const SifPair &sif,
+                                                  const ElasticConstants &material)
+  {
+    // Kolosov-Muskhelishvili form of the same field (see the header): phi = a sqrt(z),
+    // psi = b sqrt(z), principal roots (theta in (-pi, pi], as atan2 above).
+    using Complex        = std::complex<double>;
+    const Complex z      = {local_point.x, local_point.y};
+    const Complex a      = Complex(sif.K_I, -sif.K_II) / std::sqrt(2. * M_PI);
+    const Complex b      = std::conj(a) - 0.5 * a;
+    const Complex z_m3_2 = 1. / (z * std::sqrt(z)); // z^(-3/2)
+    const Complex phi_2  = -0.25 * a * z_m3_2;      // phi''
+    const Complex phi_3  = -1.5 * phi_2 / z;        // phi'''
+    const Complex psi_2  = -0.25 * b * z_m3_2;      // psi''
+    const double  kappa  = material.kappa();
+    const double  two_G  = 2. * material.G();
+    const Complex u_11 =
+        (kappa * phi_2 - 2. * std::conj(phi_2) - z * std::conj(phi_3) - std::conj(psi_2)) / two_G;
+    const Complex u_12 =
+        Complex(0., 1.) * (kappa * phi_2 + z * std::conj(phi_3) + std::conj(psi_2)) / two_G;
+    return {{u_11.real(), u_12.real(), u_11.imag(), u_12.imag()}};
   }
 
   WilliamsField williams_field(const Point2 &point, const TipFrame &frame, const SifPair &sif,

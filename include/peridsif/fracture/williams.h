@@ -45,6 +45,26 @@ namespace peridsif::fracture
                                      const ElasticConstants &material);
 
   /**
+   * The x'_1-derivative of the Williams displacement gradient, u_i,1j
+   * (row-major {u_1,11, u_1,12, u_2,11, u_2,12}), in the tip frame, analytic.
+   * It is computed from the Kolosov-Muskhelishvili form of the same field,
+   *   2 G (u_1 + i u_2) = kappa phi(z) - z conj(phi'(z)) - conj(psi(z)),
+   *   phi = a sqrt(z), psi = b sqrt(z), a = (K_I - i K_II) / sqrt(2 pi), b = conj(a) - a / 2
+   * (a from sigma_11 + sigma_22 = 4 Re phi' and sigma_12 ahead of the tip, b from
+   * traction-free faces), which gives
+   *   2 G (u_1,11 + i u_2,11) = kappa phi'' - 2 conj(phi'') - z conj(phi''') - conj(psi''),
+   *   2 G (u_1,12 + i u_2,12) = i [kappa phi'' + z conj(phi''') + conj(psi'')].
+   * Used for the time derivatives of a slowly moving crack (d/dt = -v d/dx'_1).
+   *
+   * @param[in] local_point the point in the tip frame (m), not the tip itself
+   * @param[in] sif K_I, K_II (Pa sqrt(m))
+   * @param[in] material elastic constants; their plane condition sets kappa
+   * @return u_i,1j (1/m)
+   */
+  Tensor2 williams_displacement_x1_gradient_local(const Point2 &local_point, const SifPair &sif,
+                                                  const ElasticConstants &material);
+
+  /**
    * Williams fields at a global point for the crack tip @p frame: the point is
    * taken to the tip frame, the fields evaluated there and rotated back
    * (u = R^T u', grad u = R^T grad u' R, sigma = R^T sigma' R).
