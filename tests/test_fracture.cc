@@ -1,18 +1,22 @@
-// Tests of the fracture module: Williams fields, q-functions, quadrature
-// grids, the interaction integral and the analytic reference solutions.
+// Tests of the fracture module: Williams and running-crack fields, q-functions,
+// quadrature grids, the interaction integral (stationary and moving tips) and
+// the analytic reference solutions.
 #include <peridsif/base/exceptions.h>
 #include <peridsif/fracture/analytic.h>
 #include <peridsif/fracture/elastic_constants.h>
 #include <peridsif/fracture/integration_grid.h>
 #include <peridsif/fracture/interaction_integral.h>
 #include <peridsif/fracture/q_domain.h>
+#include <peridsif/fracture/running_crack.h>
 #include <peridsif/fracture/tip_frame.h>
 #include <peridsif/fracture/williams.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 using namespace peridsif;
@@ -76,6 +80,30 @@ namespace
       }
     return samples;
   }
+
+  /// Central differences of a vector field @p f at @p x with step @p h: d f_i / d x_j, row-major.
+  template <class Field> Tensor2 central_gradient(const Field &f, const Point2 &x, const double h)
+  {
+    Tensor2 gradient;
+    for (unsigned int j = 0; j < 2; ++j)
+      {
+        const Point2 step  = j == 0 ? Point2{h, 0.} : Point2{0., h};
+        const Point2 plus  = f(x + step);
+        const Point2 minus = f(x - step);
+        gradient[j]        = (plus.x - minus.x) / (2. * h);
+        gradient[2 + j]    = (plus.y - minus.y) / (2. * h);
+      }
+    return gradient;
+  }
+
+  double norm(const Point2 &p)
+  {
+    return p.norm();
+  }
+
+  /// Fractions of c_R of the moving-tip checks (RUNNING_CRACKS.md sec. 2 checks 0.2, 0.5, 0.8).
+  const std::vector<double> running_speed_fractions = {0.2, 0.3, 0.5, 0.6, 0.8, 0.9};
+
 } // namespace
 
 // ---------------------------------------------------------------- quadrature
@@ -374,6 +402,376 @@ TEST(Williams, GlobalFieldIsRotatedLocalField)
       EXPECT_LT(max_difference(global.stress, elastic.stress(global.displacement_gradient)),
                 1e-12 * norm(global.stress));
     }
+}
+
+// -------------------------------------------------------------- running cracks
+
+TEST(Williams, SecondDerivativesMatchFiniteDifferences)
+{
+  // u_i,1j of the Williams field against central differences of the analytic
+  // gradient: tolerance 1e-7 relative to |u_,1j| (h = 1e-4 r: truncation
+  // ~ (h/r)^2 = 1e-8, round-off ~ 1e-16 r/h = 1e-12).
+  const SifPair sif{1.7e6, -0.9e6};
+  double        worst = 0.;
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    {
+      const ElasticConstants elastic = material(condition);
+      for (const double r : {1e-5, 1e-3})
+        for (const double theta : {-0.9 * M_PI, -0.5 * M_PI, -0.1, 0., 0.3, 0.5 * M_PI, 0.9 * M_PI})
+          {
+            const Point2  x   = polar(r, theta);
+            const Tensor2 u1j = williams_displacement_x1_gradient_local(x, sif, elastic);
+            const Tensor2 fd  = central_gradient(
+                [&](const Point2 &p) {
+                  const Tensor2 g = williams_field_local(p, sif, elastic).displacement_gradient;
+                  return Point2{g[0], g[2]};
+                },
+                x, 1e-4 * r);
+            const double error = max_difference(u1j, fd) / norm(u1j);
+            worst              = std::max(worst, error);
+            EXPECT_LT(error, 1e-7) << "r = " << r << ", theta = " << theta;
+          }
+    }
+  std::printf("[ measured ] Williams u_,1j against central differences: %.2e\n", worst);
+}
+
+TEST(RunningCrack, GradientsMatchFiniteDifferences)
+{
+  // The analytic gradient against central differences of the displacement,
+  // and u_i,1j against central differences of the analytic gradient.
+  // Tolerance 1e-7 relative (h = 1e-4 r: truncation ~ (h/r)^2 = 1e-8).
+  const SifPair sif{1.3e6, 0.7e6};
+  double        worst = 0.;
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const double fraction : running_speed_fractions)
+      {
+        const ElasticConstants elastic = material(condition);
+        const double           speed   = fraction * wave_speeds(elastic, seed_rho).rayleigh;
+        const auto             field   = [&](const Point2 &p) {
+          return running_crack_field_local(p, sif, speed, elastic, seed_rho);
+        };
+        for (const double theta : {-0.95 * M_PI, -2., -0.4, 0., 0.7, 2.2, 0.95 * M_PI})
+          {
+            const double            r       = 8e-4;
+            const Point2            x       = polar(r, theta);
+            const RunningCrackField f       = field(x);
+            const Tensor2           grad_fd = central_gradient(
+                [&](const Point2 &p) { return field(p).displacement; }, x, 1e-4 * r);
+            const Tensor2 u1j_fd = central_gradient(
+                [&](const Point2 &p) {
+                  const Tensor2 g = field(p).displacement_gradient;
+                  return Point2{g[0], g[2]};
+                },
+                x, 1e-4 * r);
+            Tensor2 u1j = f.velocity_gradient;
+            for (double &entry : u1j)
+              entry /= -speed;
+            const double e_grad =
+                max_difference(f.displacement_gradient, grad_fd) / norm(f.displacement_gradient);
+            const double e_u1j = max_difference(u1j, u1j_fd) / norm(u1j);
+            worst              = std::max({worst, e_grad, e_u1j});
+            EXPECT_LT(e_grad, 1e-7) << fraction << " " << theta;
+            EXPECT_LT(e_u1j, 1e-7) << fraction << " " << theta;
+            // u_,11 and the time derivatives are consistent: u_t = -v u_,1, u_tt = v^2 u_,11.
+            EXPECT_NEAR(f.displacement_x1x1.x, u1j[0], 1e-14 * norm(u1j));
+            EXPECT_NEAR(f.displacement_x1x1.y, u1j[2], 1e-14 * norm(u1j));
+            EXPECT_EQ(f.velocity.x, -speed * f.displacement_gradient[0]);
+            EXPECT_EQ(f.velocity.y, -speed * f.displacement_gradient[2]);
+            EXPECT_EQ(f.acceleration.x, speed * speed * f.displacement_x1x1.x);
+            EXPECT_EQ(f.acceleration.y, speed * speed * f.displacement_x1x1.y);
+          }
+      }
+  std::printf("[ measured ] running-crack gradients against central differences: %.2e\n", worst);
+}
+
+TEST(RunningCrack, StressIsHookeOfGradient)
+{
+  // The closed-form stress of RUNNING_CRACKS.md sec. 2 (in gamma, theta_d,
+  // theta_s) against C : sym(grad u) of the complex-variable displacement:
+  // two different formulas. Tolerance 1e-6 (the brief's) relative to the
+  // stress scale |K| / sqrt(2 pi r) (not to |sigma|, which vanishes on the
+  // faces in mode I; the 1/D cancellation costs about 1e-16 (c_s/v)^2 there).
+  double worst = 0.;
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const double fraction : running_speed_fractions)
+      {
+        const ElasticConstants elastic = material(condition);
+        const double           speed   = fraction * wave_speeds(elastic, seed_rho).rayleigh;
+        for (const SifPair sif : {SifPair{1e6, 0.}, SifPair{0., 1e6}, SifPair{1.3e6, 0.7e6}})
+          for (const double theta : {-M_PI, -3.0, -2., -0.7, 0., 0.5, 1.6, 2.8, M_PI})
+            {
+              const RunningCrackField field =
+                  running_crack_field_local(polar(2e-4, theta), sif, speed, elastic, seed_rho);
+              const Tensor2 hooke = elastic.stress(field.displacement_gradient);
+              const double  scale = std::hypot(sif.K_I, sif.K_II) / std::sqrt(2. * M_PI * 2e-4);
+              const double  error = max_difference(field.stress, hooke) / scale;
+              worst               = std::max(worst, error);
+              EXPECT_LT(error, 1e-6) << fraction << " " << theta;
+            }
+      }
+  std::printf("[ measured ] running-crack stress against Hooke's law: %.2e\n", worst);
+}
+
+TEST(RunningCrack, EquationOfMotionInTheMovingFrame)
+{
+  // sigma_ij,j = rho v^2 u_i,11 (steady state, d/dt = -v d/dx_1), the
+  // divergence by central differences of the analytic stress with
+  // h = 1e-4 r: truncation ~ (h/r)^2 = 1e-8 and round-off ~ 1e-16 r/h = 1e-12
+  // of |sigma|/r; tolerance 1e-7 of |sigma|/r.
+  const SifPair sif{1.3e6, 0.7e6};
+  double        worst = 0., smallest_inertia = 1.;
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const double fraction : running_speed_fractions)
+      {
+        const ElasticConstants elastic = material(condition);
+        const double           speed   = fraction * wave_speeds(elastic, seed_rho).rayleigh;
+        const auto             stress  = [&](const Point2 &p) {
+          return running_crack_field_local(p, sif, speed, elastic, seed_rho).stress;
+        };
+        for (const double theta : {-2.8, -1.5, -0.2, 0., 0.9, 2.0, 2.8})
+          {
+            const double  r = 5e-4, h = 1e-4 * r;
+            const Point2  x       = polar(r, theta);
+            const Tensor2 sx_plus = stress(x + Point2{h, 0.}), sx_minus = stress(x - Point2{h, 0.});
+            const Tensor2 sy_plus = stress(x + Point2{0., h}), sy_minus = stress(x - Point2{0., h});
+            const Point2  div = {(sx_plus[0] - sx_minus[0] + sy_plus[1] - sy_minus[1]) / (2. * h),
+                                 (sx_plus[2] - sx_minus[2] + sy_plus[3] - sy_minus[3]) / (2. * h)};
+            const Point2  inertia =
+                running_crack_field_local(x, sif, speed, elastic, seed_rho).acceleration * seed_rho;
+            const double scale = norm(stress(x)) / r;
+            const double error = norm(div - inertia) / scale;
+            worst              = std::max(worst, error);
+            EXPECT_LT(error, 1e-7) << fraction << " " << theta;
+            // The inertia is not small (the check can fail): above 1e-3 |sigma|/r,
+            // 1e4 times the tolerance (it scales like (v/c_s)^2: 3e-3 at 0.2 c_R).
+            EXPECT_GT(norm(inertia), 1e-3 * scale) << fraction << " " << theta;
+            smallest_inertia = std::min(smallest_inertia, norm(inertia) / scale);
+          }
+      }
+  std::printf("[ measured ] running-crack div sigma - rho v^2 u_,11: %.2e of |sigma|/r (inertia "
+              ">= %.2e of it)\n",
+              worst, smallest_inertia);
+}
+
+TEST(RunningCrack, TractionFreeFacesAndTipStresses)
+{
+  // Faces theta = +-pi: sigma_22 = sigma_12 = 0 (tolerance 1e-12 of the
+  // stress scale: cos(pi/2) ~ 6e-17 amplified by the 1/D ~ 1e2 cancellation).
+  // Ahead of the tip: sigma_22 sqrt(2 pi x) = K_I, sigma_12 sqrt(2 pi x) = K_II
+  // (round-off, 1e-12 relative).
+  const SifPair sif{1.3e6, 0.7e6};
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const double fraction : running_speed_fractions)
+      {
+        const ElasticConstants elastic = material(condition);
+        const double           speed   = fraction * wave_speeds(elastic, seed_rho).rayleigh;
+        for (const double r : {1e-4, 2e-3})
+          {
+            const double scale = std::hypot(sif.K_I, sif.K_II) / std::sqrt(2. * M_PI * r);
+            for (const Point2 face : {Point2{-r, 0.}, Point2{-r, -0.}})
+              {
+                const Tensor2 s =
+                    running_crack_field_local(face, sif, speed, elastic, seed_rho).stress;
+                EXPECT_NEAR(s[3], 0., 1e-12 * scale) << fraction;
+                EXPECT_NEAR(s[1], 0., 1e-12 * scale) << fraction;
+              }
+            const Tensor2 ahead =
+                running_crack_field_local({r, 0.}, sif, speed, elastic, seed_rho).stress;
+            EXPECT_NEAR(ahead[3] * std::sqrt(2. * M_PI * r) / sif.K_I, 1., 1e-12) << fraction;
+            EXPECT_NEAR(ahead[1] * std::sqrt(2. * M_PI * r) / sif.K_II, 1., 1e-12) << fraction;
+          }
+      }
+}
+
+TEST(RunningCrack, ReducesToWilliams)
+{
+  // The running fields differ from Williams' by O((v/c_s)^2): at 1e-2 c_R
+  // by less than 1e-3 (measured 5e-5 to 1.1e-4; 2e-6 to 4.6e-6 at 2e-3 c_R);
+  // the difference falls like v^2 (the ratio within 10 % of (10/2)^2 = 25). Below 1e-3 c_R the
+  // Williams fields are used (exactly equal) with u_t = -v u_,1, u_tt = v^2 u_,11 of Williams'.
+  const SifPair sif{1.3e6, 0.7e6};
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    {
+      const ElasticConstants elastic    = material(condition);
+      const double           c_R        = wave_speeds(elastic, seed_rho).rayleigh;
+      const auto             difference = [&](const double speed, const Point2 &x) {
+        const RunningCrackField running =
+            running_crack_field_local(x, sif, speed, elastic, seed_rho);
+        const WilliamsField williams = williams_field_local(x, sif, elastic);
+        return std::max(
+                        {max_difference(running.stress, williams.stress) / norm(williams.stress),
+             max_difference(running.displacement_gradient, williams.displacement_gradient) /
+                 norm(williams.displacement_gradient),
+             norm(running.displacement - williams.displacement) / norm(williams.displacement)});
+      };
+      for (const double theta : {-3.0, -1.2, 0., 0.6, 2.5})
+        {
+          const Point2 x      = polar(3e-4, theta);
+          const double coarse = difference(1e-2 * c_R, x), fine = difference(2e-3 * c_R, x);
+          EXPECT_LT(coarse, 1e-3) << theta;
+          EXPECT_NEAR(coarse / fine, 25., 2.5) << theta;
+          std::printf("[ measured ] theta %5.2f: running - Williams %.2e (1e-2 c_R), %.2e "
+                      "(2e-3 c_R)\n",
+                      theta, coarse, fine);
+
+          const double            slow = 0.5e-3 * c_R;
+          const RunningCrackField below =
+              running_crack_field_local(x, sif, slow, elastic, seed_rho);
+          const WilliamsField williams = williams_field_local(x, sif, elastic);
+          const Tensor2       u1j      = williams_displacement_x1_gradient_local(x, sif, elastic);
+          EXPECT_EQ(below.stress, williams.stress);
+          EXPECT_EQ(below.displacement_gradient, williams.displacement_gradient);
+          EXPECT_EQ(below.velocity.x, -slow * williams.displacement_gradient[0]);
+          EXPECT_EQ(below.acceleration.y, slow * slow * u1j[2]);
+          EXPECT_EQ(below.velocity_gradient[3], -slow * u1j[3]);
+        }
+    }
+}
+
+TEST(RunningCrack, GlobalFieldIsRotatedLocalField)
+{
+  // Round-off (1e-13 relative): the global wrapper only rotates.
+  const ElasticConstants  elastic = material(PlaneCondition::strain);
+  const TipFrame          frame({4e-3, -2e-3}, {-1., 2.});
+  const double            speed = 0.4 * wave_speeds(elastic, seed_rho).rayleigh;
+  const Point2            local = polar(5e-4, 2.1);
+  const RunningCrackField g =
+      running_crack_field(frame.to_global(local), frame, {1e6, 2e6}, speed, elastic, seed_rho);
+  const RunningCrackField l =
+      running_crack_field_local(local, {1e6, 2e6}, speed, elastic, seed_rho);
+  EXPECT_LT(max_difference(frame.tensor_to_local(g.stress), l.stress), 1e-13 * norm(l.stress));
+  EXPECT_LT(max_difference(frame.tensor_to_local(g.velocity_gradient), l.velocity_gradient),
+            1e-13 * norm(l.velocity_gradient));
+  EXPECT_LT(norm(frame.vector_to_local(g.acceleration) - l.acceleration),
+            1e-13 * norm(l.acceleration));
+  EXPECT_LT(norm(frame.vector_to_local(g.velocity) - l.velocity), 1e-13 * norm(l.velocity));
+}
+
+TEST(RunningCrack, FreundUniversalFunction)
+{
+  // RUNNING_CRACKS.md sec. 1 table (nu = 0.3, plane strain), 4 decimals:
+  // tolerance 1e-4 (rounding 5e-5 plus margin).
+  const ElasticConstants    elastic       = material(PlaneCondition::strain);
+  const WaveSpeeds          speeds        = wave_speeds(elastic, seed_rho);
+  const std::vector<double> table         = {0.9406, 0.8777, 0.8106, 0.7384, 0.6599,
+                                             0.5729, 0.4745, 0.3588, 0.2135};
+  const std::vector<double> approximation = {0.9232, 0.8429, 0.7587, 0.6701, 0.5765,
+                                             0.4772, 0.3713, 0.2575, 0.1344};
+  double                    worst         = 0.;
+  for (unsigned int i = 0; i < table.size(); ++i)
+    {
+      const double v = 0.1 * (i + 1) * speeds.rayleigh;
+      const double k = freund_k(v, elastic, seed_rho);
+      worst          = std::max(worst, std::abs(k - table[i]));
+      EXPECT_NEAR(k, table[i], 1e-4) << "v/c_R = " << 0.1 * (i + 1);
+      // The table's second row is the prefactor alone (same 4 decimals).
+      EXPECT_NEAR((1. - v / speeds.rayleigh) / std::sqrt(1. - v / speeds.dilatational),
+                  approximation[i], 1e-4);
+      // Plane stress differs by less than 0.005 (the notes' claim).
+      const ElasticConstants plane_stress = material(PlaneCondition::stress);
+      const double v_stress = 0.1 * (i + 1) * wave_speeds(plane_stress, seed_rho).rayleigh;
+      EXPECT_LT(std::abs(freund_k(v_stress, plane_stress, seed_rho) - k), 5e-3);
+      // k_II / k = sqrt(1 - v/c_d) / sqrt(1 - v/c_s) (same S; round-off, 1e-14).
+      EXPECT_NEAR(freund_k_II(v, elastic, seed_rho) / k,
+                  std::sqrt((1. - v / speeds.dilatational) / (1. - v / speeds.shear)), 1e-14);
+    }
+  std::printf("[ measured ] k(v) against the table: largest difference %.2e\n", worst);
+  EXPECT_EQ(freund_k(0., elastic, seed_rho), 1.);
+  EXPECT_EQ(freund_k_II(0., elastic, seed_rho), 1.);
+
+  // The quadrature against an independent brute-force rule for S(1/v): the
+  // midpoint rule on 4e6 cells (error ~ h^(3/2) at the square-root ends,
+  // about 1e-10 relative), tolerance 1e-8 relative on k.
+  for (const double fraction : {0.3, 0.6, 0.9})
+    {
+      const double      v = fraction * speeds.rayleigh;
+      const double      a = 1. / speeds.dilatational, b = 1. / speeds.shear;
+      const std::size_t n        = 4000000;
+      const double      h        = (b - a) / n;
+      double            integral = 0.;
+      for (std::size_t i = 0; i < n; ++i)
+        {
+          const double eta   = a + (i + 0.5) * h;
+          const double theta = std::atan2(4. * eta * eta * std::sqrt(eta * eta - a * a) *
+                                              std::sqrt(b * b - eta * eta),
+                                          std::pow(b * b - 2. * eta * eta, 2));
+          integral += h * theta / (1. / v - eta);
+        }
+      const double k = (1. - v / speeds.rayleigh) / std::sqrt(1. - v / speeds.dilatational) *
+                       std::exp(integral / M_PI);
+      EXPECT_NEAR(freund_k(v, elastic, seed_rho) / k, 1., 1e-8) << fraction;
+      std::printf("[ measured ] k(%.1f c_R): Gauss %.12f, midpoint %.12f\n", fraction,
+                  freund_k(v, elastic, seed_rho), k);
+    }
+}
+
+TEST(RunningCrack, FreundRunningSif)
+{
+  // K_stat(t) before tau, k(v) K_stat(t) after, t from the wave's arrival
+  // (exact: the same products).
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const double           v       = 0.5 * wave_speeds(elastic, seed_rho).rayleigh;
+  const double           sigma = 2e6, tau = 3e-6;
+  const double           k = freund_k(v, elastic, seed_rho);
+  EXPECT_EQ(freund_running_sif(sigma, 0., tau, v, elastic, seed_rho), 0.);
+  EXPECT_EQ(freund_running_sif(sigma, -1e-6, tau, v, elastic, seed_rho), 0.);
+  for (const double t : {1e-6, 2.9e-6, 3e-6, 5e-6, 1e-5})
+    {
+      const double K_stat = freund_mode_I_sif(sigma, t, elastic, seed_rho);
+      EXPECT_EQ(freund_running_sif(sigma, t, tau, v, elastic, seed_rho),
+                t < tau ? K_stat : k * K_stat);
+    }
+  // tau = 0: running from the start.
+  EXPECT_EQ(freund_running_sif(sigma, 1e-6, 0., v, elastic, seed_rho),
+            k * freund_mode_I_sif(sigma, 1e-6, elastic, seed_rho));
+}
+
+TEST(RunningCrack, VelocityFactorsAndEnergyReleaseRate)
+{
+  // RUNNING_CRACKS.md sec. 2 values (nu = 0.3, plane strain), 4 decimals:
+  // tolerance 1e-4.
+  const ElasticConstants                   elastic = material(PlaneCondition::strain);
+  const WaveSpeeds                         speeds  = wave_speeds(elastic, seed_rho);
+  const std::vector<std::array<double, 3>> table   = {
+        {{0.3, 1.0619, 1.0314}}, {{0.6, 1.3374, 1.1639}}, {{0.9, 3.2635, 2.0083}}};
+  for (const auto &[fraction, A_I, A_II] : table)
+    {
+      const SifPair A =
+          running_crack_velocity_factors(fraction * speeds.rayleigh, elastic, seed_rho);
+      EXPECT_NEAR(A.K_I, A_I, 1e-4) << fraction;
+      EXPECT_NEAR(A.K_II, A_II, 1e-4) << fraction;
+    }
+  // G against Freund's form v^2 (alpha_d K_I^2 + alpha_s K_II^2) / (2 mu c_s^2 D)
+  // with D computed directly (its cancellation is harmless at these speeds:
+  // tolerance 1e-10 relative).
+  const SifPair K{1.3e6, 0.7e6};
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const double fraction : running_speed_fractions)
+      {
+        const ElasticConstants e  = material(condition);
+        const WaveSpeeds       c  = wave_speeds(e, seed_rho);
+        const double           v  = fraction * c.rayleigh;
+        const double           ad = std::sqrt(1. - v * v / (c.dilatational * c.dilatational));
+        const double           as = std::sqrt(1. - v * v / (c.shear * c.shear));
+        const double           D  = 4. * ad * as - (1. + as * as) * (1. + as * as);
+        const double           G  = v * v * (ad * K.K_I * K.K_I + as * K.K_II * K.K_II) /
+                         (2. * e.G() * c.shear * c.shear * D);
+        EXPECT_NEAR(running_crack_energy_release_rate(K, v, e, seed_rho) / G, 1., 1e-10);
+      }
+  // v -> 0: A = 1 and G = (K_I^2 + K_II^2) / E* (round-off, 1e-12; at 1e-6 c_R
+  // the factors differ from 1 by O((v/c_s)^2) = 1e-12).
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const double fraction : {0., 1e-6})
+      {
+        const ElasticConstants e = material(condition);
+        const double           v = fraction * wave_speeds(e, seed_rho).rayleigh;
+        const SifPair          A = running_crack_velocity_factors(v, e, seed_rho);
+        EXPECT_NEAR(A.K_I, 1., 1e-12);
+        EXPECT_NEAR(A.K_II, 1., 1e-12);
+        EXPECT_NEAR(running_crack_energy_release_rate(K, v, e, seed_rho) * e.E_star() /
+                        (K.K_I * K.K_I + K.K_II * K.K_II),
+                    1., 1e-12);
+      }
 }
 
 // ------------------------------------------------------------------ q domain
@@ -710,4 +1108,18 @@ TEST(BadInput, Throws)
   IntegrationGridOrders zero;
   zero.n_angular = 0;
   EXPECT_THROW(integration_grid(frame, domain, zero), Error);
+
+  // Running cracks: 0 <= v < c_R, tau >= 0, a density > 0.
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const double           c_R     = wave_speeds(elastic, seed_rho).rayleigh;
+  EXPECT_THROW(freund_k(-1., elastic, seed_rho), Error);
+  EXPECT_THROW(freund_k(c_R, elastic, seed_rho), Error);
+  EXPECT_THROW(freund_k_II(NAN, elastic, seed_rho), Error);
+  EXPECT_THROW(freund_k(0.5 * c_R, elastic, 0.), Error);
+  EXPECT_THROW(freund_running_sif(1e6, 1e-6, -1e-6, 0.5 * c_R, elastic, seed_rho), Error);
+  EXPECT_THROW(running_crack_field_local({1e-3, 0.}, {1., 0.}, 1.01 * c_R, elastic, seed_rho),
+               Error);
+  EXPECT_THROW(running_crack_velocity_factors(-1e-3, elastic, seed_rho), Error);
+  EXPECT_THROW(running_crack_energy_release_rate({1., 0.}, c_R, elastic, seed_rho), Error);
+  EXPECT_NO_THROW(freund_k(0.999 * c_R, elastic, seed_rho));
 }
