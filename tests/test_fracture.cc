@@ -104,6 +104,32 @@ namespace
   /// Fractions of c_R of the moving-tip checks (RUNNING_CRACKS.md sec. 2 checks 0.2, 0.5, 0.8).
   const std::vector<double> running_speed_fractions = {0.2, 0.3, 0.5, 0.6, 0.8, 0.9};
 
+  /**
+   * The exact running-crack field (global frame) at the grid points of a
+   * domain: gradient, stress, velocity -v u_,1, velocity gradient -v u_,1j,
+   * acceleration v^2 u_,11, density.
+   */
+  Samples running_samples(const TipFrame &frame, const QDomain &domain, const SifPair &sif,
+                          const double speed, const ElasticConstants &elastic)
+  {
+    const IntegrationPoints grid = integration_grid(frame, domain);
+    Samples                 samples;
+    samples.resize(grid.position.size(), true, false, true);
+    for (std::size_t p = 0; p < grid.position.size(); ++p)
+      {
+        const RunningCrackField field =
+            running_crack_field(grid.position[p], frame, sif, speed, elastic, seed_rho);
+        samples.position[p]              = grid.position[p];
+        samples.weight[p]                = grid.weight[p];
+        samples.displacement_gradient[p] = field.displacement_gradient;
+        samples.stress[p]                = field.stress;
+        samples.acceleration[p]          = field.acceleration;
+        samples.density[p]               = seed_rho;
+        samples.velocity[p]              = field.velocity;
+        samples.velocity_gradient[p]     = field.velocity_gradient;
+      }
+    return samples;
+  }
 } // namespace
 
 // ---------------------------------------------------------------- quadrature
@@ -998,6 +1024,103 @@ TEST(InteractionIntegral, InertiaTermOfUniformAcceleration)
       }
 }
 
+TEST(InteractionIntegral, RecoversRunningCrackK)
+{
+  // The exact running-crack field (gradient, stress, u_t = -v u_,1,
+  // grad u_t = -v u_,1j, u_tt = v^2 u_,11) at the grid's Gauss points, with
+  // the tip moving at the field's speed: the transient bracket cancels the
+  // inertia term pointwise, the rest is smooth on the ramp of q, so the
+  // result is K to quadrature accuracy. Tolerance 1e-6 relative (the brief's).
+  const SifPair               sif{1.3e6, 0.7e6};
+  const std::vector<TipFrame> frames = {TipFrame({0., 0.}, {1., 0.}),
+                                        TipFrame({-3e-3, 2e-3}, {std::cos(3.5), std::sin(3.5)})};
+  double                      worst  = 0.;
+  for (const PlaneCondition condition : {PlaneCondition::strain, PlaneCondition::stress})
+    for (const double fraction : {0.3, 0.6})
+      for (const QDomain &domain : test_domains())
+        for (const TipFrame &frame : frames)
+          {
+            const ElasticConstants   elastic = material(condition);
+            const double             speed   = fraction * wave_speeds(elastic, seed_rho).rayleigh;
+            const Samples            samples = running_samples(frame, domain, sif, speed, elastic);
+            InteractionIntegralTerms terms;
+            const SifPair            K =
+                interaction_integral(samples, frame, domain, elastic, &terms, speed, seed_rho);
+            const double size = std::hypot(sif.K_I, sif.K_II);
+            EXPECT_NEAR(K.K_I, sif.K_I, 1e-6 * size) << domain.name << " " << fraction;
+            EXPECT_NEAR(K.K_II, sif.K_II, 1e-6 * size) << domain.name << " " << fraction;
+            worst = std::max(
+                {worst, std::abs(K.K_I - sif.K_I) / size, std::abs(K.K_II - sif.K_II) / size});
+            // The parts add up; the kinetic term matters (more than 1 % of K, so
+            // dropping it would fail the check); inertia and transient cancel.
+            EXPECT_NEAR(terms.q_gradient.K_I + terms.kinetic.K_I + terms.inertia.K_I +
+                            terms.transient.K_I + terms.body_force.K_I,
+                        K.K_I, 1e-12 * size);
+            EXPECT_GT(std::abs(terms.kinetic.K_I), 1e-2 * size) << domain.name;
+            EXPECT_NEAR(terms.inertia.K_I + terms.transient.K_I, 0., 1e-6 * size) << domain.name;
+            EXPECT_NEAR(terms.inertia.K_II + terms.transient.K_II, 0., 1e-6 * size) << domain.name;
+            EXPECT_EQ(terms.n_used, samples.size());
+          }
+  std::printf("[ measured ] worst relative K error on running-crack fields: %.2e\n", worst);
+}
+
+TEST(InteractionIntegral, StationaryAuxiliaryFieldsMissARunningCrack)
+{
+  // The same running field read as stationary (tip_speed 0, Williams
+  // auxiliary fields, no kinetic or transient terms) is off by more than 1 %
+  // at 0.6 c_R: the moving-tip terms are needed.
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const TipFrame         frame({0., 0.}, {1., 0.});
+  const QDomain          domain  = QDomain::make_circle("B", 1.2e-3, 1.4e-3);
+  const double           speed   = 0.6 * wave_speeds(elastic, seed_rho).rayleigh;
+  const Samples          samples = running_samples(frame, domain, {1.3e6, 0.7e6}, speed, elastic);
+  const SifPair          K       = interaction_integral(samples, frame, domain, elastic);
+  EXPECT_GT(std::abs(K.K_I - 1.3e6), 1e-2 * 1.3e6);
+}
+
+TEST(InteractionIntegral, ZeroTipSpeedIsTheStationaryIntegral)
+{
+  // tip_speed = 0 takes the stationary code path: bit-identical results
+  // (EXPECT_EQ on doubles) with or without velocity samples and a density.
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  for (const QDomain &domain : test_domains())
+    {
+      const TipFrame frame({5e-3, 5e-3}, {1., 1.});
+      Samples        samples = williams_samples(frame, domain, {1.2e6, 0.7e6}, elastic, true);
+      for (std::size_t p = 0; p < samples.size(); ++p)
+        samples.acceleration[p] = {3e7 * std::sin(0.1 * p), -5e7};
+      InteractionIntegralTerms old_terms, new_terms;
+      const SifPair old_K = interaction_integral(samples, frame, domain, elastic, &old_terms);
+      samples.velocity.assign(samples.size(), Point2{7., -3.});
+      samples.velocity_gradient.assign(samples.size(), Tensor2{{1e3, 2e3, -4e3, 5e2}});
+      const SifPair new_K =
+          interaction_integral(samples, frame, domain, elastic, &new_terms, 0., seed_rho);
+      EXPECT_EQ(new_K.K_I, old_K.K_I);
+      EXPECT_EQ(new_K.K_II, old_K.K_II);
+      EXPECT_EQ(new_terms.q_gradient.K_I, old_terms.q_gradient.K_I);
+      EXPECT_EQ(new_terms.inertia.K_II, old_terms.inertia.K_II);
+      EXPECT_EQ(new_terms.kinetic.K_I, 0.);
+      EXPECT_EQ(new_terms.transient.K_II, 0.);
+    }
+}
+
+TEST(InteractionIntegral, SlowTipUsesWilliamsFields)
+{
+  // Below 1e-3 c_R the auxiliary fields are Williams': a Williams field with
+  // u_t = -v u_,1 and u_tt = v^2 u_,11 at 5e-4 c_R gives its K to 1e-6
+  // (the transient bracket again cancels the inertia term pointwise, and
+  // A(v) - 1 = O((v/c_s)^2) ~ 3e-7).
+  const ElasticConstants elastic = material(PlaneCondition::stress);
+  const TipFrame         frame({1e-3, 0.}, {0., 1.});
+  const QDomain          domain = QDomain::make_square("C", 1.5e-3, 1.7e-3);
+  const double           speed  = 5e-4 * wave_speeds(elastic, seed_rho).rayleigh;
+  const SifPair          sif{1.3e6, 0.7e6};
+  const Samples          samples = running_samples(frame, domain, sif, speed, elastic);
+  const SifPair K = interaction_integral(samples, frame, domain, elastic, nullptr, speed, seed_rho);
+  EXPECT_NEAR(K.K_I, sif.K_I, 1e-6 * std::hypot(sif.K_I, sif.K_II));
+  EXPECT_NEAR(K.K_II, sif.K_II, 1e-6 * std::hypot(sif.K_I, sif.K_II));
+}
+
 // ------------------------------------------------------------------- analytic
 
 TEST(Analytic, WaveSpeeds)
@@ -1122,4 +1245,25 @@ TEST(BadInput, Throws)
   EXPECT_THROW(running_crack_velocity_factors(-1e-3, elastic, seed_rho), Error);
   EXPECT_THROW(running_crack_energy_release_rate({1., 0.}, c_R, elastic, seed_rho), Error);
   EXPECT_NO_THROW(freund_k(0.999 * c_R, elastic, seed_rho));
+  // A moving tip needs a density, a speed below c_R and velocity samples.
+  Samples moving;
+  moving.resize(3, true, false, true);
+  for (std::size_t p = 0; p < 3; ++p)
+    moving.position[p] = {0.9e-3, 0.1e-3 * p};
+  EXPECT_NO_THROW(
+      interaction_integral(moving, frame, domain, elastic, nullptr, 0.5 * c_R, seed_rho));
+  EXPECT_THROW(interaction_integral(moving, frame, domain, elastic, nullptr, 0.5 * c_R), Error);
+  EXPECT_THROW(interaction_integral(moving, frame, domain, elastic, nullptr, c_R, seed_rho), Error);
+  EXPECT_THROW(interaction_integral(moving, frame, domain, elastic, nullptr, -1., seed_rho), Error);
+  moving.velocity_gradient.pop_back();
+  EXPECT_THROW(interaction_integral(moving, frame, domain, elastic), Error);
+  moving.velocity_gradient.clear();
+  EXPECT_THROW(interaction_integral(moving, frame, domain, elastic), Error); // velocity alone
+  moving.velocity.clear();
+  EXPECT_NO_THROW(interaction_integral(moving, frame, domain, elastic));
+  EXPECT_THROW(interaction_integral(moving, frame, domain, elastic, nullptr, 0.5 * c_R, seed_rho),
+               Error);
+  moving.resize(3, false, false, true);
+  EXPECT_THROW(interaction_integral(moving, frame, domain, elastic, nullptr, 0.5 * c_R, seed_rho),
+               Error);
 }

@@ -2,11 +2,15 @@
 #include <peridsif/fracture/interaction_integral.h>
 #include <peridsif/fracture/williams.h>
 
+#include "interaction_integral_kernel.h"
+
+#include <cmath>
 #include <string>
 
 namespace peridsif::fracture
 {
-  void Samples::resize(const std::size_t n, const bool dynamic, const bool with_body_force)
+  void Samples::resize(const std::size_t n, const bool dynamic, const bool with_body_force,
+                       const bool with_velocity)
   {
     position.resize(n);
     weight.resize(n);
@@ -15,6 +19,8 @@ namespace peridsif::fracture
     acceleration.resize(dynamic ? n : 0);
     density.resize(dynamic ? n : 0);
     body_force.resize(with_body_force ? n : 0);
+    velocity.resize(with_velocity ? n : 0);
+    velocity_gradient.resize(with_velocity ? n : 0);
   }
 
   void Samples::validate() const
@@ -32,53 +38,27 @@ namespace peridsif::fracture
     check(acceleration.size(), "acceleration", true);
     check(density.size(), "density", true);
     check(body_force.size(), "body_force", true);
+    check(velocity.size(), "velocity", true);
+    check(velocity_gradient.size(), "velocity_gradient", true);
     require(acceleration.empty() == density.empty(),
             "interaction integral samples: give both acceleration and density, or neither");
+    require(velocity.empty() == velocity_gradient.empty(),
+            "interaction integral samples: give both velocity and velocity_gradient, or neither");
   }
 
-  namespace
-  {
-    /// Contributions of one sample for one auxiliary mode, per unit weight.
-    struct PointTerms
-    {
-      double q_gradient;
-      double inertia;
-      double body_force;
-    };
-
-    /**
-     * The integrand of M for one auxiliary field (all tensors in the tip frame):
-     * (sigma_ij u^aux_i,1 + sigma^aux_ij u_i,1 - W_int delta_1j) q_,j, and the
-     * factors u^aux_i,1 q that multiply rho u_tt_i and -b_i.
-     */
-    PointTerms point_terms(const Tensor2 &stress, const Tensor2 &grad_u, const Tensor2 &strain,
-                           const WilliamsField &aux, const double q, const Point2 &grad_q,
-                           const Point2 &inertia_force, const Point2 &body_force)
-    {
-      const Tensor2 &gaux = aux.displacement_gradient;
-      const Tensor2 &saux = aux.stress;
-      const Tensor2 &eaux = aux.strain;
-      // u_i,1 is row i, column 1 of the row-major gradient: index 2 i.
-      const double W_int = 0.5 * (stress[0] * eaux[0] + stress[1] * eaux[1] + stress[2] * eaux[2] +
-                                  stress[3] * eaux[3] + saux[0] * strain[0] + saux[1] * strain[1] +
-                                  saux[2] * strain[2] + saux[3] * strain[3]);
-      double       flux[2];
-      for (unsigned int j = 0; j < 2; ++j)
-        flux[j] = stress[j] * gaux[0] + stress[2 + j] * gaux[2] + saux[j] * grad_u[0] +
-                  saux[2 + j] * grad_u[2];
-      flux[0] -= W_int;
-      const double aux_dot_inertia = inertia_force.x * gaux[0] + inertia_force.y * gaux[2];
-      const double aux_dot_body    = body_force.x * gaux[0] + body_force.y * gaux[2];
-      return {flux[0] * grad_q.x + flux[1] * grad_q.y, aux_dot_inertia * q, -aux_dot_body * q};
-    }
-  } // namespace
-
   SifPair interaction_integral(const Samples &samples, const TipFrame &frame, const QDomain &domain,
-                               const ElasticConstants &material, InteractionIntegralTerms *terms)
+                               const ElasticConstants &material, InteractionIntegralTerms *terms,
+                               const double tip_speed, const double density)
   {
     samples.validate();
     domain.validate();
     material.validate();
+    require(std::isfinite(tip_speed) && tip_speed >= 0.,
+            "interaction integral: the tip speed must be finite and >= 0, got " +
+                std::to_string(tip_speed) + " m/s");
+    if (tip_speed > 0.)
+      return internal::moving_tip_interaction_integral(samples, frame, domain, material, terms,
+                                                       tip_speed, density);
 
     const bool dynamic         = !samples.acceleration.empty();
     const bool with_body_force = !samples.body_force.empty();
@@ -113,10 +93,10 @@ namespace peridsif::fracture
         const double w = samples.weight[p];
         for (unsigned int mode = 0; mode < 2; ++mode)
           {
-            const SifPair       unit = mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.};
-            const WilliamsField aux  = williams_field_local(x, unit, material);
-            const PointTerms    t =
-                point_terms(sigma, grad_u, eps, aux, q, grad_q, inertia_force, body);
+            const SifPair              unit = mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.};
+            const WilliamsField        aux  = williams_field_local(x, unit, material);
+            const internal::PointTerms t =
+                internal::point_terms(sigma, grad_u, eps, aux, q, grad_q, inertia_force, body);
             M_grad[mode] += w * t.q_gradient;
             M_inertia[mode] += w * t.inertia;
             M_body[mode] += w * t.body_force;
@@ -130,6 +110,8 @@ namespace peridsif::fracture
         terms->q_gradient       = {factor * M_grad[0], factor * M_grad[1]};
         terms->inertia          = {factor * M_inertia[0], factor * M_inertia[1]};
         terms->body_force       = {factor * M_body[0], factor * M_body[1]};
+        terms->kinetic          = {0., 0.};
+        terms->transient        = {0., 0.};
         terms->n_used           = n_used;
         terms->n_skipped_at_tip = n_at_tip;
       }

@@ -2,9 +2,10 @@
 /**
  * @file interaction_integral.h
  * The domain form of the dynamic interaction integral for a stationary crack
- * (THEORY.md sec. 2) over sampled fields. The fields may come from anywhere
- * (MLS over particles, FE quadrature points, an exact solution): this module
- * only sees positions, weights, gradients, stresses and accelerations.
+ * (THEORY.md sec. 2) or a crack running at a given speed (RUNNING_CRACKS.md
+ * sec. 3) over sampled fields. The fields may come from anywhere (MLS over
+ * particles, FE quadrature points, an exact solution): this module only sees
+ * positions, weights, gradients, stresses, velocities and accelerations.
  */
 #include <peridsif/base/point.h>
 #include <peridsif/fracture/elastic_constants.h>
@@ -19,9 +20,11 @@ namespace peridsif::fracture
 {
   /**
    * The actual fields at quadrature (or sample) points, one entry per point,
-   * all in the GLOBAL frame. acceleration, density and body_force may be
-   * empty: an empty acceleration (or density) means a static field (no
-   * inertia term), an empty body_force means no body force.
+   * all in the GLOBAL frame. acceleration, density, velocity,
+   * velocity_gradient and body_force may be empty: an empty acceleration (or
+   * density) means a static field (no inertia term), an empty body_force means
+   * no body force. velocity and velocity_gradient come together and are only
+   * read for a moving tip (tip_speed > 0 in interaction_integral()).
    */
   struct Samples
   {
@@ -32,28 +35,41 @@ namespace peridsif::fracture
     std::vector<Point2>  acceleration;          ///< u_tt (m/s^2), or empty
     std::vector<double>  density;               ///< rho (kg/m^3), or empty
     std::vector<Point2>  body_force;            ///< b (N/m^3), or empty
+    std::vector<Point2>  velocity;              ///< u_t (m/s), or empty
+    std::vector<Tensor2> velocity_gradient;     ///< d u_t_i / dx_j (1/s), row-major, or empty
 
     /// Number of samples (the size of position).
     std::size_t size() const { return position.size(); }
     /// Resize every non-optional vector to @p n (and the optional ones if @p dynamic / @p
-    /// with_body_force).
-    void resize(std::size_t n, bool dynamic = true, bool with_body_force = false);
+    /// with_body_force / @p with_velocity; the others to 0).
+    void resize(std::size_t n, bool dynamic = true, bool with_body_force = false,
+                bool with_velocity = false);
     /// Throw peridsif::Error if the vectors' sizes disagree.
     void validate() const;
   };
 
-  /// The parts of the interaction integral, each already turned into K by (E* / 2) M.
+  /**
+   * The parts of the interaction integral, each already turned into K by
+   * (E* / 2) M (stationary tip) or (E* / (2 A(v))) M (moving tip).
+   */
   struct InteractionIntegralTerms
   {
-    SifPair     q_gradient; ///< the (sigma u^aux_,1 + sigma^aux u_,1 - W_int delta_1j) q_,j part
-    SifPair     inertia;    ///< the rho u_tt_i u^aux_i,1 q part
-    SifPair     body_force; ///< the - b_i u^aux_i,1 q part
+    SifPair q_gradient; ///< the (sigma u^aux_,1 + sigma^aux u_,1 - W_int delta_1j) q_,j part
+    SifPair inertia;    ///< the rho u_tt_i u^aux_i,1 q part
+    SifPair body_force; ///< the - b_i u^aux_i,1 q part
+    /// Moving tip: the kinetic cross term - rho u_t_i u_t^aux_i q_,1 (zero when stationary).
+    SifPair kinetic;
+    /// Moving tip: rho [v^2 u_i,1 u^aux_i,11 + v u_t_i,1 u^aux_i,1 + v u_t_i u^aux_i,11] q
+    /// (zero when stationary; zero pointwise for an exactly steady field).
+    SifPair     transient;
     std::size_t n_used           = 0; ///< samples inside the support of q
     std::size_t n_skipped_at_tip = 0; ///< samples exactly at the tip (aux fields singular)
   };
 
   /**
-   * K_I and K_II of the crack tip @p frame from the sampled actual fields:
+   * K_I and K_II of the crack tip @p frame from the sampled actual fields.
+   *
+   * Stationary tip (@p tip_speed == 0, THEORY.md sec. 2):
    *
    *   M = sum_p w_p [ (sigma_ij u^aux_i,1 + sigma^aux_ij u_i,1 - W_int delta_1j) q_,j
    *                   + rho u_tt_i u^aux_i,1 q - b_i u^aux_i,1 q ]
@@ -66,16 +82,39 @@ namespace peridsif::fracture
    * outside the support of q are skipped, and so are samples exactly at the tip
    * (counted in @p terms). The loop over samples allocates nothing.
    *
+   * Moving tip (@p tip_speed = v > 0, RUNNING_CRACKS.md sec. 3; the q-domain
+   * moves with the tip): the auxiliary fields are the running-crack fields at
+   * v (running_crack_field_local(), unit K^aux) with u_t^aux = -v u^aux_,1,
+   * u_tt^aux = v^2 u^aux_,11, and the cross terms of the dynamic J
+   *   J = int [sigma_ij u_i,1 - (W + T) delta_1j] q_,j + rho (u_tt_i u_i,1 - u_t_i u_t_i,1) q,
+   * T = rho |u_t|^2 / 2, give
+   *   M = sum_p w_p [ (sigma_ij u^aux_i,1 + sigma^aux_ij u_i,1
+   *                    - (W_int + rho u_t_i u_t^aux_i) delta_1j) q_,j
+   *                   + rho (u_tt_i u^aux_i,1 + u_tt^aux_i u_i,1
+   *                          - u_t_i u_t^aux_i,1 - u_t^aux_i u_t_i,1) q - b_i u^aux_i,1 q ],
+   * i.e. the bracket rho [u_tt_i u^aux_i,1 + v^2 u_i,1 u^aux_i,11
+   * + v u_t_i,1 u^aux_i,1 + v u_t_i u^aux_i,11] q of the notes, and
+   *   K_I = E* M / (2 A_I(v)), K_II = E* M / (2 A_II(v))
+   * (running_crack_velocity_factors()). The samples must then carry
+   * acceleration, density, velocity and velocity_gradient (rotated like the
+   * others: u_t' = R u_t, grad u_t' = R grad u_t R^T).
+   *
    * @param[in] samples the actual fields (global frame)
    * @param[in] frame the crack tip and its direction of advance
    * @param[in] domain the q-function
    * @param[in] material elastic constants (E*, and the auxiliary fields)
    * @param[out] terms if not null, the separate contributions
+   * @param[in] tip_speed v (m/s) along the frame's direction, 0 <= v < c_R;
+   *   0 (the default) is the stationary integral, unchanged
+   * @param[in] density rho (kg/m^3) for the wave speeds of the auxiliary
+   *   fields, > 0 when @p tip_speed > 0 (unused otherwise)
    * @return K_I, K_II (Pa sqrt(m))
-   * @throws peridsif::Error if the samples' sizes disagree or the domain or
-   *   material is invalid
+   * @throws peridsif::Error if the samples' sizes disagree, the domain or
+   *   material is invalid, or (moving tip) the speed or density is out of
+   *   range or the samples lack velocities or accelerations
    */
   SifPair interaction_integral(const Samples &samples, const TipFrame &frame, const QDomain &domain,
                                const ElasticConstants   &material,
-                               InteractionIntegralTerms *terms = nullptr);
+                               InteractionIntegralTerms *terms = nullptr, double tip_speed = 0.,
+                               double density = 0.);
 } // namespace peridsif::fracture
