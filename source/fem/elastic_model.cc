@@ -40,25 +40,6 @@
 #include <map>
 #include <sstream>
 
-// TEMPORARY, until fracture::interaction_integral() takes the tip speed and the
-// density (the moving-crack integral of RUNNING_CRACKS.md sec. 3, being added
-// in the fracture module): this overload has the final signature and
-// forwards to the stationary integral, so a running tip is evaluated with the
-// STATIONARY auxiliary fields and without the velocity terms. When the real
-// overload lands, the call below becomes ambiguous and this block must go.
-namespace peridsif::fracture
-{
-  static SifPair interaction_integral(const Samples &samples, const TipFrame &frame,
-                                      const QDomain &domain, const ElasticConstants &material,
-                                      InteractionIntegralTerms *terms, const double tip_speed,
-                                      const double density)
-  {
-    (void)tip_speed;
-    (void)density;
-    return interaction_integral(samples, frame, domain, material, terms);
-  }
-} // namespace peridsif::fracture
-
 namespace peridsif::fem
 {
   namespace internal
