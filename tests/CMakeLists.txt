@@ -36,7 +36,7 @@ if(TARGET test_cli)
   target_compile_definitions(test_cli PRIVATE PERIDSIF_CLI="$<TARGET_FILE:peridsif-cli>")
   add_dependencies(test_cli peridsif-cli)
 endif()
-peridsif_test(test_fem peridsif_fem peridsif_growth peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
+peridsif_test(test_fem peridsif_fem peridsif_growth peridsif_ospd peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
 
 # The installed package works from another deal.II project.
 add_test(NAME install_and_find_package

@@ -499,7 +499,12 @@ TEST(PdPipeline, ImposedRunningCrackField)
   // add its skin-layer error, see ImposedWilliamsField).
   // Tolerance 1 % (the issue's): the MLS error on the sqrt(r) fields, as
   // for the stationary field (0.05 % there), now also in the velocity
-  // gradient and the acceleration; measured below.
+  // gradient and the acceleration; measured below: within 0.06 %. That needs
+  // the near-tip exclusion (DSIF/Near-tip exclusion, 2 horizons): without it
+  // the inertia and transient terms, each log-divergent at the tip and
+  // cancelling only in their sum, which the MLS fields within a support of
+  // the tip do not reproduce, leave K 3 to 4 % high at 0.3 c_R and 17 to 21 %
+  // at 0.6 c_R, on every domain alike (measured).
   const double d = 5e-5;
   auto         domain = rectangle(-2e-3, -2e-3, 2e-3, 2e-3);
   const Point2 tip{13e-6, -21e-6};

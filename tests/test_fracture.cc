@@ -1060,6 +1060,20 @@ TEST(InteractionIntegral, RecoversRunningCrackK)
             EXPECT_NEAR(terms.inertia.K_I + terms.transient.K_I, 0., 1e-6 * size) << domain.name;
             EXPECT_NEAR(terms.inertia.K_II + terms.transient.K_II, 0., 1e-6 * size) << domain.name;
             EXPECT_EQ(terms.n_used, samples.size());
+            // The near-tip exclusion leaves out terms whose sum vanishes
+            // pointwise for this steady field: the same K (1e-6), up to the
+            // whole inner disc; beyond the inner boundary it is refused.
+            const double r1 = domain.inner_radius();
+            for (const double r_c : {0.25 * r1, r1})
+              {
+                const SifPair Kx = interaction_integral(samples, frame, domain, elastic, nullptr,
+                                                        speed, seed_rho, r_c);
+                EXPECT_NEAR(Kx.K_I, sif.K_I, 1e-6 * size) << domain.name << " r_c " << r_c;
+                EXPECT_NEAR(Kx.K_II, sif.K_II, 1e-6 * size) << domain.name << " r_c " << r_c;
+              }
+            EXPECT_THROW(interaction_integral(samples, frame, domain, elastic, nullptr, speed,
+                                              seed_rho, 1.01 * r1),
+                         peridsif::Error);
           }
   std::printf("[ measured ] worst relative K error on running-crack fields: %.2e\n", worst);
 }

@@ -155,6 +155,14 @@ namespace peridsif::coupling
     prm.declare_entry("Diffraction exponent", "2", Double(0.),
                       "The exponent lambda of the diffracted distance (-), > 0; 1 = the bent "
                       "path length.");
+    prm.declare_entry("Near-tip exclusion", "2", Double(0.),
+                      "Radius about a RUNNING tip, in horizons (>= 0), inside which the "
+                      "inertia and transient (q dA) terms of the moving-crack interaction "
+                      "integral are left out: each diverges like log r at the tip and only "
+                      "their sum, zero for the steady near-tip field, is integrable, which the "
+                      "MLS fields within a support of the tip cannot represent. Kept inside "
+                      "each q-domain's inner boundary. 2 = the MLS support (the default: "
+                      "0.05 % on exact running-crack fields); unused for stationary tips.");
     prm.declare_entry("Grid orders", "8, 4, 48, 12", Anything(),
                       "Gauss orders of the 'gauss' integration, four integers >= 1: radial "
                       "points in the inner disc, radial points on the ring, angular points "
@@ -175,6 +183,7 @@ namespace peridsif::coupling
     mls_support          = prm.get_double("MLS support");
     diffraction          = prm.get_bool("Diffraction");
     diffraction_exponent = prm.get_double("Diffraction exponent");
+    near_tip_exclusion   = prm.get_double("Near-tip exclusion");
     const std::string orders_text = prm.get("Grid orders");
     prm.leave_subsection();
 

@@ -470,9 +470,11 @@ namespace peridsif::coupling
               }
           }
         const auto &frame = m_frames[block.tip];
-        const auto  K     = running ? fracture::interaction_integral(s, frame, block.q_domain,
-                                                                     m_material, nullptr, speed,
-                                                                     m_density) :
+        const double exclusion =
+          std::min(m_parameters.near_tip_exclusion * m_horizon, block.q_domain.inner_radius());
+        const auto K = running ? fracture::interaction_integral(s, frame, block.q_domain,
+                                                                m_material, nullptr, speed,
+                                                                m_density, exclusion) :
                                       fracture::interaction_integral(s, frame, block.q_domain,
                                                                      m_material);
         SifRow row;

@@ -1059,14 +1059,14 @@ namespace peridsif::fem
     const fracture::TipFrame &frame, const fracture::QDomain &domain,
     const dealii::Vector<double> &displacement_field, const dealii::Vector<double> *acceleration_field,
     fracture::InteractionIntegralTerms *terms, const dealii::Vector<double> *velocity_field,
-    const double tip_speed) const
+    const double tip_speed, const double near_tip_exclusion) const
   {
     if (tip_speed == 0.)
       return fracture::interaction_integral(samples(frame, domain, displacement_field, acceleration_field),
                                             frame, domain, material, terms);
     return fracture::interaction_integral(
       samples(frame, domain, displacement_field, acceleration_field, velocity_field), frame, domain,
-      material, terms, tip_speed, density);
+      material, terms, tip_speed, density, near_tip_exclusion);
   }
 
   template <int dim>
@@ -1456,7 +1456,8 @@ namespace peridsif::fem
             {
               const fracture::SifPair K = model.interaction_integral(
                 now[tip].frame, d, snapshot_displacement, with_inertia ? &snapshot_acceleration : nullptr,
-                nullptr, now[tip].speed > 0. ? &snapshot_velocity : nullptr, now[tip].speed);
+                nullptr, now[tip].speed > 0. ? &snapshot_velocity : nullptr, now[tip].speed,
+                std::min(fem.near_tip_exclusion * fem.tip_element_size, d.inner_radius()));
               text << t << ',' << tip << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
                    << K.K_I / norm << ',' << K.K_II / norm << ',' << now[tip].frame.tip.x << ','
                    << now[tip].frame.tip.y << ',' << now[tip].speed << '\n';

@@ -29,6 +29,12 @@ namespace peridsif::fem
     prm.declare_entry("Courant number", "0.5", Double(0.),
                       "Courant number of the default time-step rule (on the nodal spacing of "
                       "the elements away from the tips).");
+    prm.declare_entry("Near-tip exclusion", "3", Double(0.),
+                      "Radius about a RUNNING tip, in tip element sizes (>= 0), inside which "
+                      "the inertia and transient (q dA) terms of the moving-crack interaction "
+                      "integral are left out (they diverge like log r at the tip and cancel "
+                      "only in their sum, which the elements at the tip cannot represent); "
+                      "kept inside each q-domain's inner boundary; unused for stationary tips.");
     prm.declare_entry("Solver", "direct", Selection("direct|umfpack|cg-amg"),
                       "direct: sparse Cholesky (CHOLMOD), the effective matrix factorised once; "
                       "umfpack: deal.II's UMFPACK LU, likewise; cg-amg: conjugate gradients "
@@ -47,6 +53,7 @@ namespace peridsif::fem
     refinement_radius = prm.get_double("Refinement radius");
     time_step         = prm.get_double("Time step");
     courant_number    = prm.get_double("Courant number");
+    near_tip_exclusion = prm.get_double("Near-tip exclusion");
     solver            = prm.get("Solver");
     solver_tolerance  = prm.get_double("Solver tolerance");
     prm.leave_subsection();
@@ -66,6 +73,8 @@ namespace peridsif::fem
     require(std::isfinite(time_step) && time_step >= 0., "FEM/Time step must be >= 0 (s)");
     require(std::isfinite(courant_number) && courant_number > 0.,
             "FEM/Courant number must be > 0");
+    require(std::isfinite(near_tip_exclusion) && near_tip_exclusion >= 0.,
+            "FEM/Near-tip exclusion must be >= 0 (tip element sizes)");
     require(solver == "direct" || solver == "umfpack" || solver == "cg-amg",
             "FEM/Solver must be direct, umfpack or cg-amg, got '" + solver + "'");
     require(std::isfinite(solver_tolerance) && solver_tolerance > 0. && solver_tolerance < 1.,

@@ -48,7 +48,8 @@ namespace peridsif::fracture
 
   SifPair interaction_integral(const Samples &samples, const TipFrame &frame, const QDomain &domain,
                                const ElasticConstants &material, InteractionIntegralTerms *terms,
-                               const double tip_speed, const double density)
+                               const double tip_speed, const double density,
+                               const double near_tip_exclusion)
   {
     samples.validate();
     domain.validate();
@@ -58,7 +59,7 @@ namespace peridsif::fracture
                 std::to_string(tip_speed) + " m/s");
     if (tip_speed > 0.)
       return internal::moving_tip_interaction_integral(samples, frame, domain, material, terms,
-                                                       tip_speed, density);
+                                                       tip_speed, density, near_tip_exclusion);
 
     const bool dynamic         = !samples.acceleration.empty();
     const bool with_body_force = !samples.body_force.empty();

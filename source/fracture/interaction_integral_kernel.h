@@ -50,5 +50,5 @@ namespace peridsif::fracture::internal
   SifPair moving_tip_interaction_integral(const Samples &samples, const TipFrame &frame,
                                           const QDomain &domain, const ElasticConstants &material,
                                           InteractionIntegralTerms *terms, double tip_speed,
-                                          double density);
+                                          double density, double near_tip_exclusion);
 } // namespace peridsif::fracture::internal

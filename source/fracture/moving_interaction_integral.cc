@@ -10,6 +10,7 @@
 
 #include "interaction_integral_kernel.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -55,8 +56,15 @@ namespace peridsif::fracture::internal
   SifPair moving_tip_interaction_integral(const Samples &samples, const TipFrame &frame,
                                           const QDomain &domain, const ElasticConstants &material,
                                           InteractionIntegralTerms *terms, const double tip_speed,
-                                          const double density)
+                                          const double density, const double near_tip_exclusion)
   {
+    const double inner = domain.inner_radius();
+    require(std::isfinite(near_tip_exclusion) && near_tip_exclusion >= 0. &&
+              near_tip_exclusion <= inner,
+            "interaction integral: the near-tip exclusion radius (" +
+              std::to_string(near_tip_exclusion) + " m) must lie in [0, " + std::to_string(inner) +
+              "], inside the inner boundary of q-domain '" + domain.name + "'");
+    const double exclusion2 = near_tip_exclusion * near_tip_exclusion;
     require(std::isfinite(density) && density > 0.,
             "interaction integral: a moving tip needs the density (> 0) for the wave speeds, got " +
                 std::to_string(density) + " kg/m^3");
@@ -97,6 +105,8 @@ namespace peridsif::fracture::internal
         const Tensor2 grad_velocity = frame.tensor_to_local(samples.velocity_gradient[p]);
 
         const double w = samples.weight[p];
+        // inside the exclusion the inertia and transient terms are left out
+        const double w_q = x.norm_square() < exclusion2 ? 0. : w;
         for (unsigned int mode = 0; mode < 2; ++mode)
           {
             const SifPair           unit = mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.};
@@ -107,10 +117,10 @@ namespace peridsif::fracture::internal
             const MovingPointTerms m =
                 moving_point_terms(rho, grad_u, velocity, grad_velocity, aux, q, grad_q);
             M_grad[mode] += w * t.q_gradient;
-            M_inertia[mode] += w * t.inertia;
+            M_inertia[mode] += w_q * t.inertia;
             M_body[mode] += w * t.body_force;
             M_kinetic[mode] += w * m.kinetic;
-            M_transient[mode] += w * m.transient;
+            M_transient[mode] += w_q * m.transient;
           }
       }
 

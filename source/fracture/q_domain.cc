@@ -117,4 +117,9 @@ namespace peridsif::fracture
       return outer;
     return 0.5 * std::hypot(outer, outer_height);
   }
+
+  double QDomain::inner_radius() const
+  {
+    return shape == Shape::circle ? inner : 0.5 * std::min(inner, inner_height);
+  }
 } // namespace peridsif::fracture

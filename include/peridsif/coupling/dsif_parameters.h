@@ -59,6 +59,12 @@ namespace peridsif::coupling
     bool diffraction = true;
     /// Exponent lambda of the diffracted distance (> 0).
     double diffraction_exponent = 2.;
+    /// The near-tip exclusion of a running tip's q dA terms, in horizons
+    /// (>= 0; fracture::interaction_integral()), at most each q-domain's
+    /// inner radius. Default 2 = the MLS support: on an imposed exact
+    /// running-crack field at d = 0.05 mm K is then within 0.05 % (0.3 and
+    /// 0.6 c_R), against 4 % and 20 % with none.
+    double near_tip_exclusion = 2.;
     /// Quadrature orders of the Gauss integration.
     fracture::IntegrationGridOrders grid_orders;
 

@@ -238,7 +238,8 @@ namespace peridsif::fem
     /**
      * fracture::interaction_integral() over samples(frame, domain,
      * displacement_field, acceleration_field, velocity_field) for a tip
-     * moving at @p tip_speed (m/s) along the frame's x axis; 0 = a stationary
+     * moving at @p tip_speed (m/s) along the frame's x axis, with the near-tip
+     * exclusion radius @p near_tip_exclusion (m) of its q dA terms; 0 = a stationary
      * tip (then the velocity field is not sampled: the result is that of the
      * stationary integral, bit for bit).
      */
@@ -248,7 +249,8 @@ namespace peridsif::fem
                                            const dealii::Vector<double> *acceleration_field,
                                            fracture::InteractionIntegralTerms *terms = nullptr,
                                            const dealii::Vector<double> *velocity_field = nullptr,
-                                           double tip_speed = 0.) const;
+                                           double tip_speed = 0.,
+                                           double near_tip_exclusion = 0.) const;
     /// fracture::interaction_integral() over samples(frame, domain).
     fracture::SifPair interaction_integral(const fracture::TipFrame &frame,
                                            const fracture::QDomain  &domain,

@@ -41,6 +41,14 @@ namespace peridsif::fem
     /// The Courant number of the default time-step rule (> 0).
     double courant_number = 0.5;
     /**
+     * The near-tip exclusion of a running tip's q dA terms (inertia and
+     * transient, see fracture::interaction_integral()), in tip element sizes
+     * (>= 0), at most each q-domain's inner radius. Default 3: on case 5 (Q1,
+     * 0.2 mm along the path) the RMS against Freund falls from 3.1 % (none)
+     * to 2.0 %.
+     */
+    double near_tip_exclusion = 3.;
+    /**
      * Linear solver: "direct" (sparse Cholesky by CHOLMOD, factorised once),
      * "umfpack" (deal.II's SparseDirectUMFPACK LU, factorised once; about 3 x
      * slower per solve: it refines each solution iteratively) or "cg-amg" (CG

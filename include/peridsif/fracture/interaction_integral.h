@@ -99,6 +99,20 @@ namespace peridsif::fracture
    * acceleration, density, velocity and velocity_gradient (rotated like the
    * others: u_t' = R u_t, grad u_t' = R grad u_t R^T).
    *
+   * The near-tip exclusion (moving tip only): the q dA terms (inertia and
+   * transient) are left out of the samples closer than @p near_tip_exclusion
+   * to the tip. Each of them diverges like log r at a running tip (u_tt ~
+   * v^2 u_,11 ~ r^-3/2 against u^aux_,1 ~ r^-1/2) and only their sum, which
+   * vanishes identically for the steady near-tip field, is integrable. Sampled
+   * fields that cannot represent that cancellation (MLS or finite elements
+   * within a few spacings of the tip) turn it into an O((v/c_s)^2) error of K
+   * that does not shrink with the spacing (measured: 4 % at 0.3 c_R, 20 % at
+   * 0.6 c_R on an imposed exact field at d = 0.05 mm). With q = 1 inside the
+   * exclusion radius r_c, leaving the disc out replaces J at the tip by the
+   * contour J at r_c: the same for the steady field, and for a transient one
+   * off by the transient terms inside r_c only. r_c must lie inside the
+   * inner boundary of q (the ramp is kept whole).
+   *
    * @param[in] samples the actual fields (global frame)
    * @param[in] frame the crack tip and its direction of advance
    * @param[in] domain the q-function
@@ -108,6 +122,9 @@ namespace peridsif::fracture
    *   0 (the default) is the stationary integral, unchanged
    * @param[in] density rho (kg/m^3) for the wave speeds of the auxiliary
    *   fields, > 0 when @p tip_speed > 0 (unused otherwise)
+   * @param[in] near_tip_exclusion r_c (m) of a moving tip, >= 0, at most the
+   *   inner radius of q (half the inner side of a rectangle); unused for a
+   *   stationary tip
    * @return K_I, K_II (Pa sqrt(m))
    * @throws peridsif::Error if the samples' sizes disagree, the domain or
    *   material is invalid, or (moving tip) the speed or density is out of
@@ -116,5 +133,5 @@ namespace peridsif::fracture
   SifPair interaction_integral(const Samples &samples, const TipFrame &frame, const QDomain &domain,
                                const ElasticConstants   &material,
                                InteractionIntegralTerms *terms = nullptr, double tip_speed = 0.,
-                               double density = 0.);
+                               double density = 0., double near_tip_exclusion = 0.);
 } // namespace peridsif::fracture

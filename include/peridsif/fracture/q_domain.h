@@ -56,5 +56,8 @@ namespace peridsif::fracture
     Point2 gradient(const Point2 &local_point) const;
     /// The radius of the smallest circle about the tip that holds the support (m).
     double support_radius() const;
+    /// The radius of the largest circle about the tip inside the inner
+    /// boundary, where q = 1 (m): r1, or half the smaller inner side.
+    double inner_radius() const;
   };
 } // namespace peridsif::fracture
