@@ -129,33 +129,32 @@ namespace
   /// Every subsection a case file may hold.
   void declare_all(dealii::ParameterHandler &prm) { crosscheck::declare_case_file(prm); }
 
-  coupling::DsifParameters parse_dsif(dealii::ParameterHandler &prm, const std::string &case_file)
+  /// One subsection of the case file, parsed, with deal.II's errors as one line naming it.
+  template <typename Parameters>
+  Parameters parse_section(dealii::ParameterHandler &prm, const std::string &case_file,
+                           const std::string &section)
   {
-    coupling::DsifParameters dsif;
+    Parameters p;
     try
       {
-        dsif.parse_parameters(prm);
+        p.parse_parameters(prm);
       }
     catch (const dealii::ExceptionBase &e)
       {
-        throw Error("case file '" + case_file + "': DSIF: " + e.get_exc_name());
+        throw Error("case file '" + case_file + "': " + section + ": " + e.get_exc_name());
       }
-    return dsif;
+    return p;
+  }
+
+  coupling::DsifParameters parse_dsif(dealii::ParameterHandler &prm, const std::string &case_file)
+  {
+    return parse_section<coupling::DsifParameters>(prm, case_file, "DSIF");
   }
 
   growth::CrackGrowthParameters parse_growth(dealii::ParameterHandler &prm,
                                              const std::string        &case_file)
   {
-    growth::CrackGrowthParameters growth;
-    try
-      {
-        growth.parse_parameters(prm);
-      }
-    catch (const dealii::ExceptionBase &e)
-      {
-        throw Error("case file '" + case_file + "': Crack growth: " + e.get_exc_name());
-      }
-    return growth;
+    return parse_section<growth::CrackGrowthParameters>(prm, case_file, "Crack growth");
   }
 
   int run_pd(const Arguments &args)
@@ -190,15 +189,7 @@ namespace
     declare_all(prm);
     const auto          c    = parameters::read_case(prm, args.case_file, args.overrides);
     const auto          dsif = parse_dsif(prm, args.case_file);
-    fem::FemParameters  f;
-    try
-      {
-        f.parse_parameters(prm);
-      }
-    catch (const dealii::ExceptionBase &e)
-      {
-        throw Error("case file '" + args.case_file + "': FEM: " + e.get_exc_name());
-      }
+    auto                f    = parse_section<fem::FemParameters>(prm, args.case_file, "FEM");
     f.validate();
     const auto growth = parse_growth(prm, args.case_file);
     const std::string directory =

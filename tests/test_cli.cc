@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -102,6 +103,25 @@ TEST(Cli, BadInputGivesOneClearLine)
                "not of the form");
   expect_error("cross-check " + chen + " --set \"Cross check/Arrangements=hexagonal\"",
                "Arrangements");
+  // Running cracks: a speed at or above c_R (3637.5 m/s), a path out of the
+  // plate, a tip that does not exist, a malformed speed table, growth in a
+  // quasi-static run.
+  const std::string running = source + "/cross_check/running_crack.prm";
+  const std::string coarse_running =
+    " --set \"Cross check/Variants=\" --set \"Peridynamics/Particle spacing=4e-4\" "
+    "--set \"Time/End time=6e-6\" --set \"DSIF/Domains=A: circle 2.4e-3 3.2e-3\" ";
+  expect_error("pd " + running + coarse_running + " --set \"Crack growth/Speed=4000\"",
+               "Rayleigh");
+  expect_error("fem " + running + coarse_running + " --set \"Crack growth/Speed=4000\"",
+               "Rayleigh");
+  expect_error("pd " + running + coarse_running + " --set \"Crack growth/Path=0.1 0\"",
+               "Crack growth/Path");
+  expect_error("pd " + running + coarse_running + " --set \"Crack growth/Tips=2\"",
+               "Crack growth/Tips");
+  expect_error("pd " + running + coarse_running + " --set \"Crack growth/Speed=1e-6 1; x\"",
+               "Crack growth/Speed");
+  expect_error("pd " + running + coarse_running + " --set \"Time/Analysis=quasi-static\"",
+               "Crack growth");
   expect_error("compare /nonexistent/a.csv /nonexistent/b.csv", "cannot read the DSIF history");
   expect_error("compare " + chen, "two DSIF histories");
 }
@@ -130,9 +150,49 @@ TEST(Cli, RunWritesParametersAndFields)
   EXPECT_GE(n, 4u); // t = 0, 0.5, 1, 1.5 us and the end
   // The DSIF history: its header, and one row per output time, tip and domain.
   const std::string dsif = slurp(dir + "/pd_dsif.csv");
-  EXPECT_EQ(dsif.substr(0, dsif.find('\n')), "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm");
+  EXPECT_EQ(dsif.substr(0, dsif.find('\n')),
+            "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed");
   EXPECT_GT(std::count(dsif.begin(), dsif.end(), '\n'), 8);
   EXPECT_NE(r.out.find("done:"), std::string::npos);
+}
+
+TEST(Cli, RunningCrackRun)
+{
+  // Case 5 at d = 0.4 mm to 6 us: the tip starts at 5.09 us; the DSIF rows
+  // carry its position and speed, and the log says how many bonds were cut.
+  const std::string dir = work + "/running";
+  std::filesystem::remove_all(dir);
+  const auto r = run("pd " + source + "/cross_check/running_crack.prm" +
+                     " --set \"Peridynamics/Particle spacing=4e-4\" --set \"Time/End time=6e-6\""
+                     " --set \"DSIF/Domains=A: circle 2.4e-3 3.2e-3\" --set \"Output/Write fields=false\""
+                     " -o " + dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("crack growth:"), std::string::npos) << r.out;
+  std::ifstream in(dir + "/pd_dsif.csv");
+  std::string   line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed");
+  std::size_t n_running = 0, n_rows = 0;
+  while (std::getline(in, line))
+    {
+      ++n_rows;
+      std::replace(line.begin(), line.end(), ',', ' ');
+      std::istringstream f(line);
+      double             t, K_I, K_II, n_I, n_II, x, y, v;
+      std::string        tip, domain;
+      f >> t >> tip >> domain >> K_I >> K_II >> n_I >> n_II >> x >> y >> v;
+      ASSERT_FALSE(f.fail()) << line;
+      if (t > 5.0883926e-6)
+        {
+          ++n_running;
+          EXPECT_NEAR(v, 1091.2618, 1e-6); // the case's speed
+          EXPECT_NEAR(x, v * (t - 5.0883926e-6), 1e-9);
+        }
+      else
+        EXPECT_EQ(v, 0.);
+    }
+  EXPECT_GT(n_rows, 50u);
+  EXPECT_GT(n_running, 5u);
 }
 
 TEST(Cli, KilledRunLeavesReadableResults)

@@ -12,6 +12,7 @@
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/fracture/analytic.h>
+#include <peridsif/fracture/running_crack.h>
 #include <peridsif/fracture/williams.h>
 #include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/growth/crack_growth.h>
@@ -945,30 +946,31 @@ TEST(FemRunning, Case5CoarseFollowsFreund)
   // CASES.md case 5: 160 x 60 mm, edge crack to the origin, sigma_0 H(t) on
   // top and bottom; the waves meet at the crack plane at t0 = 30 mm / c_d
   // (sigma* = 2 sigma_0) and the tip runs along +x at v = 0.3 c_R from t0 +
-  // 1 us. Freund: K_I(t) = k(v) K_stat(t - t0) after the start, k(0.3 c_R) =
-  // 0.8106 (RUNNING_CRACKS.md's table, 4 digits: 6e-5 relative). Valid window:
+  // 1 us. Freund: K_I(t) = k(v) K_stat(t - t0) after the start, k(v) exact
+  // (fracture::freund_k). Valid window:
   // until the wave diffracted at the right-hand loaded corners, which leaves
   // them at t = 0, reaches the running tip: c_d t = |corner - tip(t)|; the
   // window starts 0.5 us after the start of motion: the nodal release sets
   // the crack free in steps of one node, and the near-tip field needs a few
   // node passages (0.1 us each here) to settle to the running field (the
   // stress wave emitted by the sudden start is of the same length).
-  // The issue asks for 3 % at every output time; measured here (Q1, 0.2 mm
-  // along the path, 1 mm elsewhere, dt = 17 ns): worst 8.0 %, RMS 4.1 %,
-  // mean +2.0 %: the nodal release makes K oscillate at the node-passage
-  // period (0.18 us) about a level 2 % above Freund (the moving-crack
-  // interaction integral is not in the fracture module yet: a running tip is
-  // evaluated with the stationary auxiliary fields, an O((v/c_s)^2) = 8 %
-  // effect at most, which may hold part of that bias). Checked, each with its
-  // measured value: the mean over the window within 3 % (the level: 2.0 %);
-  // K averaged over 0.4 us (two node passages, which removes the release
-  // oscillation) within 3.5 % (measured 2.8 %); every single value within
-  // 10 % (measured 8.0 %: a guard against a broken release, which gives
-  // tens of %). Also: every release happened at the first step at or after
-  // its exact time, and that time is t_start + x / v to round-off.
+  // Measured here (Q1, 0.2 mm along the path, 1 mm elsewhere, dt = 17 ns,
+  // the moving-crack integral with its near-tip exclusion of 3 tip elements,
+  // 0.6 mm): RMS 2.0 %, mean +0.5 %, worst 6.1 %, |K_II / K_I| 1.6 %; the nodal release makes K
+  // oscillate at the node-passage period (0.18 us) about Freund's curve (the
+  // mean was +2.0 % with the stationary auxiliary fields, RMS 3.1 % without
+  // the exclusion). Checked, each with its measured value: the RMS over the
+  // window within 3 % (the issue's 3 %, as an RMS: single values are not
+  // within 3 % at this resolution, see the worst); the mean within 3 %; K
+  // averaged over 0.4 us (two node passages, which removes the release
+  // oscillation) within 3.5 % (measured 1.2 %); every single value within
+  // 10 % (a guard against a broken release, which gives tens of %). Also:
+  // every release happened at the first step at or after its exact time, and
+  // that time is t_start + x / v to round-off.
   const auto   material = seed_material();
   const double c_d = c_d_seed(), c_R = c_R_seed();
-  const double t0 = 0.03 / c_d, t_start = t0 + 1e-6, v = 0.3 * c_R, k_v = 0.8106;
+  const double t0 = 0.03 / c_d, t_start = t0 + 1e-6, v = 0.3 * c_R;
+  const double k_v = fracture::freund_k(v, material, 5000.); // exact (0.8106 in the notes' table)
   // The end of the window: c_d t = |(80 mm, 30 mm) - (v (t - t_start), 0)|, by bisection.
   double lo = t_start, hi = 20e-6;
   for (int i = 0; i < 100; ++i)
@@ -1071,6 +1073,7 @@ TEST(FemRunning, Case5CoarseFollowsFreund)
             << ", mean " << mean << ", worst of the 0.4 us average " << worst_average
             << ", worst |K_II / K_I| = " << worst_II << "\n";
   EXPECT_GT(n, 100u);
+  EXPECT_LT(std::sqrt(sum2 / n), 3e-2);
   EXPECT_LT(std::abs(mean), 3e-2);
   EXPECT_LT(worst_average, 3.5e-2);
   EXPECT_LT(worst, 0.1);

@@ -1,5 +1,6 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/coupling/pd_sif_extractor.h>
+#include <peridsif/fracture/analytic.h>
 #include <peridsif/fracture/integration_grid.h>
 #include <peridsif/meshfree/mls.h>
 #include <peridsif/solver/pd_solver.h>
@@ -299,6 +300,15 @@ namespace peridsif::coupling
     m_growth = std::move(growth);
     if (!m_growth || !m_growth->active())
       return;
+    const auto speeds = fracture::wave_speeds(m_material, m_density);
+    if (!(m_growth->max_speed() < speeds.rayleigh))
+      {
+        std::ostringstream message;
+        message << "Crack growth/Speed: " << m_growth->max_speed()
+                << " m/s is not below the Rayleigh speed c_R = " << speeds.rayleigh
+                << " m/s (the running-crack fields exist below it only)";
+        throw Error(message.str());
+      }
     // The q-domains along the way: at 64 times up to the end and at the end.
     double first = end_time;
     for (const auto &path : m_growth->paths())
