@@ -909,3 +909,43 @@ TEST(CoarseCases, Chen)
   EXPECT_NEAR(c.analytic().static_K(0), 1.0358, 5e-5);
   expect_honest_verdict(v);
 }
+
+// Case 5 at d = 0.2 mm (240,000 particles) against Q1 elements of 1 mm
+// (0.2 mm along the path), v = 0.3 c_R, one q-domain of r1 = 2.4 mm (three
+// horizons: the near-tip exclusion of 2 horizons fits inside it): the whole
+// chain of a running case, end to end. The CI tolerances against
+// Freund, as RMS over the valid window less the 0.5 us after the start of
+// motion (fractions of Freund's peak, as the report scores them): 5 % for PD,
+// 3 % for the FEM; measured 1.2 % and 1.5 %. The drop at the start of motion
+// (the sqrt(t) fits before and after it) within 5 % of k(v) for both: the
+// stationary phase is 1 us long, so the fit before the start rests on ten
+// samples; measured 0.8252 (PD, +1.8 %) and 0.8093 (FEM, -0.2 %) for k = 0.8106.
+TEST(CoarseCases, RunningCrack)
+{
+  const auto out = run_coarse("running_crack",
+                              {"Cross check/Variants=", "Peridynamics/Particle spacing=2e-4",
+                               "FEM/Element size=1e-3", "FEM/Tip element size=2e-4",
+                               "DSIF/Domains=A: circle 2.4e-3 3.2e-3",
+                               "DSIF/Grid orders=8, 4, 48, 12"});
+  const auto &v = out.variants.at(0);
+  expect_files(out.directory, {"regular"});
+  const auto &c = *v.comparison;
+  EXPECT_TRUE(c.running());
+  ASSERT_FALSE(c.freund_metrics().empty());
+  for (const auto &f : c.freund_metrics())
+    {
+      const double tolerance = f.method == "fem" ? 0.03 : 0.05;
+      std::printf("case 5 coarse, %s: RMS against Freund %.2f %%, max %.2f %%", f.method.c_str(),
+                  100. * f.difference.rms, 100. * f.difference.max);
+      EXPECT_LE(f.difference.rms, tolerance) << f.method;
+      if (f.has_drop)
+        {
+          const double k = c.analytic().speed_factor;
+          std::printf(", drop %.4f (k(v) %.4f)", f.drop.ratio(), k);
+          EXPECT_NEAR(f.drop.ratio() / k, 1., 0.05) << f.method;
+        }
+      std::printf("\n");
+      EXPECT_TRUE(f.has_drop) << f.method << ": " << f.drop_note;
+    }
+  expect_honest_verdict(v);
+}
