@@ -868,6 +868,10 @@ TEST(FemRunning, ReleaseScheduleIsExact)
     }
   EXPECT_NEAR(schedule[4].arc_length, 0.0101, 1e-15);
   EXPECT_EQ(schedule[0].release_time, t_s);
+  // With the meshed path's sealed end given, the last node ramps down until
+  // the tip reaches it (not held for ever).
+  const auto sealed = fem::release_schedule(path, nodes, 0.014);
+  EXPECT_NEAR(sealed.back().ramp_time, (0.014 - 0.013) / v, 1e-14 * sealed.back().release_time);
 
   const growth::TipPath ramp(0, plate.tips()[0], plate.cracks[0].tip_directions[0], {}, plate,
                              growth::SpeedHistory(t_s, {{t_s, 0.}, {t_s + 4e-6, v}}));

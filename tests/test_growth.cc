@@ -236,10 +236,12 @@ TEST(Growth, GrownCrackHasTheBondsAndWeightedVolumesOfAPreCrack)
       });
       n_differ += live != expected;
       n_live += live.size();
-      EXPECT_EQ(running.n_cut[i], precut.n_cut[i]) << i;
+      EXPECT_EQ(running.n_cut[i] + cutter.cut_counts()[i], precut.n_cut[i]) << i;
     }
   EXPECT_EQ(n_differ, 0u);
   EXPECT_EQ(n_live, precut.n_bonds());
+  // the damage counts the bonds cut in place: the pre-crack's, exactly
+  EXPECT_EQ(bonds::damage(running, cutter.cut_counts()), bonds::damage(precut));
 
   ospd::ForceEvaluator reference(precut, lattice.positions, material);
   for (std::size_t i = 0; i < n; ++i)
@@ -326,4 +328,56 @@ TEST(Growth, ZeroSpeedTouchesNothing)
   EXPECT_EQ(bonds.padded_index, before.padded_index);
   EXPECT_EQ(bonds.weight, before.weight);
   EXPECT_EQ(bonds.slot_weight, before.slot_weight);
+}
+
+TEST(Growth, BothTipsOfACentreCrackOnAParticleRow)
+{
+  // A centre crack lying exactly on a row of particles, both tips running
+  // outward: the crack rule puts the particles on the crack's line on its left
+  // side, for the segments as the crack's polyline orders them. The front tip
+  // runs against that order, so its path must test its segments reversed; then
+  // the grown crack has exactly the bonds of a pre-crack of the final length
+  // (the identity of GrownCrackHasTheBondsAndWeightedVolumesOfAPreCrack, here
+  // with particles on the line, where a wrong side would show at once).
+  const double  d = 1e-4, v = 1000.;
+  const Lattice lattice(-1e-3, 1e-3, -1e-3, 1e-3, d);
+  // a particle row's y, exactly as stored (the lattice's sums round)
+  double y = lattice.positions[1];
+  for (std::size_t i = 0; i < lattice.volumes.size(); ++i)
+    if (std::abs(lattice.positions[2 * i + 1] - 0.5e-4) < std::abs(y - 0.5e-4))
+      y = lattice.positions[2 * i + 1];
+  geometry::Domain plate;
+  plate.rings = {{{-1e-3, -1e-3}, {1e-3, -1e-3}, {1e-3, 1e-3}, {-1e-3, 1e-3}}};
+  geometry::Crack crack;
+  crack.name           = "crack";
+  crack.vertices       = {{-2e-4, y}, {2e-4, y}};
+  crack.tips           = crack.vertices;
+  crack.tip_directions = {{-1., 0.}, {1., 0.}};
+  plate.cracks.push_back(crack);
+  const auto o = options(d);
+  auto running = bonds::build_bonds(lattice.positions, lattice.volumes, {{{-2e-4, y}, {2e-4, y}}}, o);
+  const auto precut =
+    bonds::build_bonds(lattice.positions, lattice.volumes, {{{-6e-4, y}, {6e-4, y}}}, o);
+  const auto p = parse({{"Mode", "prescribed"}, {"Tips", "1, 2"}, {"Speed", std::to_string(v)}});
+  const growth::PrescribedGrowth g(p, plate);
+  growth::BondCutter             cutter(g, running, lattice.positions, o.horizon + 0.5 * d);
+  const ospd::Material           material(199.992e9, 0.3, 5000., PlaneCondition::strain);
+  ospd::ForceEvaluator           forces(running, lattice.positions, material);
+  cutter.cut_until(4e-4 / v, running, forces); // both tips at +-0.6 mm
+  std::size_t n_differ = 0;
+  for (std::size_t i = 0; i < lattice.volumes.size(); ++i)
+    {
+      std::vector<std::uint32_t> live, expected;
+      running.for_each_weight(i, [&](auto, std::uint32_t j, float c, float) {
+        if (c != 0.f)
+          live.push_back(j);
+      });
+      precut.for_each_weight(i, [&](auto, std::uint32_t j, float, float) { expected.push_back(j); });
+      n_differ += live != expected;
+    }
+  EXPECT_EQ(n_differ, 0u);
+  EXPECT_GT(cutter.n_cut(), 0u);
+  const auto grown = g.domain_at(4e-4 / v);
+  EXPECT_NEAR(grown.cracks[0].vertices.front().x, -6e-4, 1e-15);
+  EXPECT_NEAR(grown.cracks[0].vertices.back().x, 6e-4, 1e-15);
 }

@@ -460,15 +460,17 @@ namespace peridsif::bonds
       }
   }
 
-  std::vector<double> damage(const BondList &bonds)
+  std::vector<double> damage(const BondList &bonds, const std::vector<std::uint32_t> &cut_in_place)
   {
     const std::size_t   n = bonds.n_particles();
     std::vector<double> d(n, 0.);
     for (std::size_t i = 0; i < n; ++i)
       {
-        const double kept  = static_cast<double>(bonds.offsets[i + 1] - bonds.offsets[i]);
-        const double total = kept + bonds.n_cut[i];
-        d[i]               = total > 0. ? bonds.n_cut[i] / total : 0.;
+        // the bonds cut in place are still in the row (with zero weights)
+        const double row   = static_cast<double>(bonds.offsets[i + 1] - bonds.offsets[i]);
+        const double later = i < cut_in_place.size() ? cut_in_place[i] : 0.;
+        const double total = row + bonds.n_cut[i];
+        d[i]               = total > 0. ? (bonds.n_cut[i] + later) / total : 0.;
       }
     return d;
   }

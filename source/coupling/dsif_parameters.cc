@@ -161,8 +161,9 @@ namespace peridsif::coupling
                       "integral are left out: each diverges like log r at the tip and only "
                       "their sum, zero for the steady near-tip field, is integrable, which the "
                       "MLS fields within a support of the tip cannot represent. Kept inside "
-                      "each q-domain's inner boundary. 2 = the MLS support (the default: "
-                      "0.05 % on exact running-crack fields); unused for stationary tips.");
+                      "each q-domain's inner boundary. The default 2 is the MLS support at its "
+                      "default of 2 horizons (0.05 % on exact running-crack fields); unused for "
+                      "stationary tips.");
     prm.declare_entry("Grid orders", "8, 4, 48, 12", Anything(),
                       "Gauss orders of the 'gauss' integration, four integers >= 1: radial "
                       "points in the inner disc, radial points on the ring, angular points "

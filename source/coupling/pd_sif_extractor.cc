@@ -309,14 +309,19 @@ namespace peridsif::coupling
                 << " m/s (the running-crack fields exist below it only)";
         throw Error(message.str());
       }
-    // The q-domains along the way: at 64 times up to the end and at the end.
-    double first = end_time;
+    // The q-domains along the way, at least every particle spacing of the
+    // tips' advance (and 64 times), up to the end.
+    double first = end_time, advance = 0.;
     for (const auto &path : m_growth->paths())
-      first = std::min(first, path.time_at(0.));
-    const geometry::Domain initial = m_growth->domain_at(0.);
-    for (int k = 0; k <= 64 && first < end_time; ++k)
       {
-        const double t      = first + (end_time - first) * k / 64.;
+        first   = std::min(first, path.time_at(0.));
+        advance = std::max(advance, path.advance(end_time));
+      }
+    const geometry::Domain initial = m_growth->domain_at(0.);
+    const int n = static_cast<int>(std::min(1e6, std::max(64., std::ceil(advance / m_spacing))));
+    for (int k = 0; k <= n && first < end_time; ++k)
+      {
+        const double t      = first + (end_time - first) * k / n;
         const auto   states = m_growth->tips_at(t);
         std::vector<fracture::TipFrame> frames;
         for (const auto &path : m_growth->paths())

@@ -1115,7 +1115,8 @@ namespace peridsif::fem
   }
 
   std::vector<NodeRelease> release_schedule(const growth::TipPath &path,
-                                            const std::vector<Point2> &positions)
+                                            const std::vector<Point2> &positions,
+                                            const double end_arc)
   {
     std::vector<NodeRelease> schedule;
     const auto              &v = path.vertices();
@@ -1145,9 +1146,11 @@ namespace peridsif::fem
         std::size_t next = k + 1;
         while (next < schedule.size() && schedule[next].arc_length - schedule[k].arc_length <= same)
           ++next;
-        schedule[k].ramp_time = next < schedule.size() ?
-                                  schedule[next].release_time - schedule[k].release_time :
-                                  std::numeric_limits<double>::infinity();
+        // the last node ramps down until the tip reaches the sealed end
+        const double next_time = next < schedule.size() ? schedule[next].release_time :
+                                 end_arc > schedule[k].arc_length ? path.time_at(end_arc) :
+                                                                    std::numeric_limits<double>::infinity();
+        schedule[k].ramp_time = next_time - schedule[k].release_time;
         if (std::isnan(schedule[k].ramp_time))
           schedule[k].ramp_time = std::numeric_limits<double>::infinity();
       }
@@ -1254,6 +1257,11 @@ namespace peridsif::fem
     const double end_time = case_parameters.time.end_time;
     require(!growth.active() || is_dynamic,
             "Crack growth/Mode = prescribed needs Time/Analysis = dynamic in the FEM model");
+    // The ties' Schur complement is formed from solves with the effective
+    // matrix: an iterative solver would hold the ties to its tolerance only.
+    require(!growth.active() || fem.solver != "cg-amg",
+            "Crack growth/Mode = prescribed needs FEM/Solver = direct or umfpack (the ties of "
+            "the running path are solved exactly)");
     const fracture::WaveSpeeds speeds = fracture::wave_speeds(material, density);
     if (growth.active())
       {
@@ -1402,7 +1410,10 @@ namespace peridsif::fem
                     which.push_back(k);
                   }
               }
-            const auto schedule = release_schedule(path, positions);
+            // the sealed end of the meshed path (as meshed above)
+            const double s_sealed =
+              std::min(path.length(), path.advance(end_time) + 4. * fem.tip_element_size);
+            const auto schedule = release_schedule(path, positions, s_sealed);
             for (const NodeRelease &r : schedule)
               for (std::size_t k = 0; k < positions.size(); ++k)
                 if (positions[k] == r.position)

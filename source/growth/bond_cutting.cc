@@ -23,9 +23,11 @@ namespace peridsif::growth
   } // namespace
 
   BondCutter::BondCutter(const PrescribedGrowth &growth, bonds::BondList &bonds,
-                         const std::vector<double> &positions, const double reach)
+                         const std::vector<double> &positions, const double reach,
+                         const double end_time)
   {
     const std::size_t n = bonds.n_particles();
+    m_cut_count.assign(n, 0);
     auto position = [&positions](const std::size_t i) {
       return Point2{positions[2 * i], positions[2 * i + 1]};
     };
@@ -44,7 +46,7 @@ namespace peridsif::growth
               if (s < 0.)
                 continue;
               const double t = path.time_at(s);
-              if (std::isfinite(t))
+              if (std::isfinite(t) && t <= end_time)
                 m_events.push_back({t, static_cast<std::uint32_t>(i), b});
             }
         }
@@ -105,7 +107,7 @@ namespace peridsif::growth
               c2 = 0.f;
             }
         });
-        ++bonds.n_cut[e.particle];
+        ++m_cut_count[e.particle];
         m_changed.push_back(e.particle);
       }
     if (m_next > first)

@@ -42,6 +42,14 @@ namespace peridsif::growth
       s << '(' << p.x << ", " << p.y << ')';
       return s.str();
     }
+
+    /// Whether tip @p k of @p crack is its polyline's first vertex (the nearer end).
+    bool at_front(const geometry::Crack &crack, const std::size_t k)
+    {
+      const Point2 tip = crack.tips[k];
+      return (tip - crack.vertices.front()).norm_square() <
+             (tip - crack.vertices.back()).norm_square();
+    }
   } // namespace
 
   // ------------------------------------------------------- CrackGrowthParameters
@@ -232,8 +240,9 @@ namespace peridsif::growth
   // --------------------------------------------------------------------- TipPath
   TipPath::TipPath(const unsigned int tip, const Point2 &start, const Point2 &direction,
                    const std::vector<Point2> &polyline, const geometry::Domain &domain,
-                   const SpeedHistory &speed)
+                   const SpeedHistory &speed, const bool reversed)
     : m_tip(tip)
+    , m_reversed(reversed)
     , m_speed(speed)
   {
     m_vertices.push_back(start);
@@ -273,10 +282,27 @@ namespace peridsif::growth
     m_cumulative.push_back(0.);
     for (std::size_t k = 1; k < m_vertices.size(); ++k)
       {
-        const double l = (m_vertices[k] - m_vertices[k - 1]).norm();
-        require(l > 0., where + ": two consecutive points coincide at " +
-                          point_text(m_vertices[k]));
+        const Point2 a = m_vertices[k - 1], b = m_vertices[k];
+        const double l = (b - a).norm();
+        require(l > 0., where + ": two consecutive points coincide at " + point_text(b));
         m_cumulative.push_back(m_cumulative.back() + l);
+        if (polyline.empty())
+          continue;
+        // A polyline segment must not leave the plate between its points
+        // (through a hole or across a re-entrant corner): it may touch the
+        // boundary only where the path ends.
+        for (const auto &ring : domain.rings)
+          for (std::size_t v = 0; v < ring.size(); ++v)
+            {
+              const Point2 c = ring[v], e = ring[(v + 1) % ring.size()];
+              if (!geometry::segments_intersect(a, b, c, e))
+                continue;
+              const bool at_end = k + 1 == m_vertices.size() &&
+                                  geometry::orientation(c, e, b) == 0 &&
+                                  !geometry::segments_intersect(a, a + (b - a) * (1. - 1e-9), c, e);
+              require(at_end, where + ": the segment from " + point_text(a) + " to " +
+                                point_text(b) + " crosses the plate's boundary");
+            }
       }
   }
 
@@ -313,7 +339,8 @@ namespace peridsif::growth
     TipState     state;
     state.position  = point_at(s);
     state.direction = e * (1. / e.norm());
-    state.speed     = s < length() ? m_speed.speed(t) : 0.;
+    // at rest until it has moved (the start itself included), and at the end
+    state.speed = s > 0. && s < length() ? m_speed.speed(t) : 0.;
     return state;
   }
 
@@ -322,7 +349,8 @@ namespace peridsif::growth
     for (std::size_t k = 1; k < m_vertices.size(); ++k)
       {
         const Point2 a = m_vertices[k - 1], b = m_vertices[k];
-        if (!geometry::crack_separates(p, q, a, b))
+        if (m_reversed ? !geometry::crack_separates(p, q, b, a) :
+                         !geometry::crack_separates(p, q, a, b))
           continue;
         // Where [p, q] meets the line (a, b), as a fraction of [a, b];
         // collinear or parallel within round-off: its nearest end.
@@ -360,11 +388,13 @@ namespace peridsif::growth
     if (!parameters.active())
       return;
     std::vector<Point2> tips, directions;
+    std::vector<bool>   front;
     for (const auto &crack : domain.cracks)
       for (std::size_t k = 0; k < crack.tips.size(); ++k)
         {
           tips.push_back(crack.tips[k]);
           directions.push_back(crack.tip_directions[k]);
+          front.push_back(at_front(crack, k));
         }
     const SpeedHistory speed(parameters.start_time, parameters.speed_table);
     for (std::size_t k = 0; k < parameters.tips.size(); ++k)
@@ -375,7 +405,7 @@ namespace peridsif::growth
                                      std::to_string(tips.size()) + " crack tips)");
         m_paths.emplace_back(tip, tips[tip], directions[tip],
                              parameters.paths.empty() ? std::vector<Point2>() : parameters.paths[k],
-                             domain, speed);
+                             domain, speed, front[tip]);
       }
     m_max_speed = parameters.max_speed();
   }
@@ -420,7 +450,9 @@ namespace peridsif::growth
               continue;
             const TipState state = path->state(t);
             // The tip is an end of the polyline: extend that end.
-            if (crack.tips[k] == original.back())
+            geometry::Crack initial = crack;
+            initial.vertices        = original;
+            if (!at_front(initial, k))
               crack.vertices.insert(crack.vertices.end(), passed.begin(), passed.end());
             else
               crack.vertices.insert(crack.vertices.begin(), passed.rbegin(), passed.rend());

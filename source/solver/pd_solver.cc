@@ -118,10 +118,15 @@ namespace peridsif::solver
       {
         require(m_parameters.time.analysis == "dynamic",
                 "Crack growth/Mode = prescribed needs Time/Analysis = dynamic");
+        // The correction's factors come from the families at set-up; a grown
+        // crack would not be the pre-crack of the same shape.
+        require(p.surface_correction == "none",
+                "Crack growth/Mode = prescribed needs Peridynamics/Surface correction = none");
         auto growth = std::make_shared<growth::PrescribedGrowth>(m_growth_parameters, m_domain);
         m_cutter    = std::make_unique<growth::BondCutter>(
           *growth, m_bonds, m_positions,
-          p.horizon() + (p.partial_volumes ? 0.5 * p.particle_spacing : 0.));
+          p.horizon() + (p.partial_volumes ? 0.5 * p.particle_spacing : 0.),
+          m_parameters.time.end_time);
         m_growth = growth;
       }
     m_forces = std::make_unique<ospd::ForceEvaluator>(m_bonds, m_positions, m_material);
@@ -188,7 +193,8 @@ namespace peridsif::solver
       return;
     std::vector<double> stress;
     m_forces->collapsed_stress(m_state.displacement, stress);
-    const auto damage = bonds::damage(m_bonds);
+    const auto damage =
+      m_cutter ? bonds::damage(m_bonds, m_cutter->cut_counts()) : bonds::damage(m_bonds);
     m_output->fields->write(m_state.time, {{"displacement", 2, &m_state.displacement},
                                            {"velocity", 2, &m_state.velocity},
                                            {"damage", 1, &damage},

@@ -207,6 +207,11 @@ namespace peridsif::bonds
                        const std::vector<Segment2> &cracks,
                        const BondOptions           &options);
 
-  /// Damage of each particle: the fraction of its bonds cut by cracks.
-  std::vector<double> damage(const BondList &bonds);
+  /**
+   * Damage of each particle: the fraction of its bonds cut by cracks, those
+   * cut when the list was built (n_cut) and the @p cut_in_place ones (per
+   * particle: bonds later given zero weights in their rows, e.g. by a running
+   * crack; empty = none).
+   */
+  std::vector<double> damage(const BondList &bonds, const std::vector<std::uint32_t> &cut_in_place = {});
 } // namespace peridsif::bonds

@@ -70,12 +70,14 @@ namespace peridsif::fem
    * The release schedule of the nodes at @p positions on @p path, ordered
    * along it: arc length = the path's arc length at the node's nearest point,
    * release_time = path.time_at(arc length) (the speed history's exact
-   * inverse), ramp_time = the next node's release time minus this one's (+inf
-   * for the last node, or where the tip never gets to the next one). Nodes at
-   * the same arc length (round-off) share the next distinct node's time.
+   * inverse), ramp_time = the next node's release time minus this one's; for
+   * the last node, the time to the sealed end of the meshed path at arc length
+   * @p end_arc (< 0: none, +inf); +inf where the tip never gets there (held).
+   * Nodes at the same arc length (round-off) share the next distinct node's time.
    */
   std::vector<NodeRelease> release_schedule(const growth::TipPath &path,
-                                            const std::vector<Point2> &positions);
+                                            const std::vector<Point2> &positions,
+                                            double end_arc = -1.);
 
   /**
    * The default Newmark time step: @p courant_number x @p element_size /

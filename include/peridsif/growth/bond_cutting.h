@@ -22,6 +22,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace peridsif::growth
@@ -39,19 +40,25 @@ namespace peridsif::growth
      * @param[in] positions reference positions, interleaved (m)
      * @param[in] reach the bond reach (delta, + d/2 with partial volumes) (m):
      *   particles farther than it from every path own no scheduled bond
+     * @param[in] end_time bonds the tips reach only after it are not
+     *   scheduled (nor their blocks taken off the stencil)
      */
     BondCutter(const PrescribedGrowth &growth, bonds::BondList &bonds,
-               const std::vector<double> &positions, double reach);
+               const std::vector<double> &positions, double reach,
+               double end_time = std::numeric_limits<double>::infinity());
 
     /// Number of directed bonds scheduled, and of those cut so far.
     std::size_t n_scheduled() const { return m_events.size(); }
     std::size_t n_cut() const { return m_next; }
     /// The time of the next cut (s); +inf when none is left.
     double next_time() const;
+    /// Per particle, the bonds cut so far (kept in the rows with zero weights;
+    /// bonds::damage() counts them with this).
+    const std::vector<std::uint32_t> &cut_counts() const { return m_cut_count; }
 
     /**
      * Cut every scheduled bond whose time is <= @p time (zero weights,
-     * BondList::n_cut of the owner incremented), then update the weighted
+     * cut_counts() of the owner incremented), then update the weighted
      * volumes of the particles that lost a bond.
      * @return the number of directed bonds cut by this call
      */
@@ -67,5 +74,6 @@ namespace peridsif::growth
     std::vector<Event>         m_events; // by time, then particle, then bond
     std::size_t                m_next = 0;
     std::vector<std::uint32_t> m_changed; // scratch
+    std::vector<std::uint32_t> m_cut_count;
   };
 } // namespace peridsif::growth

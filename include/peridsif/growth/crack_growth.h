@@ -113,12 +113,16 @@ namespace peridsif::growth
      *   along @p direction to the first boundary segment of @p domain
      * @param[in] domain the plate (for the straight path's end)
      * @param[in] speed the speed history
-     * @throws peridsif::Error on a path of zero length or a polyline that
-     *   leaves the plate
+     * @param[in] reversed whether the grown crack's polyline runs against the
+     *   path (the tip is its crack's first vertex): crossing() then orients
+     *   the path's segments as the crack's, so that points on the path's line
+     *   fall on the side a pre-crack of the same shape puts them
+     * @throws peridsif::Error on a path of zero length, or a polyline with a
+     *   point outside the plate or a segment that crosses its boundary
      */
     TipPath(unsigned int tip, const Point2 &start, const Point2 &direction,
             const std::vector<Point2> &polyline, const geometry::Domain &domain,
-            const SpeedHistory &speed);
+            const SpeedHistory &speed, bool reversed = false);
 
     unsigned int tip() const { return m_tip; }
     /// The path's vertices, the start first (m).
@@ -132,8 +136,8 @@ namespace peridsif::growth
     double time_at(double s) const;
     /// The point at arc length @p s along the path (clamped to the path).
     Point2 point_at(double s) const;
-    /// Position, direction of advance and speed at @p t (speed 0 once the
-    /// end is reached).
+    /// Position, direction of advance and speed at @p t (speed 0 until the
+    /// tip has moved, at the start time itself, and once the end is reached).
     TipState state(double t) const;
     /**
      * The arc length at which the segment [@p p, @p q] first meets the path
@@ -147,7 +151,8 @@ namespace peridsif::growth
     std::vector<Point2> vertices_to(double t) const;
 
   private:
-    unsigned int        m_tip = 0;
+    unsigned int        m_tip      = 0;
+    bool                m_reversed = false;
     std::vector<Point2> m_vertices;
     std::vector<double> m_cumulative; ///< arc length at each vertex
     SpeedHistory        m_speed;
