@@ -223,11 +223,18 @@ namespace peridsif::solver
 
     const auto start      = std::chrono::steady_clock::now();
     auto       last_print = start;
+    double callback_seconds = 0.; // the DSIF extraction, when attached
     for (std::size_t s = 0; s < m_n_steps; ++s)
       {
         integrator.step(m_state);
         if (on_step)
-          on_step(m_state);
+          {
+            const auto callback_start = std::chrono::steady_clock::now();
+            on_step(m_state);
+            callback_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                              callback_start)
+                                  .count();
+          }
         if (m_state.time >= m_output->next_time - 1e-3 * m_time_step && s + 1 < m_n_steps)
           {
             output_results();
@@ -257,6 +264,10 @@ namespace peridsif::solver
     line << "done: " << m_n_steps << " steps in " << elapsed << " s ("
          << (elapsed > 0. ? m_n_steps / elapsed : 0.) << " steps/s); energy " << e.total()
          << " J/m, work of the loads " << e.external_work << " J/m";
+    if (on_step)
+      line << "; per-step callbacks (DSIF) " << callback_seconds << " s ("
+           << std::setprecision(3) << (elapsed > 0. ? 100. * callback_seconds / elapsed : 0.)
+           << " % of the steps' time)" << std::setprecision(6);
     if (m_cutter)
       line << "; crack growth: " << m_cutter->n_cut() << " of " << m_cutter->n_scheduled()
            << " scheduled bonds cut in " << m_cut_seconds << " s";
