@@ -1085,3 +1085,54 @@ TEST(FemRunning, Case5CoarseFollowsFreund)
   // exactly symmetric in the unstructured mesh); 4 %.
   EXPECT_LT(worst_II, 4e-2);
 }
+
+TEST(FemRunning, FrontAndBackTipsOfACentreCrackAgree)
+{
+  // CASES.md case 6, coarse (Q1, 1 mm elements, 0.2 mm at the tips and along
+  // the paths): case 1's inclined centre crack, both tips running outward at
+  // 0.2 c_R from 6 us. The plate, crack and loads are point-symmetric about
+  // the centre, so the two tips' K agree up to the unstructured mesh. The
+  // front tip's path starts at the crack curve's first point and runs against
+  // it; its lines are added reversed so that Plugin(Crack) opens the path on
+  // the crack's side. Measured: the tips' K_I differ by 1.4 % RMS of the
+  // peak over 6 to 16 us (largest single difference 3.9 %); with the front
+  // path opened the wrong way round they differed by 25.6 % (32 % at most).
+  // Tolerance 3 %: the two paths' meshes are not mirror images.
+  parameters::Case c = case_1("dynamic", 16e-6);
+  fem::FemParameters fem;
+  fem.degree           = 1;
+  fem.element_size     = 1e-3;
+  fem.tip_element_size = 2e-4;
+  fem.courant_number   = 0.125;
+  fem::DsifOutputOptions dsif;
+  dsif.domains         = {fracture::QDomain::make_circle("B", 1.2e-3, 1.4e-3)};
+  dsif.output_interval = 1e-7;
+  dealii::ParameterHandler prm;
+  growth::CrackGrowthParameters::declare_parameters(prm);
+  prm.parse_input_from_string("subsection Crack growth\n set Mode = prescribed\n set Tips = 1, 2\n"
+                              " set Start time = 6e-6\n set Speed = 727.5078\nend\n");
+  growth::CrackGrowthParameters growth;
+  growth.parse_parameters(prm);
+  const fs::path output = scratch("case6");
+  fem::run_fem(c, fem, dsif, output.string(), growth);
+  std::string header;
+  const auto  rows = read_fem_csv(output / "fem_dsif.csv", header);
+  std::map<long, std::array<double, 2>> K_I; // per output time, per tip
+  for (const auto &r : rows)
+    K_I[std::lround(r.time * 1e8)][r.tip] = r.K_I;
+  double peak = 0., sum2 = 0., worst = 0.;
+  unsigned int n = 0;
+  for (const auto &[t, K] : K_I)
+    if (t >= 600 && t <= 1600)
+      {
+        peak = std::max(peak, std::abs(K[0]));
+        sum2 += (K[0] - K[1]) * (K[0] - K[1]);
+        worst = std::max(worst, std::abs(K[0] - K[1]));
+        ++n;
+      }
+  ASSERT_GT(n, 90u);
+  const double rms = std::sqrt(sum2 / n) / peak;
+  std::cout << "case 6 coarse: the tips' K_I differ by " << 100. * rms << " % RMS, at most "
+            << 100. * worst / peak << " % of the peak\n";
+  EXPECT_LT(rms, 0.03);
+}

@@ -163,10 +163,19 @@ namespace peridsif::fem
             {
               const auto &path = options.paths[p];
               require(path.size() >= 2, "a running path needs at least two points");
+              // A path from the crack's first vertex runs against the crack
+              // curve: its lines are added reversed, so that the line elements
+              // of crack and path point one way and Plugin(Crack), which opens
+              // each element towards its positive side (normal z x tangent),
+              // duplicates the path's nodes on the same side as the crack's.
+              bool reversed = false;
               for (std::size_t c = 0; c < domain.cracks.size(); ++c)
                 for (const Point2 &tip : domain.cracks[c].tips)
                   if ((tip - path.front()).norm() <= tolerance)
-                    path_crack[p] = static_cast<int>(c);
+                    {
+                      path_crack[p] = static_cast<int>(c);
+                      reversed      = (tip - domain.cracks[c].vertices.front()).norm() <= tolerance;
+                    }
               int start = 0;
               for (const auto &[dim, tag] : points)
                 if ((point_coordinates(tag) - path.front()).norm() <= tolerance)
@@ -179,7 +188,8 @@ namespace peridsif::fem
               for (std::size_t k = 1; k < path.size(); ++k)
                 {
                   const int next = gmsh::model::geo::addPoint(path[k].x, path[k].y, 0.);
-                  path_curves[p].push_back(gmsh::model::geo::addLine(previous, next));
+                  path_curves[p].push_back(reversed ? gmsh::model::geo::addLine(next, previous) :
+                                                      gmsh::model::geo::addLine(previous, next));
                   previous = next;
                 }
             }
