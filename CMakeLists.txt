@@ -110,7 +110,7 @@ if(PERIDSIF_BUILD_TESTS)
 endif()
 add_subdirectory(bench)
 
-# The full-resolution cross-checks behind the README's tables (about 45 minutes;
+# The full-resolution cross-checks behind the README's tables (about 85 minutes;
 # not part of the test suite): cmake --build build --target cross_check_full
 add_custom_target(cross_check_full
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cross_check/run_full.sh $<TARGET_FILE:peridsif-cli>
