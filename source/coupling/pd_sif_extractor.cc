@@ -300,15 +300,8 @@ namespace peridsif::coupling
     m_growth = std::move(growth);
     if (!m_growth || !m_growth->active())
       return;
-    const auto speeds = fracture::wave_speeds(m_material, m_density);
-    if (!(m_growth->max_speed() < speeds.rayleigh))
-      {
-        std::ostringstream message;
-        message << "Crack growth/Speed: " << m_growth->max_speed()
-                << " m/s is not below the Rayleigh speed c_R = " << speeds.rayleigh
-                << " m/s (the running-crack fields exist below it only)";
-        throw Error(message.str());
-      }
+    growth::check_below_rayleigh_speed(m_growth->max_speed(),
+                                       fracture::wave_speeds(m_material, m_density).rayleigh);
     // The q-domains along the way, at least every particle spacing of the
     // tips' advance (and 64 times), up to the end.
     double first = end_time, advance = 0.;

@@ -1119,23 +1119,10 @@ namespace peridsif::fem
                                             const double end_arc)
   {
     std::vector<NodeRelease> schedule;
-    const auto              &v = path.vertices();
     for (const Point2 &p : positions)
       {
         // The nearest point of the path, as an arc length.
-        double best = std::numeric_limits<double>::max(), arc = 0., before = 0.;
-        for (std::size_t k = 0; k + 1 < v.size(); ++k)
-          {
-            const Point2 d = v[k + 1] - v[k];
-            const double f = std::clamp(dot(p - v[k], d) / d.norm_square(), 0., 1.);
-            const double distance = (p - (v[k] + d * f)).norm();
-            if (distance < best)
-              {
-                best = distance;
-                arc  = before + f * d.norm();
-              }
-            before += d.norm();
-          }
+        const double arc = path.nearest(p).arc_length;
         schedule.push_back({p, arc, path.time_at(arc), 0.});
       }
     std::sort(schedule.begin(), schedule.end(),
@@ -1264,12 +1251,7 @@ namespace peridsif::fem
             "the running path are solved exactly)");
     const fracture::WaveSpeeds speeds = fracture::wave_speeds(material, density);
     if (growth.active())
-      {
-        std::ostringstream message;
-        message << "Crack growth/Speed: the largest speed " << growth.max_speed()
-                << " m/s is not below the Rayleigh speed c_R = " << speeds.rayleigh << " m/s";
-        require(growth.max_speed() < speeds.rayleigh, message.str());
-      }
+      growth::check_below_rayleigh_speed(growth.max_speed(), speeds.rayleigh);
     // The q-domains are checked on a coarse read of the plate first, so that a
     // bad domain fails before the fine meshing; a running tip's domains all
     // the way to its position at the end time. The meshed part of each path
@@ -1397,14 +1379,7 @@ namespace peridsif::fem
               {
                 const Point2 p = pairs[k].position;
                 // On this path: its distance to the path's nearest point.
-                double best = std::numeric_limits<double>::max();
-                for (std::size_t v = 0; v + 1 < path.vertices().size(); ++v)
-                  {
-                    const Point2 a = path.vertices()[v], d = path.vertices()[v + 1] - a;
-                    const double f = std::clamp(dot(p - a, d) / d.norm_square(), 0., 1.);
-                    best           = std::min(best, (p - (a + d * f)).norm());
-                  }
-                if (best <= tolerance)
+                if (path.nearest(p).distance <= tolerance)
                   {
                     positions.push_back(p);
                     which.push_back(k);

@@ -6,22 +6,6 @@
 
 namespace peridsif::growth
 {
-  namespace
-  {
-    /// Distance from @p p to the polyline @p vertices (m).
-    double distance_to_polyline(const Point2 &p, const std::vector<Point2> &vertices)
-    {
-      double d2 = (p - vertices.front()).norm_square();
-      for (std::size_t k = 1; k < vertices.size(); ++k)
-        {
-          const Point2 a = vertices[k - 1], e = vertices[k] - a;
-          const double f = std::clamp(dot(p - a, e) / e.norm_square(), 0., 1.);
-          d2             = std::min(d2, (p - (a + e * f)).norm_square());
-        }
-      return std::sqrt(d2);
-    }
-  } // namespace
-
   BondCutter::BondCutter(const PrescribedGrowth &growth, bonds::BondList &bonds,
                          const std::vector<double> &positions, const double reach,
                          const double end_time)
@@ -35,7 +19,7 @@ namespace peridsif::growth
       for (std::size_t i = 0; i < n; ++i)
         {
           const Point2 xi = position(i);
-          if (distance_to_polyline(xi, path.vertices()) > reach)
+          if (path.nearest(xi).distance > reach)
             continue;
           for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
             {

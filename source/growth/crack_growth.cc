@@ -61,6 +61,15 @@ namespace peridsif::growth
     return v;
   }
 
+  void check_below_rayleigh_speed(const double max_speed, const double rayleigh_speed)
+  {
+    std::ostringstream message;
+    message << "Crack growth/Speed: the largest speed " << max_speed
+            << " m/s is not below the Rayleigh speed c_R = " << rayleigh_speed
+            << " m/s (the running-crack fields exist below it only)";
+    require(max_speed < rayleigh_speed, message.str());
+  }
+
   void CrackGrowthParameters::declare_parameters(ParameterHandler &prm)
   {
     using namespace dealii::Patterns;
@@ -327,6 +336,20 @@ namespace peridsif::growth
           return m_vertices[k - 1] + (m_vertices[k] - m_vertices[k - 1]) * f;
         }
     return m_vertices.back();
+  }
+
+  TipPath::Nearest TipPath::nearest(const Point2 &p) const
+  {
+    Nearest best{0., (p - m_vertices.front()).norm()};
+    for (std::size_t k = 1; k < m_vertices.size(); ++k)
+      {
+        const Point2 a = m_vertices[k - 1], e = m_vertices[k] - a;
+        const double f = std::clamp(dot(p - a, e) / e.norm_square(), 0., 1.);
+        const double d = (p - (a + e * f)).norm();
+        if (d < best.distance)
+          best = {m_cumulative[k - 1] + f * e.norm(), d};
+      }
+    return best;
   }
 
   TipState TipPath::state(const double t) const

@@ -59,6 +59,18 @@ namespace peridsif::ospd
         }
     }
 
+    /// m_i = sum_j c |xi|^2 over the bonds of particle @p i (compute_weighted_volume()
+    /// and ForceEvaluator::update_weighted_volume(): one sum, in one order).
+    inline double weighted_volume_of(const bonds::BondList &bonds, const double *__restrict x,
+                                     const std::size_t i)
+    {
+      double m = 0.;
+      for_each_bond(bonds, x, i, [&](auto, double ex, double ey, double c, double) {
+        m += c * (ex * ex + ey * ey);
+      });
+      return m;
+    }
+
     /// 8 lanes of doubles (a GNU vector: one AVX-512 register, or two or
     /// four narrower ones), and its loads from doubles and from floats.
     typedef double Lanes __attribute__((vector_size(B * sizeof(double))));
@@ -108,13 +120,7 @@ namespace peridsif::ospd
     weighted_volume.resize(n);
     for_each_block(n, [&](const std::size_t block) {
       for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
-        {
-          double m = 0.;
-          for_each_bond(bonds, x, i, [&](auto, double ex, double ey, double c, double) {
-            m += c * (ex * ex + ey * ey);
-          });
-          weighted_volume[i] = m;
-        }
+        weighted_volume[i] = weighted_volume_of(bonds, x, i);
     });
   }
 
@@ -380,16 +386,8 @@ namespace peridsif::ospd
 
   void ForceEvaluator::update_weighted_volume(const std::vector<std::uint32_t> &particles)
   {
-    // The same sum, in the same order, as compute_weighted_volume().
     for (const auto i : particles)
-      {
-        double m = 0.;
-        for_each_bond(m_bonds, m_positions.data(), i,
-                      [&](auto, double ex, double ey, double c, double) {
-                        m += c * (ex * ex + ey * ey);
-                      });
-        m_weighted_volume[i] = m;
-      }
+      m_weighted_volume[i] = weighted_volume_of(m_bonds, m_positions.data(), i);
   }
 
   void ForceEvaluator::evaluate(const std::vector<double> &displacement,

@@ -70,6 +70,12 @@ namespace peridsif::growth
     void parse_parameters(dealii::ParameterHandler &prm);
   };
 
+  /**
+   * Throw peridsif::Error (naming Crack growth/Speed) unless @p max_speed <
+   * @p rayleigh_speed (m/s): the running-crack fields exist below c_R only.
+   */
+  void check_below_rayleigh_speed(double max_speed, double rayleigh_speed);
+
   /// The speed history of a running tip and its exact integral.
   class SpeedHistory
   {
@@ -136,6 +142,13 @@ namespace peridsif::growth
     double time_at(double s) const;
     /// The point at arc length @p s along the path (clamped to the path).
     Point2 point_at(double s) const;
+    /// The nearest point of the path to @p p: its arc length and distance (m).
+    struct Nearest
+    {
+      double arc_length = 0.;
+      double distance   = 0.;
+    };
+    Nearest nearest(const Point2 &p) const;
     /// Position, direction of advance and speed at @p t (speed 0 until the
     /// tip has moved, at the start time itself, and once the end is reached).
     TipState state(double t) const;
