@@ -14,7 +14,7 @@ include(GNUInstallDirs)
 # The library: one object library per module (source/<module>/*.cc), each
 # listing the modules it depends on, joined into the shared library peridsif.
 # Tests link only the modules they exercise.
-set(PERIDSIF_MODULES base geometry particles bonds ospd dynamics growth meshfree fracture fem coupling io solver crosscheck)
+set(PERIDSIF_MODULES base restart geometry particles bonds ospd dynamics growth meshfree fracture fem coupling io solver crosscheck)
 set(PERIDSIF_MODULE_TARGETS)
 function(peridsif_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/source/${name}/*.cc)
@@ -55,6 +55,15 @@ if(PERIDSIF_MATPLOTLIB_MISSING)
   message(WARNING "${PERIDSIF_PYTHON} cannot import matplotlib: peridsif cross-check will not "
     "draw its plots (apt-get install python3-matplotlib, or set Cross check/Plot interpreter)")
 endif()
+# The build a checkpoint names: the version and the source tree's commit at
+# configure time; restarting from another build's checkpoint is refused.
+execute_process(COMMAND git -C ${CMAKE_CURRENT_SOURCE_DIR} describe --always --dirty
+  OUTPUT_VARIABLE PERIDSIF_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT PERIDSIF_GIT_COMMIT)
+  set(PERIDSIF_GIT_COMMIT "no-git")
+endif()
+target_compile_definitions(peridsif_restart PRIVATE
+  PERIDSIF_BUILD_ID="${PROJECT_VERSION}-${PERIDSIF_GIT_COMMIT}-${CMAKE_BUILD_TYPE}")
 if(TARGET peridsif_crosscheck)
   target_compile_definitions(peridsif_crosscheck PRIVATE
     PERIDSIF_PYTHON="${PERIDSIF_PYTHON}"

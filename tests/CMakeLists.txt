@@ -23,6 +23,7 @@ function(peridsif_test name)
 endfunction()
 
 peridsif_test(test_geometry peridsif_geometry peridsif_base)
+peridsif_test(test_restart peridsif_restart peridsif_base)
 peridsif_test(test_particles peridsif_particles peridsif_geometry peridsif_base)
 peridsif_test(test_plates peridsif_particles peridsif_geometry peridsif_base)
 peridsif_test(test_fracture peridsif_fracture peridsif_base)
@@ -30,13 +31,13 @@ peridsif_test(test_meshfree peridsif_meshfree peridsif_geometry peridsif_base)
 peridsif_test(test_ospd peridsif_ospd peridsif_bonds peridsif_geometry peridsif_base)
 peridsif_test(test_growth peridsif_growth peridsif_ospd peridsif_bonds peridsif_geometry peridsif_base)
 peridsif_test(test_dynamics peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_geometry peridsif_base)
-peridsif_test(test_coupling peridsif_coupling peridsif_solver peridsif_growth peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_meshfree peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
+peridsif_test(test_coupling peridsif_coupling peridsif_solver peridsif_restart peridsif_growth peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_meshfree peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
 peridsif_test(test_cli)
 if(TARGET test_cli)
   target_compile_definitions(test_cli PRIVATE PERIDSIF_CLI="$<TARGET_FILE:peridsif-cli>")
   add_dependencies(test_cli peridsif-cli)
 endif()
-peridsif_test(test_fem peridsif_fem peridsif_growth peridsif_ospd peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
+peridsif_test(test_fem peridsif_fem peridsif_restart peridsif_growth peridsif_ospd peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
 
 # The installed package works from another deal.II project.
 add_test(NAME install_and_find_package
