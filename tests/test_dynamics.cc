@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 using namespace peridsif;
@@ -293,4 +294,85 @@ TEST(Dynamics, BoundaryConditionErrors)
   EXPECT_THROW(dynamics::make_boundary_conditions(domain, plate.positions, plate.volumes, 1e-4,
                                                   4e-4, loads),
                Error);
+}
+
+TEST(Dynamics, StepLoadKeepsTheEnergyBalanceToRoundOff)
+{
+  // A step load on one edge, the other fixed: kinetic + strain energy
+  // against the work of the load. The plain energy at whole steps misses the
+  // scheme's invariant by (dt^2/8) rho V |a|^2, most of all at t = 0 where a
+  // step load accelerates the loaded particles only; Energy::balance_error()
+  // uses the invariant (with its initial value), which the scheme keeps
+  // exactly for the linear model: round-off (1e-10 over 300 steps). The
+  // plain energy misses the work by up to 16 % here (checked > 0.1 %, so that
+  // the test tells the two apart).
+  const double d      = 2e-4;
+  const auto   domain = rectangle(4e-3, 8e-3);
+  Plate        plate(domain, d);
+  const auto bc = [&] {
+    dynamics::BoundaryConditions b;
+    b.body_force.assign(2 * plate.size(), 0.);
+    b.fixed.assign(2 * plate.size(), 0);
+    for (std::size_t i = 0; i < plate.size(); ++i)
+      {
+        const double y = plate.positions[2 * i + 1];
+        if (y > 8e-3 - d)
+          b.body_force[2 * i + 1] = 1e6 / d; // 1 MPa over one particle row
+        if (y < d)
+          b.fixed[2 * i] = b.fixed[2 * i + 1] = 1;
+      }
+    return b;
+  }();
+  const double lambda = dynamics::estimate_max_eigenvalue(*plate.forces, plate.material.density, bc.fixed);
+  const double dt     = 0.7 * dynamics::critical_time_step(lambda);
+  dynamics::CentralDifference integrator(*plate.forces, bc, plate.volumes, plate.material.density, dt,
+                                         [](double) { return 1.; });
+  dynamics::State state;
+  integrator.initialize(state);
+  double worst = 0., worst_plain = 0.;
+  for (int s = 0; s < 300; ++s)
+    {
+      integrator.step(state);
+      const auto e = integrator.energy(state);
+      worst        = std::max(worst, std::abs(e.balance_error()));
+      worst_plain  = std::max(worst_plain, std::abs(e.total() / e.external_work - 1.));
+    }
+  std::cout << "step load over 300 steps: balance error " << worst << " (plain energy " << worst_plain
+            << ")" << std::endl;
+  EXPECT_GT(integrator.energy(state).external_work, 0.);
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_GT(worst_plain, 1e-3);
+}
+
+TEST(Dynamics, NonFiniteValueStopsTheRunAtItsStep)
+{
+  // A NaN must not spread silently: the step that produces one throws
+  // InstabilityError naming that step (the check is every step, not every
+  // check_interval).
+  const double d      = 2e-4;
+  const auto   domain = rectangle(2e-3, 2e-3);
+  Plate        plate(domain, d);
+  dynamics::BoundaryConditions bc;
+  bc.body_force.assign(2 * plate.size(), 0.);
+  bc.fixed.assign(2 * plate.size(), 0);
+  const double lambda = dynamics::estimate_max_eigenvalue(*plate.forces, plate.material.density, bc.fixed);
+  dynamics::CentralDifference integrator(*plate.forces, bc, plate.volumes, plate.material.density,
+                                         0.5 * dynamics::critical_time_step(lambda),
+                                         [](double) { return 0.; });
+  integrator.check_interval = 1000;
+  dynamics::State state;
+  integrator.initialize(state);
+  for (int s = 0; s < 3; ++s)
+    integrator.step(state);
+  state.velocity[7] = std::numeric_limits<double>::quiet_NaN();
+  try
+    {
+      integrator.step(state);
+      FAIL() << "a NaN velocity went through a step";
+    }
+  catch (const InstabilityError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("step 4 "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+    }
 }

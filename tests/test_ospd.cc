@@ -485,3 +485,42 @@ TEST(Ospd, PaddedBlocksGiveTheForcesOfTheRowLoops)
   EXPECT_EQ(f_one, f_two);
   EXPECT_EQ(f_one, f_padded);
 }
+
+TEST(Ospd, StrainEnergyIsMinusHalfTheForcesWork)
+{
+  // ForceEvaluator::strain_energy() sums V_i W_i with the W_i whose
+  // derivative is the force state (material.h); for the linear model the
+  // total is then -1/2 sum_i V_i f_i.u_i exactly. Irregular particles, a
+  // crack cutting bonds, a random field, both plane conditions: equal to
+  // round-off (1e-12 relative, sums of ~10^5 terms of both signs).
+  const double d = 1e-4;
+  Lattice      lattice(24, d, 0.3, 17);
+  const std::vector<Segment2> cracks = {{{0.7e-3, 1.0e-3}, {1.7e-3, 1.5e-3}}};
+  const auto   bonds = bonds::build_bonds(lattice.positions, lattice.volumes, cracks, options(d));
+  std::mt19937_64                        gen(23);
+  std::uniform_real_distribution<double> r(-1e-9, 1e-9);
+  std::vector<double>                    u(lattice.positions.size());
+  for (auto &x : u)
+    x = r(gen);
+  std::vector<std::uint32_t> all(lattice.volumes.size());
+  for (std::size_t i = 0; i < all.size(); ++i)
+    all[i] = std::uint32_t(i);
+  for (const auto plane : {PlaneCondition::strain, PlaneCondition::stress})
+    {
+      const ospd::Material material(E, nu, rho, plane);
+      ospd::ForceEvaluator forces(bonds, lattice.positions, material);
+      std::vector<double>  f;
+      forces.evaluate(u, f);
+      double work = 0.;
+      for (std::size_t k = 0; k < u.size(); ++k)
+        work -= 0.5 * lattice.volumes[k / 2] * f[k] * u[k];
+      const double energy = forces.strain_energy(u, lattice.volumes, all);
+      EXPECT_GT(energy, 0.);
+      EXPECT_NEAR(energy / work, 1., 1e-12);
+      // the energy of a part is the sum over its particles
+      const std::vector<std::uint32_t> half(all.begin(), all.begin() + all.size() / 2),
+        rest(all.begin() + all.size() / 2, all.end());
+      EXPECT_NEAR((forces.strain_energy(u, lattice.volumes, half) +
+                   forces.strain_energy(u, lattice.volumes, rest)) / energy, 1., 1e-13);
+    }
+}

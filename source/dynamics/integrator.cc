@@ -85,7 +85,29 @@ namespace peridsif::dynamics
       state.acceleration[k] =
         m_bc.fixed[k] ? 0. : (state.force[k] + load * m_bc.body_force[k]) / m_density;
     m_external_work  = 0.;
-    m_initial_energy = energy(state).total();
+    m_dissipated     = 0.;
+    const Energy e0  = energy(state);
+    m_initial_energy = e0.total();
+    m_initial_correction = e0.scheme_correction;
+  }
+
+  void CentralDifference::restore(const std::vector<double> &accounts)
+  {
+    require(accounts.size() == 4, "CentralDifference::restore: four accounts expected");
+    m_external_work      = accounts[0];
+    m_initial_energy     = accounts[1];
+    m_dissipated         = accounts[2];
+    m_initial_correction = accounts[3];
+  }
+
+  double Energy::balance_error() const
+  {
+    const double put_in = std::abs(initial) + std::abs(external_work);
+    return put_in > 0. ?
+             (kinetic + scheme_correction + strain + dissipated - initial - initial_correction -
+              external_work) /
+               put_in :
+             0.;
   }
 
   void CentralDifference::step(State &state)
@@ -107,14 +129,27 @@ namespace peridsif::dynamics
     if (before_forces)
       before_forces(state.time + dt);
     m_forces.evaluate(state.displacement, state.force);
+    // x * 0 is 0 for every finite x and NaN for NaN and inf: one sum tells
+    // whether any value of the step stopped being finite (the padded kernels
+    // read unbonded neighbours, so a NaN must not spread silently).
+    double probe = 0.;
     for (std::size_t k = 0; k < n2; ++k)
       {
         state.acceleration[k] =
           m_bc.fixed[k] ? 0. : (state.force[k] + load_new * m_bc.body_force[k]) / m_density;
         state.velocity[k] = m_bc.fixed[k] ? 0. : state.velocity[k] + 0.5 * dt * state.acceleration[k];
+        probe += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
       }
     state.time += dt;
     ++state.step;
+    if (!std::isfinite(probe))
+      {
+        std::ostringstream message;
+        message << "the run went unstable at step " << state.step << " (t = " << state.time
+                << " s): a displacement, velocity or force is not finite; reduce Time/Time "
+                   "step or Time/Safety factor";
+        throw InstabilityError(message.str());
+      }
     if (check_interval > 0 && state.step % check_interval == 0)
       check_stability(state);
   }
@@ -128,8 +163,14 @@ namespace peridsif::dynamics
         const double V = m_volumes[k / 2];
         e.kinetic += 0.5 * m_density * V * state.velocity[k] * state.velocity[k];
         e.strain -= 0.5 * V * state.force[k] * state.displacement[k];
+        if (k < state.acceleration.size())
+          e.scheme_correction -= 0.125 * m_time_step * m_time_step * m_density * V *
+                                 state.acceleration[k] * state.acceleration[k];
       }
     e.external_work = m_external_work;
+    e.dissipated    = m_dissipated;
+    e.initial       = std::max(m_initial_energy, 0.);
+    e.initial_correction = m_initial_correction;
     return e;
   }
 

@@ -102,4 +102,14 @@ namespace peridsif::growth
       }
     return m_next - first;
   }
+
+  std::vector<std::uint32_t> BondCutter::particles_due(const double time) const
+  {
+    std::vector<std::uint32_t> particles;
+    for (std::size_t k = m_next; k < m_events.size() && m_events[k].time <= time; ++k)
+      particles.push_back(m_events[k].particle);
+    std::sort(particles.begin(), particles.end());
+    particles.erase(std::unique(particles.begin(), particles.end()), particles.end());
+    return particles;
+  }
 } // namespace peridsif::growth

@@ -390,6 +390,34 @@ namespace peridsif::ospd
       m_weighted_volume[i] = weighted_volume_of(m_bonds, m_positions.data(), i);
   }
 
+  double ForceEvaluator::strain_energy(const std::vector<double>        &displacement,
+                                       const std::vector<double>        &volumes,
+                                       const std::vector<std::uint32_t> &particles) const
+  {
+    const double G  = m_material.shear_modulus();
+    const double lg = m_material.lambda_star() - G;
+    const double *u = displacement.data();
+    double       energy = 0.;
+    for (const auto i : particles)
+      {
+        const double m = m_weighted_volume[i];
+        if (!(m > 0.))
+          continue; // no bond left: no strain energy
+        double sum_extension = 0., sum_square = 0.;
+        for_each_bond(m_bonds, m_positions.data(), i,
+                      [&](const std::uint32_t j, const double ex, const double ey, const double c,
+                          const double c2) {
+                        const double stretch =
+                          ex * (u[2 * j] - u[2 * i]) + ey * (u[2 * j + 1] - u[2 * i + 1]);
+                        sum_extension += c * stretch;
+                        sum_square += c2 * stretch * stretch;
+                      });
+        const double theta = 2. * sum_extension / m;
+        energy += volumes[i] * (0.5 * lg * theta * theta + 4. * G / m * sum_square);
+      }
+    return energy;
+  }
+
   void ForceEvaluator::evaluate(const std::vector<double> &displacement,
                                 std::vector<double>       &force)
   {

@@ -47,7 +47,27 @@ namespace peridsif::dynamics
     double kinetic       = 0.;
     double strain        = 0.;
     double external_work = 0.; ///< work done by the body forces so far
+    double dissipated    = 0.; ///< strain energy of the bonds cut so far, when they were cut
+    double initial       = 0.; ///< kinetic + strain energy of the initial state
+    /// -(dt^2/8) sum rho V |a|^2: with it, kinetic + strain is the energy the
+    /// central-difference scheme conserves exactly for the linear model
+    /// (1/2 rho v_{n-1/2}.v_{n+1/2} + strain: see balance_error()).
+    double scheme_correction = 0.;
+    /// scheme_correction of the initial state (with a step load, the
+    /// initial acceleration's: the invariant starts below the energy)
+    double initial_correction = 0.;
     double total() const { return kinetic + strain; }
+    /**
+     * (kinetic + scheme_correction + strain + dissipated) - (initial + work
+     * of the loads), as a fraction of the energy put in (initial + |work|);
+     * 0 while nothing was put in. The plain kinetic energy at whole steps
+     * differs from the scheme's invariant by (omega dt)^2/4 of the energy
+     * in each mode (up to half of it in the highest modes at the stability
+     * limit, which a step load excites); the invariant does not, so this is
+     * round-off plus the O(dt) of the loads' work, until something is wrong
+     * (a bond cut without its energy booked, a growing mode, a NaN).
+     */
+    double balance_error() const;
   };
 
   class CentralDifference
@@ -63,15 +83,28 @@ namespace peridsif::dynamics
     /// Set time 0 with the given (or zero) displacement and velocity and
     /// compute the first acceleration.
     void initialize(State &state);
-    /// Advance one step. Throws InstabilityError when a value stops being
-    /// finite or the energy exceeds what the loads and the initial state
-    /// put in (checked every @p check_interval steps).
+    /// Advance one step. Throws InstabilityError at the step where a
+    /// displacement, velocity or acceleration stops being finite, and when
+    /// the energy exceeds what the loads and the initial state put in
+    /// (checked every @p check_interval steps).
     void step(State &state);
     /// Energies of @p state (its force must belong to its displacement).
     Energy energy(const State &state) const;
 
     double       time_step() const { return m_time_step; }
     unsigned int check_interval = 10;
+
+    /// Book @p energy (J/m) as dissipated: the strain energy that cut bonds
+    /// held when they were cut (see ForceEvaluator::strain_energy()).
+    void add_dissipated_energy(const double energy) { m_dissipated += energy; }
+
+    /// The integrator's own state beyond State (work, initial and dissipated
+    /// energy), for checkpoints; restore() sets it back.
+    std::vector<double> accounts() const
+    {
+      return {m_external_work, m_initial_energy, m_dissipated, m_initial_correction};
+    }
+    void                restore(const std::vector<double> &accounts);
     /// If set, called in each step with the new time t + dt before the
     /// forces at t + dt are evaluated (e.g. to cut the bonds a running crack
     /// tip has passed by then).
@@ -88,6 +121,8 @@ namespace peridsif::dynamics
     std::function<double(double)> m_load_factor;
     double                        m_external_work = 0.;
     double                        m_initial_energy = -1.;
+    double                        m_dissipated     = 0.;
+    double                        m_initial_correction = 0.;
   };
 
   struct RelaxationResult

@@ -64,6 +64,10 @@ namespace peridsif::growth
      */
     std::size_t cut_until(double time, bonds::BondList &bonds, ospd::ForceEvaluator &forces);
 
+    /// The particles (sorted, once each) that cut_until(@p time) would take
+    /// a bond from: those whose strain energy the cut changes.
+    std::vector<std::uint32_t> particles_due(double time) const;
+
   private:
     struct Event
     {

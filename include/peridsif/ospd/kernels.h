@@ -71,6 +71,21 @@ namespace peridsif::ospd
     void update_weighted_volume(const std::vector<std::uint32_t> &particles);
     const std::vector<double> &dilatation() const { return m_dilatation; }
 
+    /**
+     * The strain energy sum_i V_i W_i (J/m, per unit thickness) of the listed
+     * @p particles for @p displacement, with the bonds' current weights c
+     * and weighted volumes m_i:
+     *   W_i = (lambda* - G)/2 theta_i^2 + (4 G/m_i) sum_j c (xi.eta)^2/|xi|^2,
+     * theta_i = (2/m_i) sum_j c (xi.eta). The force state of material.h is
+     * dW_i/de (e = xi.eta/|xi|, linearised), so over all particles this is
+     * -1/2 sum_i V_i f_i.u_i; on the particles at the ends of bonds about
+     * to be cut, before and after the cut, it gives the energy the cut
+     * dissipates (the rest of the plate's W_i does not change).
+     */
+    double strain_energy(const std::vector<double>        &displacement,
+                         const std::vector<double>        &volumes,
+                         const std::vector<std::uint32_t> &particles) const;
+
     /// The collapsed stress sigma_i = 1/2 sum_j (T_ij - T_ji) (x) xi V_j beta_j
     /// (seed Eq. 12 in its symmetric form), row-major 2x2 per particle, for
     /// @p displacement (evaluate() must have been called with it).
