@@ -1,8 +1,8 @@
 /**
  * The peridsif command-line program.
  *
- *   peridsif pd CASE.prm [--set "Subsection/Entry=value"]... [-o DIR] [--threads N]
- *   peridsif fem CASE.prm [--set ...]... [-o DIR]
+ *   peridsif pd CASE.prm [--set "Subsection/Entry=value"]... [-o DIR] [--threads N] [--restart DIR]
+ *   peridsif fem CASE.prm [--set ...]... [-o DIR] [--restart DIR]
  *   peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N] [--compare-only]
  *   peridsif compare REFERENCE.csv OTHER.csv [--window T0 T1]
  *   peridsif benchmark [CASE.prm] [--set ...]... [--threads N]
@@ -47,8 +47,12 @@ namespace
   const char *usage =
     "usage:\n"
     "  peridsif pd CASE.prm [--set \"Subsection/Entry=value\"]... [-o DIR] [--threads N]\n"
-    "  peridsif fem CASE.prm [--set ...]... [-o DIR]\n"
+    "              [--restart DIR]\n"
+    "  peridsif fem CASE.prm [--set ...]... [-o DIR] [--restart DIR]\n"
     "  peridsif cross-check CASE.prm [--set ...]... [-o DIR] [--threads N] [--compare-only]\n"
+    "              [--restart DIR]\n"
+    "  (--restart DIR: continue the run in DIR from its last checkpoint, Output/Checkpoint\n"
+    "   interval; the case and its --set must be those of the run)\n"
     "  peridsif compare REFERENCE.csv OTHER.csv [--window T0 T1]\n"
     "  peridsif benchmark [CASE.prm] [--set ...]... [--threads N]\n"
     "  peridsif --print-parameters\n"
@@ -62,6 +66,7 @@ namespace
     std::string              output_directory;
     unsigned int             threads = 0;
     bool                     compare_only = false;
+    std::string              restart_directory; ///< --restart DIR
   };
 
   Arguments parse_arguments(const int argc, char **argv)
@@ -84,6 +89,8 @@ namespace
           args.compare_only = true;
         else if (a == "-o" || a == "--output")
           args.output_directory = value(a);
+        else if (a == "--restart" && args.command != "benchmark")
+          args.restart_directory = value(a);
         else if (a == "--threads")
           {
             const std::string v = value(a);
@@ -103,6 +110,18 @@ namespace
           args.case_file = a;
         else
           throw Error("unexpected argument '" + a + "' (one case file only)");
+      }
+    if (!args.restart_directory.empty())
+      {
+        require(!args.compare_only, "--restart and --compare-only exclude each other");
+        require(std::filesystem::is_directory(args.restart_directory),
+                "--restart: '" + args.restart_directory + "' is not a folder of an earlier run");
+        std::error_code same_error;
+        require(args.output_directory.empty() ||
+                  std::filesystem::equivalent(args.output_directory, args.restart_directory,
+                                              same_error),
+                "--restart continues the run in its own folder: leave out -o or give the same");
+        args.output_directory = args.restart_directory;
       }
     return args;
   }
@@ -169,6 +188,8 @@ namespace
     write_used_parameters(prm, directory);
     solver::PdSolver solver(c, directory);
     solver.set_crack_growth(parse_growth(prm, args.case_file));
+    solver.set_checkpointing({c.output.checkpoint_interval, parameters::case_fingerprint(prm),
+                              !args.restart_directory.empty()});
     const auto       extractor =
       coupling::attach_to_solver(solver, dsif, c.peridynamics.horizon(), directory);
     solver.run();
@@ -200,7 +221,9 @@ namespace
     options.normalisation_length = dsif.normalisation_length;
     options.reference_stress     = dsif.reference_stress;
     options.output_interval      = dsif.output_interval;
-    const auto summary           = fem::run_fem(c, f, options, directory, growth);
+    const auto summary           = fem::run_fem(
+      c, f, options, directory, growth,
+      {c.output.checkpoint_interval, parameters::case_fingerprint(prm), !args.restart_directory.empty()});
     std::cout << "peridsif fem: " << summary.n_dofs << " DoFs, " << summary.n_steps
               << " steps of " << summary.time_step << " s, " << summary.seconds_per_step
               << " s per step, " << summary.total_seconds << " s in all; fem_dsif.csv"
@@ -217,6 +240,7 @@ namespace
     options.overrides        = args.overrides;
     options.output_directory = args.output_directory;
     options.compare_only     = args.compare_only;
+    options.restart          = !args.restart_directory.empty();
     const auto outcome       = crosscheck::run_cross_check(options);
     std::cout << crosscheck::summary_text(outcome) << std::flush;
     // Everything else is written; missing plots are an error all the same.

@@ -215,3 +215,138 @@ TEST(Cli, KilledRunLeavesReadableResults)
   for (auto it = std::sregex_iterator(xdmf.begin(), xdmf.end(), file); it != std::sregex_iterator(); ++it)
     EXPECT_EQ(std::system(("h5ls " + dir + "/" + (*it)[1].str() + " > /dev/null").c_str()), 0);
 }
+
+namespace
+{
+  /// Run `peridsif ARGUMENTS` in the background and SIGKILL it as soon as
+  /// @p marker exists (polled every 20 ms); false if it ended first.
+  bool run_and_kill_after(const std::string &arguments, const std::string &marker)
+  {
+    const std::string script = cli + " " + arguments + " > /dev/null 2>&1 & pid=$!; " +
+                               "while [ ! -e " + marker + " ]; do " +
+                               "kill -0 $pid 2> /dev/null || exit 1; sleep 0.02; done; " +
+                               "kill -9 $pid; wait $pid; exit 0";
+    std::ofstream(work + "/kill.sh") << script << '\n';
+    return std::system(("bash " + work + "/kill.sh").c_str()) == 0;
+  }
+
+  std::size_t n_lines(const std::string &text) { return std::count(text.begin(), text.end(), '\n'); }
+
+  /// One q-domain that suits a coarse spacing (d = 0.4 mm, delta = 1.6 mm):
+  /// no warning on stderr.
+  const std::string coarse_domain = " --set \"DSIF/Domains=B: circle 2.4e-3 3.2e-3\" ";
+} // namespace
+
+TEST(Cli, RestartAfterKillGivesTheSameDsifFile)
+{
+  // A run killed by SIGKILL right after its first checkpoint, restarted with
+  // --restart, gives the pd_dsif.csv of a run that went through, byte for
+  // byte (the state, the cut bonds and the output state come back bit for
+  // bit; the file is cut back to the checkpoint's rows), and the field
+  // series names every output time once. For a stationary crack (case 1)
+  // and a running one (case 5, whose cut bonds are replayed on restart), and
+  // for the FEM of case 5 (fem_dsif.csv).
+  const std::string running = source + "/cross_check/running_crack.prm";
+  struct Case
+  {
+    std::string command, name, arguments, csv;
+  };
+  const std::string running_args =
+    running + coarse_domain +
+    " --set \"Cross check/Variants=\" --set \"Peridynamics/Particle spacing=4e-4\" --set "
+    "\"Output/Field interval=2e-6\" --set \"DSIF/Output interval=2e-7\" --set \"Time/End "
+    "time=8e-6\" --set \"FEM/Element size=2e-3\" --set \"FEM/Tip element size=5e-4\"";
+  const std::vector<Case> cases = {
+    {"pd", "stationary",
+     source + "/cross_check/inclined_crack.prm" + coarse_domain +
+       " --set \"Peridynamics/Particle spacing=4e-4\" --set \"Time/End time=8e-6\""
+       " --set \"Output/Field interval=1e-6\"",
+     "pd_dsif.csv"},
+    {"pd", "running", running_args, "pd_dsif.csv"},
+    // the FEM with its running tip's ties, multipliers and released forces
+    {"fem", "fem_running", running_args, "fem_dsif.csv"}};
+  for (const auto &[command, name, arguments, csv] : cases)
+    {
+      const std::string through = work + "/restart_" + name + "_through",
+                        cut     = work + "/restart_" + name + "_cut";
+      std::filesystem::remove_all(through);
+      std::filesystem::remove_all(cut);
+      const std::string args = command + " " + arguments + " --set \"Output/Checkpoint interval=1e-6\" ";
+      ASSERT_EQ(run(args + " -o " + through).status, 0) << name;
+      ASSERT_TRUE(run_and_kill_after(args + " -o " + cut, cut + "/checkpoint.bin"))
+        << name << ": the run ended before its first checkpoint";
+      const std::string full = slurp(through + "/" + csv);
+      EXPECT_LT(n_lines(slurp(cut + "/" + csv)), n_lines(full)) << name << ": not cut half way";
+      const auto r = run(args + " --restart " + cut);
+      ASSERT_EQ(r.status, 0) << name << "\n" << r.err;
+      EXPECT_NE(r.out.find("restarted from"), std::string::npos) << r.out;
+      EXPECT_EQ(slurp(cut + "/" + csv), full) << name;
+      if (command == "pd")
+        EXPECT_EQ(slurp(cut + "/fields.xdmf"), slurp(through + "/fields.xdmf")) << name;
+      // restarting a finished run does nothing and changes nothing
+      const auto again = run(args + " --restart " + cut);
+      EXPECT_EQ(again.status, 0);
+      EXPECT_NE(again.out.find("is complete"), std::string::npos) << again.out;
+      EXPECT_EQ(slurp(cut + "/" + csv), full) << name;
+    }
+}
+
+TEST(Cli, ForeignOrDamagedCheckpointIsRefused)
+{
+  // A checkpoint is resumed only into the run that wrote it: another case
+  // (an entry outside Output), other particles, a damaged file or a folder
+  // without one are refused with one line, and nothing is changed.
+  const std::string dir  = work + "/restart_refused";
+  const std::string args = source + "/cross_check/inclined_crack.prm" + coarse_domain +
+                           " --set \"Peridynamics/Particle spacing=4e-4\" --set \"Time/End "
+                           "time=2e-6\" --set \"Output/Checkpoint interval=1e-6\" ";
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(run("pd " + args + " -o " + dir).status, 0);
+  const std::string csv = slurp(dir + "/pd_dsif.csv");
+  expect_error("pd " + args + " --set \"Material/Density=5001\" --restart " + dir,
+               "belongs to another run: the case");
+  expect_error("pd " + args + " --set \"Peridynamics/Random seed=9\" --set "
+               "\"Peridynamics/Arrangement=irregular\" --restart " + dir,
+               "belongs to another run");
+  expect_error("pd " + args + " --restart " + dir + " -o " + work + "/elsewhere", "--restart");
+  expect_error("pd " + args + " --restart " + work + "/no_such_run", "not a folder");
+  {
+    std::fstream f(dir + "/checkpoint.bin", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(100);
+    f.put('\x7f');
+  }
+  expect_error("pd " + args + " --restart " + dir, "damaged");
+  std::filesystem::remove(dir + "/checkpoint.bin");
+  expect_error("pd " + args + " --restart " + dir, "cannot open the checkpoint");
+  EXPECT_EQ(slurp(dir + "/pd_dsif.csv"), csv);
+  // a PD folder is no FEM run
+  expect_error("fem " + args + " --restart " + dir, "cannot restart: '");
+}
+
+TEST(Cli, CrossCheckRestartKeepsCompletedRunsAndContinuesTheCutOne)
+{
+  // A cross-check killed while its irregular-particle run is under way:
+  // --restart keeps the regular run (its record), continues the irregular
+  // one from its checkpoint and runs the FEM; the comparison equals that of
+  // a cross-check that went through.
+  const std::string coarse =
+    " --set \"Peridynamics/Particle spacing=4e-4\" --set \"FEM/Element size=4e-3\" "
+    "--set \"FEM/Tip element size=1e-3\" --set \"Time/End time=8e-6\" "
+    "--set \"Cross check/Plots=false\" --set \"Output/Checkpoint interval=1e-6\" "
+    "--set \"Cross check/Arrangements=regular, irregular\" ";
+  const std::string through = work + "/xrestart_through", cut = work + "/xrestart_cut";
+  std::filesystem::remove_all(through);
+  std::filesystem::remove_all(cut);
+  const std::string args = "cross-check " + chen + coarse;
+  ASSERT_EQ(run(args + " -o " + through).status, 0);
+  ASSERT_TRUE(run_and_kill_after(args + " -o " + cut, cut + "/pd_irregular/checkpoint.bin"));
+  EXPECT_TRUE(std::filesystem::exists(cut + "/pd_regular/run_record.csv"));
+  EXPECT_FALSE(std::filesystem::exists(cut + "/pd_irregular/run_record.csv"));
+  const auto r = run(args + " --restart " + cut);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("completed before the restart; kept"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("restarted from"), std::string::npos) << r.out;
+  for (const char *file : {"pd_dsif_regular.csv", "pd_dsif_irregular.csv", "fem_dsif.csv"})
+    EXPECT_EQ(slurp(cut + "/" + file), slurp(through + "/" + file)) << file;
+  EXPECT_EQ(slurp(cut + "/comparison.csv"), slurp(through + "/comparison.csv"));
+}

@@ -710,7 +710,12 @@ TEST(FemDynamic, Case1RunPathIndependenceAndSpeed)
             << summary.n_steps << " steps of " << summary.time_step << " s, " << summary.seconds_per_step
             << " s/step, setup " << summary.setup_seconds << " s, back-substitutions "
             << summary.solve_seconds << " s, DSIF " << summary.dsif_seconds << " s, total "
-            << summary.total_seconds << " s\n";
+            << summary.total_seconds << " s, energy balance " << summary.energy_balance << "\n";
+  // Newmark's average acceleration conserves kinetic + strain energy minus
+  // the (trapezoidal) work of the loads exactly for the linear model: what
+  // is left is round-off and the initial CG solve for a_0 (1e-13): 1e-10.
+  EXPECT_LT(std::abs(summary.energy_balance), 1e-10);
+  EXPECT_FALSE(summary.energy_warning);
   std::string header;
   const auto  rows = read_fem_csv(output / "fem_dsif.csv", header);
   EXPECT_EQ(header, "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed");

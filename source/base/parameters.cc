@@ -5,6 +5,9 @@
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/parameter_handler.h>
 
+#include <boost/property_tree/json_parser.hpp>
+#include <boost/property_tree/ptree.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -292,6 +295,14 @@ namespace peridsif::parameters
                       "Write HDF5/XDMF fields (displacement, velocity, damage, stress).");
     prm.declare_entry("Progress interval", "2", Double(0.),
                       "Wall-clock seconds between progress lines on stdout; 0 = none.");
+    prm.declare_entry("Checkpoint interval", "0", Double(0.),
+                      "Simulated time between checkpoints of a dynamic run (s), written "
+                      "atomically to checkpoint.bin in the output folder (and at the end); "
+                      "continue a run that was cut with --restart DIR. 0 = none.");
+    prm.declare_entry("Energy tolerance", "0.01", Double(0.),
+                      "Largest drift of the energy balance (kinetic + strain + dissipated "
+                      "energy against the initial energy plus the work of the loads), as a "
+                      "fraction of the energy put in, before the log and the report say so.");
     prm.leave_subsection();
   }
 
@@ -302,8 +313,13 @@ namespace peridsif::parameters
     field_interval    = prm.get_double("Field interval");
     write_fields      = prm.get_bool("Write fields");
     progress_interval = prm.get_double("Progress interval");
+    checkpoint_interval = prm.get_double("Checkpoint interval");
+    energy_tolerance    = prm.get_double("Energy tolerance");
     prm.leave_subsection();
     require(!directory.empty(), "Output/Directory must not be empty");
+    require(std::isfinite(checkpoint_interval),
+            "Output/Checkpoint interval must be a finite time (s), or 0 for none");
+    require(std::isfinite(energy_tolerance), "Output/Energy tolerance must be a finite fraction");
   }
 
   // --------------------------------------------------------------- Benchmark
@@ -373,6 +389,18 @@ namespace peridsif::parameters
       }
     for (unsigned int i = 0; i < entered; ++i)
       prm.leave_subsection();
+  }
+
+  std::string case_fingerprint(const ParameterHandler &prm)
+  {
+    std::stringstream json;
+    prm.print_parameters(json, ParameterHandler::JSON);
+    boost::property_tree::ptree tree;
+    boost::property_tree::read_json(json, tree);
+    tree.erase("Output");
+    std::ostringstream text;
+    boost::property_tree::write_json(text, tree, false);
+    return text.str();
   }
 
   Case read_case(ParameterHandler               &prm,

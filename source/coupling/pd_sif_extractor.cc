@@ -510,13 +510,36 @@ namespace peridsif::coupling
     return "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed";
   }
 
-  SifCsvWriter::SifCsvWriter(const std::string &file_name)
+  SifCsvWriter::SifCsvWriter(const std::string &file_name, const bool resume)
     : m_file_name(file_name)
-    , m_stream(file_name, std::ios::out | std::ios::trunc)
   {
+    if (resume)
+      {
+        require(std::filesystem::is_regular_file(file_name),
+                "cannot restart: '" + file_name + "' is missing");
+        m_stream.open(file_name, std::ios::out | std::ios::app);
+        require(m_stream.good(), "cannot open '" + file_name + "' for writing");
+        return;
+      }
+    m_stream.open(file_name, std::ios::out | std::ios::trunc);
     require(m_stream.good(), "cannot open '" + file_name + "' for writing");
     m_stream << header() << '\n';
     m_stream.flush();
+  }
+
+  std::uint64_t SifCsvWriter::size() const { return std::filesystem::file_size(m_file_name); }
+
+  void SifCsvWriter::truncate(const std::uint64_t bytes)
+  {
+    m_stream.close();
+    std::error_code error;
+    const auto      length = std::filesystem::file_size(m_file_name, error);
+    require(!error && length >= bytes, "cannot restart: '" + m_file_name +
+                                         "' is shorter than at the checkpoint (was it edited?)");
+    std::filesystem::resize_file(m_file_name, bytes, error);
+    require(!error, "cannot restart: cannot cut '" + m_file_name + "' back to its checkpoint");
+    m_stream.open(m_file_name, std::ios::out | std::ios::app);
+    require(m_stream.good(), "cannot open '" + m_file_name + "' for writing");
   }
 
   void SifCsvWriter::write(const std::vector<SifRow> &rows)
@@ -554,10 +577,24 @@ namespace peridsif::coupling
     const std::string file =
       (std::filesystem::path(output_directory.empty() ? "." : output_directory) / "pd_dsif.csv")
         .string();
-    auto         writer    = std::make_shared<SifCsvWriter>(file);
+    auto         writer    = std::make_shared<SifCsvWriter>(file, solver.restarting());
     auto         stress    = std::make_shared<std::vector<double>>();
     auto         next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
     const double interval  = parameters.output_interval;
+    solver.on_checkpoint   = [writer, next_time, previous = solver.on_checkpoint](
+                             restart::Writer &checkpoint) {
+      if (previous)
+        previous(checkpoint);
+      checkpoint.put("DSIF next output time", *next_time);
+      checkpoint.put("DSIF file length", writer->size());
+    };
+    solver.on_restart = [writer, next_time,
+                         previous = solver.on_restart](restart::Reader &checkpoint) {
+      if (previous)
+        previous(checkpoint);
+      *next_time = checkpoint.get_double("DSIF next output time");
+      writer->truncate(checkpoint.get_integer("DSIF file length"));
+    };
     solver.on_step = [&solver, extractor, writer, stress, next_time, interval,
                       previous = solver.on_step](const dynamics::State &state) {
       if (previous)
@@ -569,8 +606,18 @@ namespace peridsif::coupling
       if (extractor->needs_collapsed_stress())
         solver.forces().collapsed_stress(state.displacement, extractor->stress_particles(),
                                          *stress);
-      writer->write(extractor->extract(state.time, state.displacement, state.velocity,
-                                       state.acceleration, *stress));
+      const auto rows = extractor->extract(state.time, state.displacement, state.velocity,
+                                           state.acceleration, *stress);
+      for (const auto &r : rows)
+        if (!std::isfinite(r.K_I) || !std::isfinite(r.K_II))
+          {
+            std::ostringstream message;
+            message << "the DSIF of tip " << r.tip << ", q-domain " << r.domain
+                    << ", is not finite at step " << state.step << " (t = " << state.time
+                    << " s); pd_dsif.csv keeps the rows before it";
+            throw InstabilityError(message.str());
+          }
+      writer->write(rows);
       if (interval > 0.)
         {
           if (*next_time < 0.)

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 
@@ -53,16 +54,35 @@ namespace peridsif::crosscheck
       return method == "fem" ? "FEM" : "PD " + method.substr(method.find('_') + 1);
     }
 
-    /// The runs table.
+    /// The drift of a run's energy balance, as a percentage ("-" for none).
+    std::string energy_text(const RunRecord &r)
+    {
+      if (!std::isfinite(r.energy_balance))
+        return "-";
+      std::ostringstream text;
+      text << std::setprecision(2) << 100. * std::abs(r.energy_balance) << " %";
+      return text.str();
+    }
+
+    /// The runs table, and a warning under it for each run whose energy
+    /// balance drifted beyond Output/Energy tolerance.
     void runs_table(std::ostream &out, const VariantOutcome &v)
     {
-      out << "| run | resolution | size | time step | steps | wall time | status |\n"
-          << "|---|---|---|---|---|---|---|\n";
+      out << "| run | resolution | size | time step | steps | wall time | energy balance | status |\n"
+          << "|---|---|---|---|---|---|---|---|\n";
       for (const auto &r : v.runs)
         out << "| " << r.title << " | " << r.resolution << " | " << r.size << " | "
             << (r.time_step > 0. ? fixed(r.time_step * 1e9, 2) + " ns" : std::string("-")) << " | "
-            << r.n_steps << " | " << fixed(r.wall_seconds, 1) << " s | "
+            << r.n_steps << " | " << fixed(r.wall_seconds, 1) << " s | " << energy_text(r) << " | "
             << (r.completed ? std::string("completed") : "**failed**: " + r.error) << " |\n";
+      out << "\nEnergy balance: the largest drift of kinetic + strain + dissipated energy against "
+             "the work of the loads, as a fraction of the energy put in (the central-difference "
+             "scheme's invariant; round-off for a stationary crack).\n";
+      for (const auto &r : v.runs)
+        if (r.energy_warning)
+          out << "\n**Warning**: the energy balance of the " << r.title << " run drifted by "
+              << energy_text(r) << ", beyond Output/Energy tolerance: its numbers may be "
+                 "wrong (see its log).\n";
     }
 
     /// The agreement table of PD against FEM.
@@ -300,8 +320,13 @@ namespace peridsif::crosscheck
       {
         out << "\n== " << v.case_title << " ==\n";
         for (const auto &r : v.runs)
-          out << "  " << std::left << std::setw(24) << r.title << r.resolution << "; " << r.size
-              << "; " << fixed(r.wall_seconds, 1) << " s\n";
+          {
+            out << "  " << std::left << std::setw(24) << r.title << r.resolution << "; " << r.size
+                << "; " << fixed(r.wall_seconds, 1) << " s\n";
+            if (r.energy_warning)
+              out << "  WARNING: the energy balance of this run drifted by " << energy_text(r)
+                  << ", beyond Output/Energy tolerance\n";
+          }
         if (!v.comparison)
           continue;
         const auto &c = *v.comparison;

@@ -6,6 +6,7 @@
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
+#include <peridsif/restart/checkpoint.h>
 #include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/growth/crack_growth.h>
 #include <peridsif/solver/pd_solver.h>
@@ -76,7 +77,8 @@ namespace peridsif::crosscheck
       fem::FemParameters            fem;
       CrossCheckParameters          cross;
       growth::CrackGrowthParameters growth;
-      std::string                   used; // ShortPRM
+      std::string                   used;        // ShortPRM
+      std::string                   fingerprint; // parameters::case_fingerprint()
     };
 
     CaseSetup read_setup(const std::string &case_file, const std::vector<std::string> &overrides)
@@ -92,7 +94,8 @@ namespace peridsif::crosscheck
       s.fem.validate();
       std::ostringstream used;
       prm.print_parameters(used, dealii::ParameterHandler::ShortPRM);
-      s.used = used.str();
+      s.used        = used.str();
+      s.fingerprint = parameters::case_fingerprint(prm);
       return s;
     }
 
@@ -136,8 +139,8 @@ namespace peridsif::crosscheck
             else
               field += c;
           fields.push_back(field);
-          require(fields.size() == 6,
-                  "--compare-only: '" + file.string() + "' has a malformed line: " + line);
+          require(fields.size() == 6 || fields.size() == 7,
+                  "'" + file.string() + "' has a malformed line: " + line);
           RunRecord r;
           r.name          = fields[0];
           r.resolution    = fields[1];
@@ -145,10 +148,30 @@ namespace peridsif::crosscheck
           r.time_step     = text::to_double(fields[3]).value_or(0.);
           r.n_steps       = std::size_t(text::to_double(fields[4]).value_or(0.));
           r.wall_seconds  = text::to_double(fields[5]).value_or(0.);
+          if (fields.size() == 7)
+            r.energy_balance = text::to_double(fields[6]).value_or(r.energy_balance);
           r.completed     = true;
           records[r.name] = r;
         }
       return records;
+    }
+
+    /// runs.csv and each run's run_record.csv: one line per run.
+    std::string run_record_header() { return "run,resolution,size,time_step,steps,wall_seconds,energy_balance\n"; }
+    std::string run_record_line(const RunRecord &r)
+    {
+      std::ostringstream line;
+      line << r.name << ",\"" << r.resolution << "\",\"" << r.size << "\"," << r.time_step << ','
+           << r.n_steps << ',' << r.wall_seconds << ',' << r.energy_balance << '\n';
+      return line.str();
+    }
+
+    /// A run that completed leaves its record in its folder (--restart then
+    /// keeps it); one that was cut leaves none.
+    void write_completed_record(const RunRecord &r)
+    {
+      internal::write_file(fs::path(r.directory) / "run_record.csv",
+                           run_record_header() + run_record_line(r));
     }
 
     std::string shell_quote(const std::string &word)
@@ -267,7 +290,8 @@ namespace peridsif::crosscheck
     VariantOutcome run_variant(const std::string &case_file, const std::string &label,
                                const std::vector<std::string> &overrides, const fs::path &directory,
                                std::ostream &log, std::vector<std::string> &plots,
-                               std::string &plot_error, const bool compare_only)
+                               std::string &plot_error, const bool compare_only,
+                               const bool restart)
     {
       VariantOutcome outcome;
       outcome.label        = label;
@@ -302,6 +326,24 @@ namespace peridsif::crosscheck
         outcome.runs.push_back(kept);
         outcome.compared_only = true;
       };
+      // restart: keep @p record's run if it completed before the cut.
+      auto completed_before = [&](const RunRecord &record) {
+        const fs::path marker = fs::path(record.directory) / "run_record.csv";
+        if (!restart || !fs::exists(marker) || !fs::exists(record.dsif_file))
+          return false;
+        const auto earlier = read_run_records(marker);
+        const auto r       = earlier.find(record.name);
+        if (r == earlier.end())
+          return false;
+        RunRecord kept = r->second;
+        kept.title     = record.title;
+        kept.directory = record.directory;
+        kept.dsif_file = record.dsif_file;
+        outcome.runs.push_back(kept);
+        log << "cross-check " << outcome.case_title << ": " << record.title
+            << " completed before the restart; kept" << std::endl;
+        return true;
+      };
       // The PD runs.
       for (const auto &arrangement : base.cross.arrangements)
         {
@@ -332,22 +374,34 @@ namespace peridsif::crosscheck
                 domain = read_plate(s.c);
               continue;
             }
+          if (completed_before(record))
+            {
+              if (domain.rings.empty())
+                domain = read_plate(s.c);
+              continue;
+            }
+          const bool resume =
+            restart && fs::exists(restart::checkpoint_file(record.directory));
           log << "cross-check " << outcome.case_title << ": " << record.title << " ("
-              << record.resolution << ") -> " << record.directory << std::endl;
+              << record.resolution << ") -> " << record.directory
+              << (resume ? " (restarted from its checkpoint)" : "") << std::endl;
           internal::write_file(fs::path(record.directory) / "used_parameters.prm", s.used);
           const auto start = Clock::now();
           try
             {
               solver::PdSolver solver(s.c, record.directory);
               solver.set_crack_growth(s.growth);
+              solver.set_checkpointing({s.c.output.checkpoint_interval, s.fingerprint, resume});
               const auto extractor = coupling::attach_to_solver(
                   solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
               domain      = solver.domain();
               record.size = thousands(solver.volumes().size()) + " particles, " +
                             fixed(double(solver.bonds().n_bonds()) * 1e-6, 2) + " M bonds";
               solver.run();
-              record.time_step = solver.time_step();
-              record.n_steps   = solver.n_steps();
+              record.time_step      = solver.time_step();
+              record.n_steps        = solver.n_steps();
+              record.energy_balance = solver.worst_energy_balance();
+              record.energy_warning = solver.energy_balance_exceeded();
             }
           catch (const Error &e)
             {
@@ -359,6 +413,7 @@ namespace peridsif::crosscheck
           fs::copy_file(fs::path(record.directory) / "pd_dsif.csv", record.dsif_file,
                         fs::copy_options::overwrite_existing);
           record.completed = true;
+          write_completed_record(record);
           outcome.runs.push_back(record);
         }
       for (std::size_t k = 0; k < domain.tips().size(); ++k)
@@ -376,10 +431,13 @@ namespace peridsif::crosscheck
                             fixed(base.fem.tip_element_size * 1e3, 3) + " mm at the tips";
         if (compare_only)
           reuse(record);
-        else
+        else if (!completed_before(record))
           {
+            const bool resume =
+              restart && fs::exists(restart::checkpoint_file(record.directory));
             log << "cross-check " << outcome.case_title << ": FEM (" << record.resolution << ") -> "
-                << record.directory << std::endl;
+                << record.directory << (resume ? " (restarted from its checkpoint)" : "")
+                << std::endl;
             internal::write_file(fs::path(record.directory) / "used_parameters.prm", base.used);
             fem::DsifOutputOptions options;
             options.domains              = base.dsif.domains;
@@ -389,12 +447,15 @@ namespace peridsif::crosscheck
             const auto start             = Clock::now();
             try
               {
-                const auto summary = fem::run_fem(base.c, base.fem, options, record.directory,
-                                                  base.growth);
+                const auto summary = fem::run_fem(
+                  base.c, base.fem, options, record.directory, base.growth,
+                  {base.c.output.checkpoint_interval, base.fingerprint, resume});
                 record.size =
                     thousands(summary.n_dofs) + " DoFs, " + thousands(summary.n_cells) + " cells";
-                record.time_step = summary.time_step;
-                record.n_steps   = summary.n_steps;
+                record.time_step      = summary.time_step;
+                record.n_steps        = summary.n_steps;
+                record.energy_balance = summary.energy_balance;
+                record.energy_warning = summary.energy_warning;
               }
             catch (const Error &e)
               {
@@ -406,6 +467,7 @@ namespace peridsif::crosscheck
             fs::copy_file(fs::path(record.directory) / "fem_dsif.csv", record.dsif_file,
                           fs::copy_options::overwrite_existing);
             record.completed = true;
+            write_completed_record(record);
             outcome.runs.push_back(record);
           }
       }
@@ -449,12 +511,10 @@ namespace peridsif::crosscheck
       outcome.comparison->write_csv((directory / "comparison.csv").string());
       outcome.comparison->write_metrics_csv((directory / "metrics.csv").string());
       {
-        std::ostringstream runs;
-        runs << "run,resolution,size,time_step,steps,wall_seconds\n";
+        std::string runs = run_record_header();
         for (const auto &r : outcome.runs)
-          runs << r.name << ",\"" << r.resolution << "\",\"" << r.size << "\"," << r.time_step
-               << ',' << r.n_steps << ',' << r.wall_seconds << '\n';
-        internal::write_file(directory / "runs.csv", runs.str());
+          runs += run_record_line(r);
+        internal::write_file(directory / "runs.csv", runs);
       }
 
       if (base.cross.plots)
@@ -500,7 +560,7 @@ namespace peridsif::crosscheck
       {
         outcome.variants.push_back(run_variant(options.case_file, "", options.overrides, directory,
                                                log, outcome.plots, outcome.plot_error,
-                                               options.compare_only));
+                                               options.compare_only, options.restart));
         outcome.report_file = (directory / "report.md").string();
         return outcome;
       }
@@ -526,7 +586,7 @@ namespace peridsif::crosscheck
           {
             outcome.variants.push_back(run_variant(
                 options.case_file, variant.label, overrides, directory / folder_name(variant.label),
-                log, variant_plots, variant_plot_error, options.compare_only));
+                log, variant_plots, variant_plot_error, options.compare_only, options.restart));
           }
         catch (const Error &e)
           {

@@ -646,10 +646,22 @@ namespace peridsif::fem
     factorise(effective_matrix);
     factorisation_time +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    current_time = 0.;
-    dynamic      = true;
+    current_time     = 0.;
+    external_work    = 0.;
+    last_load_factor = initial_load_factor;
+    dynamic          = true;
     if (!ties.empty())
       setup_ties();
+  }
+
+  template <int dim>
+  typename ElasticModel<dim>::Energy ElasticModel<dim>::energy() const
+  {
+    Energy e;
+    e.kinetic       = 0.5 * mass_matrix.matrix_norm_square(velocity_vector);
+    e.strain        = 0.5 * stiffness_matrix.matrix_norm_square(solution);
+    e.external_work = external_work;
+    return e;
   }
 
   template <int dim>
@@ -881,11 +893,20 @@ namespace peridsif::fem
   void ElasticModel<dim>::do_timestep(const double load_factor)
   {
     require(dynamic, "ElasticModel: call initialise_dynamics() before do_timestep()");
+    // the work of the loads over the step: the trapezoidal rule in time,
+    // exact for Newmark's average acceleration
+    const double load_before = unit_load * solution;
     if (!ties.empty())
-      {
-        do_tied_timestep(load_factor);
-        return;
-      }
+      do_tied_timestep(load_factor);
+    else
+      do_untied_timestep(load_factor);
+    external_work += 0.5 * (last_load_factor + load_factor) * (unit_load * solution - load_before);
+    last_load_factor = load_factor;
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::do_untied_timestep(const double load_factor)
+  {
     // Predictor u* = u + dt v + dt^2/4 a, v* = v + dt/2 a.
     predictor = solution;
     predictor.add(dt, velocity_vector, 0.25 * dt * dt, acceleration_vector);
@@ -1103,6 +1124,89 @@ namespace peridsif::fem
     require(out.good(), "cannot write '" + file_name + "'");
   }
 
+  template <int dim>
+  void ElasticModel<dim>::fingerprint(restart::Writer *writer, restart::Reader *reader) const
+  {
+    const auto record = [&](const std::string &name, const std::uint64_t value,
+                            const std::string &what) {
+      restart::fingerprint_record(writer, reader, name, value, what);
+    };
+    restart::Hash matrices;
+    for (const auto *m : {&stiffness_matrix, &mass_matrix})
+      for (auto entry = m->begin(); entry != m->end(); ++entry)
+        matrices.add(entry->value());
+    record("DoFs", dof_handler.n_dofs(), "the number of DoFs");
+    record("matrices", matrices.value(), "the mesh or the material (stiffness and mass matrices)");
+    record("load", restart::Hash().add(std::vector<double>(unit_load.begin(), unit_load.end())).value(),
+           "the load");
+    record("ties", ties.size(), "the number of tied node pairs");
+    record("time step", restart::Hash().add(dt).value(), "the time step");
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::save_dynamic_state(restart::Writer &w) const
+  {
+    require(dynamic, "ElasticModel: no dynamic state to save");
+    fingerprint(&w, nullptr);
+    const auto as_vector = [](const dealii::Vector<double> &v) {
+      return std::vector<double>(v.begin(), v.end());
+    };
+    w.put("time", current_time);
+    w.put("displacement", as_vector(solution));
+    w.put("velocity", as_vector(velocity_vector));
+    w.put("acceleration", as_vector(acceleration_vector));
+    w.put("ties in force", std::uint64_t(n_active));
+    w.put("multipliers", multipliers);
+    std::vector<double> ramps, releases;
+    for (const auto &r : ramping)
+      ramps.insert(ramps.end(), {double(r.tie), r.force_x, r.force_y});
+    for (const auto &r : release_log)
+      releases.insert(releases.end(), {r.release_time, r.step_time, r.position.x, r.position.y});
+    w.put("ramping forces", ramps);
+    w.put("releases", releases);
+    w.put("work and last load", std::vector<double>{external_work, last_load_factor});
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::load_dynamic_state(restart::Reader &r)
+  {
+    require(dynamic, "ElasticModel: call initialise_dynamics() before load_dynamic_state()");
+    fingerprint(nullptr, &r);
+    const auto into = [&](const std::string &name, dealii::Vector<double> &v) {
+      const auto values = r.get_doubles(name);
+      require(values.size() == v.size(),
+              "the checkpoint '" + r.file() + "' holds a field of another size");
+      std::copy(values.begin(), values.end(), v.begin());
+    };
+    current_time = r.get_double("time");
+    into("displacement", solution);
+    into("velocity", velocity_vector);
+    into("acceleration", acceleration_vector);
+    n_active          = r.get_integer("ties in force");
+    const auto lambda = r.get_doubles("multipliers");
+    require(n_active <= ties.size() && lambda.size() == multipliers.size(),
+            "the checkpoint '" + r.file() + "' holds ties of another run");
+    multipliers       = lambda;
+    const auto ramps  = r.get_doubles("ramping forces");
+    const auto log    = r.get_doubles("releases");
+    require(ramps.size() % 3 == 0 && log.size() % 4 == 0,
+            "the checkpoint '" + r.file() + "' is malformed (released ties)");
+    ramping.clear();
+    for (std::size_t k = 0; k < ramps.size(); k += 3)
+      {
+        require(ramps[k] >= 0. && ramps[k] < double(ties.size()),
+                "the checkpoint '" + r.file() + "' names a tie this model lacks");
+        ramping.push_back({std::size_t(ramps[k]), ramps[k + 1], ramps[k + 2]});
+      }
+    release_log.clear();
+    for (std::size_t k = 0; k < log.size(); k += 4)
+      release_log.push_back({log[k], log[k + 1], {log[k + 2], log[k + 3]}});
+    const auto work = r.get_doubles("work and last load");
+    require(work.size() == 2, "the checkpoint '" + r.file() + "' is malformed (work)");
+    external_work    = work[0];
+    last_load_factor = work[1];
+  }
+
   template class ElasticModel<2>;
 
   // ---------------------------------------------------------------- run_fem
@@ -1207,7 +1311,8 @@ namespace peridsif::fem
 
   FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
                         const DsifOutputOptions &dsif, const std::string &output_directory,
-                        const growth::CrackGrowthParameters &growth)
+                        const growth::CrackGrowthParameters &growth,
+                        const FemCheckpointOptions &checkpoint)
   {
     using clock          = std::chrono::steady_clock;
     const auto start     = clock::now();
@@ -1406,9 +1511,18 @@ namespace peridsif::fem
     require(fs::is_directory(output_directory),
             "cannot create the output directory '" + output_directory + "'");
     const std::string csv_name = (fs::path(output_directory) / "fem_dsif.csv").string();
-    std::ofstream     csv(csv_name, std::ios::out | std::ios::trunc);
+    require(std::isfinite(checkpoint.interval) && checkpoint.interval >= 0.,
+            "Output/Checkpoint interval must be >= 0 (s)");
+    require(is_dynamic || (checkpoint.interval == 0. && !checkpoint.restart),
+            "checkpoints and --restart need Time/Analysis = dynamic");
+    if (checkpoint.restart)
+      require(fs::is_regular_file(csv_name), "cannot restart: '" + csv_name + "' is missing");
+    std::ofstream csv(csv_name, checkpoint.restart ? std::ios::out | std::ios::app :
+                                                     std::ios::out | std::ios::trunc);
     require(csv.good(), "cannot open '" + csv_name + "' for writing");
-    csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n" << std::setprecision(10);
+    if (!checkpoint.restart)
+      csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
+    csv << std::setprecision(10);
     csv.flush();
     const double norm = dsif.reference_stress * std::sqrt(M_PI * dsif.normalisation_length);
     // The rows of one output time are computed on a second thread from a
@@ -1527,15 +1641,127 @@ namespace peridsif::fem
             next_field += output.field_interval;
         }
     };
-    if (n_steps == 0)
+    // The time loop of ElasticModel::run(), with checkpoints: the model's
+    // state, the step, the output times and the length of fem_dsif.csv
+    // (its rows of that time written first), atomically.
+    model.initialise_dynamics(dt, loads.time_factor(0.));
+    unsigned int step            = 0;
+    double       next_checkpoint = checkpoint.interval > 0. ? checkpoint.interval :
+                                                              std::numeric_limits<double>::max();
+    const std::string checkpoint_name = restart::checkpoint_file(output_directory);
+    const auto fingerprint = [&](restart::Writer *w, restart::Reader *r) {
+      restart::fingerprint_record(w, r, "case",
+                                  restart::Hash().add(checkpoint.case_fingerprint).value(),
+                                  "the case (an entry outside Output)");
+      restart::fingerprint_record(w, r, "steps", n_steps, "the number of steps");
+    };
+    const auto write_checkpoint = [&] {
+      finish_rows();
+      csv.flush();
+      restart::Writer w("fem");
+      fingerprint(&w, nullptr);
+      model.save_dynamic_state(w);
+      std::vector<double> field_times;
+      for (const auto &entry : pvd)
+        field_times.push_back(entry.first);
+      w.put("step", std::uint64_t(step));
+      w.put("next row time", next_row);
+      w.put("next field time", next_field);
+      w.put("field times", field_times);
+      w.put("next checkpoint time", next_checkpoint);
+      w.put("DSIF file length", std::uint64_t(fs::file_size(csv_name)));
+      w.commit(checkpoint_name);
+      std::cout << "  checkpoint at step " << step << " (t = " << model.time()
+                << " s): " << checkpoint_name << std::endl;
+    };
+    if (checkpoint.restart)
       {
-        model.initialise_dynamics(dt, loads.time_factor(0.));
-        observer(0, 0.);
+        restart::Reader r(checkpoint_name, "fem");
+        fingerprint(nullptr, &r);
+        model.load_dynamic_state(r);
+        step            = r.get_integer("step");
+        next_row        = r.get_double("next row time");
+        next_field      = r.get_double("next field time");
+        const auto field_times = r.get_doubles("field times");
+        next_checkpoint = r.get_double("next checkpoint time");
+        const std::uint64_t length = r.get_integer("DSIF file length");
+        pvd.clear();
+        for (const double t : field_times)
+          {
+            std::ostringstream name;
+            name << "fem_fields_" << std::setw(4) << std::setfill('0') << n_fields++ << ".vtu";
+            require(fs::is_regular_file(fs::path(output_directory) / name.str()),
+                    "cannot restart: the field file '" + name.str() + "' is missing");
+            pvd.emplace_back(t, name.str());
+          }
+        csv.close();
+        require(fs::file_size(csv_name, error) >= length && !error,
+                "cannot restart: '" + csv_name + "' is shorter than at the checkpoint");
+        fs::resize_file(csv_name, length, error);
+        require(!error, "cannot restart: cannot cut '" + csv_name + "' back to its checkpoint");
+        csv.open(csv_name, std::ios::out | std::ios::app);
+        require(csv.good(), "cannot open '" + csv_name + "' for writing");
+        csv << std::setprecision(10);
+        std::cout << "FEM: restarted from " << checkpoint_name << " at step " << step << " of "
+                  << n_steps << " (t = " << model.time() << " s)" << std::endl;
       }
     else
-      model.run(end_time, dt, [&](const double t) { return loads.time_factor(t); }, observer);
+      observer(0, 0.);
+    if (checkpoint.restart && step >= n_steps)
+      std::cout << "FEM: the run in " << output_directory << " is complete: nothing to restart"
+                << std::endl;
+    // The energy balance (without ties: the released forces of a running
+    // tip do work on the opening that is not booked) and the NaN check.
+    double worst_balance  = 0.; // since the start of this process
+    bool   balance_warned = false;
+    const auto check_energy = [&] {
+      if (n_ties > 0)
+        return;
+      const auto   e     = model.energy();
+      const double error = e.balance_error();
+      if (std::abs(error) > std::abs(worst_balance))
+        worst_balance = error;
+      if (std::abs(error) > case_parameters.output.energy_tolerance && !balance_warned)
+        {
+          balance_warned = true;
+          std::cout << "warning: the FEM energy balance drifts by " << std::setprecision(3)
+                    << 100. * error << " % of the work of the loads at step " << step
+                    << " (t = " << model.time() << " s), beyond Output/Energy tolerance = "
+                    << 100. * case_parameters.output.energy_tolerance << " %: kinetic "
+                    << e.kinetic << ", strain " << e.strain << ", work " << e.external_work
+                    << " J/m" << std::setprecision(6) << std::endl;
+        }
+    };
+    while (step < n_steps && model.time() < end_time - 1e-3 * dt)
+      {
+        model.do_timestep(loads.time_factor(model.time() + dt));
+        ++step;
+        // NaN + anything is NaN, inf - inf too: one sum per field tells
+        if (!std::isfinite(model.displacement().mean_value()) ||
+            !std::isfinite(model.velocity().mean_value()) ||
+            !std::isfinite(model.acceleration().mean_value()))
+          {
+            std::ostringstream message;
+            message << "the FEM run went unstable at step " << step << " (t = " << model.time()
+                    << " s): a displacement, velocity or acceleration is not finite";
+            throw InstabilityError(message.str());
+          }
+        if (step % 10 == 0 || step == n_steps)
+          check_energy();
+        observer(step, model.time());
+        if (model.time() >= next_checkpoint - eps_time && step < n_steps)
+          {
+            while (next_checkpoint <= model.time() + eps_time)
+              next_checkpoint += checkpoint.interval;
+            write_checkpoint();
+          }
+      }
+    if (checkpoint.interval > 0. && !(checkpoint.restart && step == 0))
+      write_checkpoint(); // the end: a restart of a finished run does nothing
     finish_rows();
     summary.n_steps          = n_steps;
+    summary.energy_balance   = n_ties > 0 ? std::numeric_limits<double>::quiet_NaN() : worst_balance;
+    summary.energy_warning   = balance_warned;
     summary.total_seconds    = seconds(start, clock::now());
     summary.seconds_per_step = n_steps > 0 ? seconds(loop_start, clock::now()) / n_steps : 0.;
     summary.solve_seconds    = model.solve_seconds();
@@ -1556,7 +1782,12 @@ namespace peridsif::fem
     std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
               << summary.total_seconds << " s (setup " << summary.setup_seconds
               << " s, back-substitutions " << summary.solve_seconds << " s, DSIF "
-              << summary.dsif_seconds << " s)" << std::endl;
+              << summary.dsif_seconds << " s)";
+    if (n_ties == 0)
+      std::cout << "; energy balance within " << std::setprecision(3)
+                << 100. * std::abs(worst_balance) << " % of the work of the loads"
+                << (balance_warned ? " (ABOVE Output/Energy tolerance)" : "") << std::setprecision(6);
+    std::cout << std::endl;
     return summary;
   }
 } // namespace peridsif::fem

@@ -49,13 +49,41 @@ namespace peridsif::io
     H5Fclose(file);
   }
 
-  void FieldWriter::write(const double time, const std::vector<Field> &fields)
+  std::string FieldWriter::file_name(const std::size_t index)
   {
     std::ostringstream name;
-    name << "fields_" << std::setw(6) << std::setfill('0') << m_entries.size() << ".h5";
-    const std::string path = (std::filesystem::path(m_directory) / name.str()).string();
+    name << "fields_" << std::setw(6) << std::setfill('0') << index << ".h5";
+    return name.str();
+  }
+
+  std::vector<double> FieldWriter::times() const
+  {
+    std::vector<double> t;
+    for (const auto &e : m_entries)
+      t.push_back(e.time);
+    return t;
+  }
+
+  void FieldWriter::resume(const std::vector<double>                              &times,
+                           const std::vector<std::pair<std::string, unsigned int>> &layout)
+  {
+    m_entries.clear();
+    for (std::size_t k = 0; k < times.size(); ++k)
+      {
+        const std::string name = file_name(k);
+        require(std::filesystem::is_regular_file(std::filesystem::path(m_directory) / name),
+                "cannot restart: the field file '" +
+                  (std::filesystem::path(m_directory) / name).string() + "' is missing");
+        m_entries.push_back({times[k], name, layout});
+      }
+  }
+
+  void FieldWriter::write(const double time, const std::vector<Field> &fields)
+  {
+    const std::string name = file_name(m_entries.size());
+    const std::string path = (std::filesystem::path(m_directory) / name).string();
     const hid_t       file = create_file(path);
-    Entry             entry{time, name.str(), {}};
+    Entry             entry{time, name, {}};
     for (const auto &f : fields)
       {
         require(f.values && f.values->size() == m_n_particles * f.n_components,

@@ -14,6 +14,15 @@
 
 namespace peridsif::solver
 {
+  namespace
+  {
+    /// The fields output_results() writes, with their components.
+    std::vector<std::pair<std::string, unsigned int>> field_layout()
+    {
+      return {{"displacement", 2}, {"velocity", 2}, {"damage", 1}, {"stress", 4}};
+    }
+  } // namespace
+
   struct PdSolver::Output
   {
     std::unique_ptr<io::FieldWriter> fields;
@@ -35,6 +44,14 @@ namespace peridsif::solver
     m_growth_parameters = growth;
   }
 
+  void PdSolver::set_checkpointing(const CheckpointOptions &options)
+  {
+    require(!m_set_up, "PdSolver::set_checkpointing must be called before setup()");
+    require(std::isfinite(options.interval) && options.interval >= 0.,
+            "Output/Checkpoint interval must be >= 0 (s)");
+    m_checkpoint = options;
+  }
+
   void PdSolver::log(const std::string &line) const
   {
     std::cout << line << std::endl;
@@ -50,6 +67,7 @@ namespace peridsif::solver
     setup_bonds();
     setup_loads();
     choose_time_step();
+    m_setup_weighted_volume_hash = restart::Hash().add(m_forces->weighted_volume()).value();
     m_setup_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     m_set_up = true;
@@ -181,6 +199,9 @@ namespace peridsif::solver
     }
     if (m_parameters.output.write_fields)
       m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, m_positions);
+    require(m_parameters.time.analysis == "dynamic" ||
+              (m_checkpoint.interval == 0. && !m_checkpoint.restart),
+            "checkpoints and --restart need Time/Analysis = dynamic");
     if (m_parameters.time.analysis == "quasi-static")
       run_quasi_static();
     else
@@ -201,6 +222,94 @@ namespace peridsif::solver
                                            {"stress", 4, &stress}});
   }
 
+  void PdSolver::fingerprint(restart::Writer *writer, restart::Reader *reader) const
+  {
+    const auto record = [&](const std::string &name, const std::uint64_t value,
+                            const std::string &what) {
+      restart::fingerprint_record(writer, reader, name, value, what);
+    };
+    record("case", restart::Hash().add(m_checkpoint.case_fingerprint).value(),
+           "the case (an entry outside Output)");
+    record("particles", m_volumes.size(), "the number of particles");
+    record("positions", restart::Hash().add(m_positions).value(), "the particle positions");
+    record("volumes", restart::Hash().add(m_volumes).value(), "the particle volumes");
+    record("bonds", m_bonds.n_bonds(), "the number of bonds");
+    record("weighted volumes", m_setup_weighted_volume_hash, "the bonds' weights");
+    record("time step", restart::Hash().add(m_time_step).value(), "the time step");
+    record("steps", m_n_steps, "the number of steps");
+  }
+
+  void PdSolver::write_checkpoint(const dynamics::CentralDifference &integrator) const
+  {
+    const auto      start = std::chrono::steady_clock::now();
+    restart::Writer w("pd");
+    fingerprint(&w, nullptr);
+    w.put("step", std::uint64_t(m_state.step));
+    w.put("time", m_state.time);
+    w.put("displacement", m_state.displacement);
+    w.put("velocity", m_state.velocity);
+    w.put("acceleration", m_state.acceleration);
+    w.put("force", m_state.force);
+    w.put("integrator", integrator.accounts());
+    w.put("cut bonds", std::uint64_t(m_cutter ? m_cutter->n_cut() : 0));
+    w.put("weighted volumes now", restart::Hash().add(m_forces->weighted_volume()).value());
+    w.put("next field time", m_output->next_time);
+    w.put("field times", m_output->fields ? m_output->fields->times() : std::vector<double>());
+    w.put("next checkpoint time", m_next_checkpoint);
+    w.put("worst energy balance", m_worst_balance);
+    w.put("energy balance warned", std::uint64_t(m_balance_warned));
+    if (on_checkpoint)
+      on_checkpoint(w);
+    w.commit(restart::checkpoint_file(m_output_directory));
+    std::ostringstream line;
+    line << "  checkpoint at step " << m_state.step << " (t = " << m_state.time << " s): "
+         << restart::checkpoint_file(m_output_directory) << ", " << w.size() / 1e6 << " MB in "
+         << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+         << " s";
+    log(line.str());
+  }
+
+  void PdSolver::read_checkpoint(dynamics::CentralDifference &integrator)
+  {
+    restart::Reader r(restart::checkpoint_file(m_output_directory), "pd");
+    fingerprint(nullptr, &r);
+    const std::size_t n2 = m_state.displacement.size();
+    m_state.step         = r.get_integer("step");
+    m_state.time         = r.get_double("time");
+    m_state.displacement = r.get_doubles("displacement");
+    m_state.velocity     = r.get_doubles("velocity");
+    m_state.acceleration = r.get_doubles("acceleration");
+    m_state.force        = r.get_doubles("force");
+    require(m_state.displacement.size() == n2 && m_state.velocity.size() == n2 &&
+              m_state.acceleration.size() == n2 && m_state.force.size() == n2,
+            "the checkpoint '" + r.file() + "' holds fields of another size");
+    integrator.restore(r.get_doubles("integrator"));
+    // The cut bonds: cut again up to the checkpoint's time. The weighted
+    // volumes are recomputed from the weights (one sum per particle), so this
+    // gives the bonds of the run that wrote the checkpoint, bit for bit.
+    const std::uint64_t n_cut = r.get_integer("cut bonds");
+    if (m_cutter)
+      m_cutter->cut_until(m_state.time, m_bonds, *m_forces);
+    require((m_cutter ? m_cutter->n_cut() : 0) == n_cut &&
+              restart::Hash().add(m_forces->weighted_volume()).value() ==
+                r.get_integer("weighted volumes now"),
+            "the checkpoint '" + r.file() + "' does not fit this run: the bonds cut by its time "
+            "differ");
+    m_output->next_time = r.get_double("next field time");
+    const auto field_times = r.get_doubles("field times");
+    if (m_output->fields)
+      m_output->fields->resume(field_times, field_layout());
+    m_next_checkpoint = r.get_double("next checkpoint time");
+    m_worst_balance   = r.get_double("worst energy balance");
+    m_balance_warned  = r.get_integer("energy balance warned") != 0;
+    if (on_restart)
+      on_restart(r);
+    std::ostringstream line;
+    line << "restarted from " << r.file() << " at step " << m_state.step << " of " << m_n_steps
+         << " (t = " << m_state.time << " s)";
+    log(line.str());
+  }
+
   void PdSolver::run_dynamic()
   {
     const auto                 &loads = m_parameters.loads;
@@ -208,25 +317,70 @@ namespace peridsif::solver
                                            m_time_step,
                                            [&loads](double t) { return loads.time_factor(t); });
     if (m_cutter)
-      integrator.before_forces = [this](const double t) {
+      integrator.before_forces = [this, &integrator](const double t) {
         const auto start = std::chrono::steady_clock::now();
-        m_cutter->cut_until(t, m_bonds, *m_forces);
+        // The strain energy the cut bonds held, on the particles that lose
+        // one (before and after the cut, at the step's new displacement).
+        const auto due = m_cutter->particles_due(t);
+        if (!due.empty())
+          {
+            const double before = m_forces->strain_energy(m_state.displacement, m_volumes, due);
+            m_cutter->cut_until(t, m_bonds, *m_forces);
+            integrator.add_dissipated_energy(
+              before - m_forces->strain_energy(m_state.displacement, m_volumes, due));
+          }
         m_cut_seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       };
     integrator.initialize(m_state);
-    output_results();
     const double interval = m_parameters.output.field_interval;
-    m_output->next_time   = interval > 0. ? interval : std::numeric_limits<double>::max();
-    if (on_step)
-      on_step(m_state);
+    const double checkpoint_interval = m_checkpoint.interval;
+    if (m_checkpoint.restart)
+      read_checkpoint(integrator);
+    else
+      {
+        output_results();
+        m_output->next_time = interval > 0. ? interval : std::numeric_limits<double>::max();
+        m_next_checkpoint =
+          checkpoint_interval > 0. ? checkpoint_interval : std::numeric_limits<double>::max();
+        if (on_step)
+          on_step(m_state);
+      }
+    const std::size_t first_step = m_state.step;
+    if (first_step >= m_n_steps && m_checkpoint.restart)
+      {
+        log("the run in " + m_output_directory + " is complete: nothing to restart");
+        return;
+      }
+
+    const double tolerance = m_parameters.output.energy_tolerance;
+    const auto check_energy = [&] {
+      const auto   e     = integrator.energy(m_state);
+      const double error = e.balance_error();
+      if (std::abs(error) > std::abs(m_worst_balance))
+        m_worst_balance = error;
+      if (std::abs(error) > tolerance && !m_balance_warned)
+        {
+          m_balance_warned = true;
+          std::ostringstream line;
+          line << "warning: the energy balance drifts by " << std::setprecision(3)
+               << 100. * error << " % of the energy put in at step " << m_state.step
+               << " (t = " << m_state.time << " s), beyond Output/Energy tolerance = "
+               << 100. * tolerance << " %: kinetic " << e.kinetic << ", strain " << e.strain
+               << ", dissipated " << e.dissipated << ", work of the loads " << e.external_work
+               << " J/m";
+          log(line.str());
+        }
+    };
 
     const auto start      = std::chrono::steady_clock::now();
     auto       last_print = start;
     double callback_seconds = 0.; // the DSIF extraction, when attached
-    for (std::size_t s = 0; s < m_n_steps; ++s)
+    for (std::size_t s = first_step; s < m_n_steps; ++s)
       {
         integrator.step(m_state);
+        if (m_state.step % integrator.check_interval == 0)
+          check_energy();
         if (on_step)
           {
             const auto callback_start = std::chrono::steady_clock::now();
@@ -240,6 +394,12 @@ namespace peridsif::solver
             output_results();
             m_output->next_time += interval;
           }
+        if (m_state.time >= m_next_checkpoint - 1e-3 * m_time_step && s + 1 < m_n_steps)
+          {
+            while (m_next_checkpoint <= m_state.time + 1e-3 * m_time_step)
+              m_next_checkpoint += checkpoint_interval;
+            write_checkpoint(integrator);
+          }
         const auto   now     = std::chrono::steady_clock::now();
         const double elapsed = std::chrono::duration<double>(now - start).count();
         if (m_parameters.output.progress_interval > 0. &&
@@ -248,22 +408,33 @@ namespace peridsif::solver
           {
             last_print     = now;
             const double f = double(s + 1) / m_n_steps;
+            const double f_run = double(s + 1 - first_step) / (m_n_steps - first_step);
             std::ostringstream line;
             line << "  step " << s + 1 << "/" << m_n_steps << "  t = " << std::setprecision(4)
                  << m_state.time * 1e6 << " us  (" << std::fixed << std::setprecision(1)
                  << 100. * f << " %)  elapsed " << elapsed << " s  ETA "
-                 << elapsed * (1. - f) / f << " s";
+                 << elapsed * (1. - f_run) / f_run << " s";
             log(line.str());
           }
       }
     output_results();
+    check_energy();
+    if (checkpoint_interval > 0.)
+      write_checkpoint(integrator); // the end: a restart of a finished run does nothing
     const auto   e = integrator.energy(m_state);
+    m_final_energy = e;
     const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const std::size_t n_run = m_n_steps - first_step;
     std::ostringstream line;
-    line << "done: " << m_n_steps << " steps in " << elapsed << " s ("
-         << (elapsed > 0. ? m_n_steps / elapsed : 0.) << " steps/s); energy " << e.total()
+    line << "done: " << n_run << " steps in " << elapsed << " s ("
+         << (elapsed > 0. ? n_run / elapsed : 0.) << " steps/s); energy " << e.total()
          << " J/m, work of the loads " << e.external_work << " J/m";
+    if (m_cutter)
+      line << ", dissipated by the cut bonds " << e.dissipated << " J/m";
+    line << "; energy balance within " << std::setprecision(3) << 100. * std::abs(m_worst_balance)
+         << " % of the energy put in" << (m_balance_warned ? " (ABOVE Output/Energy tolerance)" : "")
+         << std::setprecision(6);
     if (on_step)
       line << "; per-step callbacks (DSIF) " << callback_seconds << " s ("
            << std::setprecision(3) << (elapsed > 0. ? 100. * callback_seconds / elapsed : 0.)

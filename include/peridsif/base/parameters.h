@@ -116,6 +116,8 @@ namespace peridsif
       double       field_interval = 0.;   ///< s; 0 = fields at the end only
       bool         write_fields   = true;
       double       progress_interval = 2.; ///< s of wall time between progress lines
+      double       checkpoint_interval = 0.; ///< s of simulated time; 0 = no checkpoints
+      double       energy_tolerance    = 0.01; ///< of the energy put in; see Energy::balance_error()
 
       static void declare_parameters(dealii::ParameterHandler &prm);
       void parse_parameters(dealii::ParameterHandler &prm, const std::string &case_directory);
@@ -152,6 +154,11 @@ namespace peridsif
     Case read_case(dealii::ParameterHandler             &prm,
                    const std::string                    &case_file,
                    const std::vector<std::string>       &overrides);
+
+    /// Every entry of @p prm outside the subsection Output, as text: what a
+    /// checkpoint must have been written with to be resumed (the folder,
+    /// the output intervals and the checkpoint interval may change).
+    std::string case_fingerprint(const dealii::ParameterHandler &prm);
 
     /// Apply one override "Sub/Sub/Entry=value" to @p prm.
     void apply_override(dealii::ParameterHandler &prm, const std::string &assignment);

@@ -205,11 +205,18 @@ namespace peridsif::coupling
   class SifCsvWriter
   {
   public:
-    /// Create (truncate) @p file_name and write the header.
+    /// Create (truncate) @p file_name and write the header; with @p resume,
+    /// open the existing file of a run that restarts from a checkpoint
+    /// instead (cut back to its checkpoint's length by truncate()).
     /// @throws peridsif::Error if the file cannot be opened
-    explicit SifCsvWriter(const std::string &file_name);
+    explicit SifCsvWriter(const std::string &file_name, bool resume = false);
     /// Append @p rows and flush.
     void write(const std::vector<SifRow> &rows);
+    /// The file's length (bytes): every row written so far, flushed.
+    std::uint64_t size() const;
+    /// Cut the file back to its first @p bytes (the rows a checkpoint
+    /// recorded), so that a restarted run appends without duplicates.
+    void truncate(std::uint64_t bytes);
     /// The header line (without newline).
     static const char *header();
 
@@ -228,6 +235,9 @@ namespace peridsif::coupling
    * when Stress = collapsed. A callback already in solver.on_step is kept
    * and called first. (A surface correction, Peridynamics/Surface
    * correction, acts on the bonds and is applied by the solver itself.)
+   * When the solver restarts from a checkpoint (PdSolver::set_checkpointing),
+   * pd_dsif.csv is continued: the callback's next output time and the
+   * file's length go into every checkpoint and come back from it.
    * @param[in,out] solver the PD solver (kept by reference in on_step)
    * @param[in] parameters the DSIF subsection
    * @param[in] horizon delta (m)

@@ -10,6 +10,7 @@
 #include <iosfwd>
 #include <memory>
 #include <optional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,11 @@ namespace peridsif::crosscheck
     std::size_t n_steps      = 0;
     double      wall_seconds = 0.;
     bool        completed    = false;
+    /// PD: the largest drift of the energy balance (Energy::balance_error());
+    /// the FEM: the same for Newmark (NaN with running tips, where it is not
+    /// kept). energy_warning: beyond Output/Energy tolerance.
+    double      energy_balance = std::numeric_limits<double>::quiet_NaN();
+    bool        energy_warning = false;
     std::string error; ///< why it stopped, if it did not complete
   };
 
@@ -80,6 +86,13 @@ namespace peridsif::crosscheck
      * a tolerance or a reference). The run records come from its runs.csv.
      */
     bool compare_only = false;
+    /**
+     * Continue a cross-check that was cut (killed) in its output folder:
+     * runs that completed are kept, the run that was cut continues from
+     * its checkpoint (Output/Checkpoint interval; from the start if it has
+     * none), the rest run.
+     */
+    bool restart = false;
   };
 
   /**

@@ -12,6 +12,7 @@
  * This header includes deal.II finite-element headers: only the fem module
  * and its test include it.
  */
+#include <peridsif/restart/checkpoint.h>
 #include <peridsif/base/point.h>
 #include <peridsif/fracture/elastic_constants.h>
 #include <peridsif/fracture/interaction_integral.h>
@@ -270,6 +271,35 @@ namespace peridsif::fem
     /// Wall time spent in back-substitutions or CG iterations (s).
     double solve_seconds() const { return solve_time; }
 
+    /**
+     * The state of a dynamic run (after initialise_dynamics() and set_ties():
+     * displacement, velocity, acceleration, time, the ties in force, their
+     * multipliers and the released forces still ramping) as checkpoint
+     * records, with the model's fingerprint (DoFs, ties, time step, a hash
+     * of the stiffness and mass matrices and of the load);
+     * load_dynamic_state() checks the fingerprint and puts the state back, so
+     * that the next steps are those of the run that wrote it, bit for bit.
+     */
+    void save_dynamic_state(restart::Writer &writer) const;
+
+    /// Energies of a dynamic run (J per m of thickness).
+    struct Energy
+    {
+      double kinetic       = 0.; ///< 1/2 v.M v
+      double strain        = 0.; ///< 1/2 u.K u
+      double external_work = 0.; ///< of the loads since t = 0, trapezoidal in the load factor
+      /// (kinetic + strain - work) / |work|: Newmark's average acceleration
+      /// conserves kinetic + strain - work exactly for the linear model
+      /// without ties, so this is round-off (and the initial CG solve's
+      /// tolerance) while the run is sound; 0 while no work was done.
+      double balance_error() const
+      {
+        return external_work != 0. ? (kinetic + strain - external_work) / std::abs(external_work) : 0.;
+      }
+    };
+    Energy energy() const;
+    void load_dynamic_state(restart::Reader &reader);
+
     const dealii::Vector<double> &displacement() const { return solution; }
     const dealii::Vector<double> &velocity() const { return velocity_vector; }
     const dealii::Vector<double> &acceleration() const { return acceleration_vector; }
@@ -332,6 +362,8 @@ namespace peridsif::fem
     dealii::Vector<double> predictor, rhs; // work vectors of do_timestep()
     double                 current_time = 0.;
     double                 dt           = 0.;
+    double                 external_work     = 0.; ///< see Energy
+    double                 last_load_factor  = 0.; ///< of the last step (or t = 0)
     bool                   dynamic      = false;
     double                 factorisation_time = 0.;
     double                 solve_time         = 0.;
@@ -353,5 +385,8 @@ namespace peridsif::fem
     double                    tie_setup_time = 0., release_time_spent = 0., tie_step_time = 0.;
     void setup_ties();
     void do_tied_timestep(double load_factor);
+    void do_untied_timestep(double load_factor);
+    /// The fingerprint records of save/load_dynamic_state().
+    void fingerprint(restart::Writer *writer, restart::Reader *reader) const;
   };
 } // namespace peridsif::fem

@@ -55,6 +55,10 @@ namespace peridsif::fem
       double release_time = 0., step_time = 0.;
     };
     std::vector<Release> releases;
+    /// The largest drift of the energy balance (ElasticModel::Energy), NaN
+    /// where it is not kept (running tips); beyond Output/Energy tolerance.
+    double energy_balance = 0.;
+    bool   energy_warning = false;
   };
 
   /// A node of a running path and when the tip passes it.
@@ -134,7 +138,16 @@ namespace peridsif::fem
    *   to its position at the end time), an unknown edge name, crack growth in
    *   a static analysis, a speed >= c_R, or a path that leaves the plate
    */
+  /// Checkpoints of a dynamic FEM run, as solver::PdSolver::CheckpointOptions.
+  struct FemCheckpointOptions
+  {
+    double      interval = 0.;    ///< simulated time between checkpoints (s); 0: none
+    std::string case_fingerprint; ///< parameters::case_fingerprint() of the case
+    bool        restart = false;  ///< continue from OUTPUT/checkpoint.bin
+  };
+
   FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
                         const DsifOutputOptions &dsif, const std::string &output_directory,
-                        const growth::CrackGrowthParameters &growth = growth::CrackGrowthParameters());
+                        const growth::CrackGrowthParameters &growth = growth::CrackGrowthParameters(),
+                        const FemCheckpointOptions &checkpoint = FemCheckpointOptions());
 } // namespace peridsif::fem

@@ -32,7 +32,17 @@ namespace peridsif::io
 
     const std::string &index_file() const { return m_index; }
 
+    /// The output times written so far (for a checkpoint).
+    std::vector<double> times() const;
+    /// Continue the series of a run restarted from a checkpoint: its first
+    /// @p times.size() files (each with the fields of @p layout: name and
+    /// components) are kept in the index, the next write() follows them.
+    /// @throws peridsif::Error if one of those files is missing
+    void resume(const std::vector<double>                              &times,
+                const std::vector<std::pair<std::string, unsigned int>> &layout);
+
   private:
+    static std::string file_name(std::size_t index);
     struct Entry
     {
       double                                            time;

@@ -14,6 +14,7 @@
 #include <peridsif/growth/bond_cutting.h>
 #include <peridsif/growth/crack_growth.h>
 #include <peridsif/ospd/kernels.h>
+#include <peridsif/restart/checkpoint.h>
 
 #include <functional>
 #include <memory>
@@ -34,6 +35,35 @@ namespace peridsif::solver
      * (growth::BondCutter). Mode = none leaves the cracks stationary.
      */
     void set_crack_growth(const growth::CrackGrowthParameters &growth);
+
+    /// Checkpoints of a dynamic run, and restarting from one.
+    struct CheckpointOptions
+    {
+      /// Simulated time between checkpoints (s); 0: none.
+      double interval = 0.;
+      /// The case, as text (every parameter outside Output): a checkpoint
+      /// of another case is refused.
+      std::string case_fingerprint;
+      /// Continue from the checkpoint in the output folder.
+      bool restart = false;
+    };
+    /**
+     * Write the complete state of the run (displacements, velocities,
+     * accelerations, forces, the integrator's accounts, the cut bonds, the
+     * output series and whatever on_checkpoint adds) atomically into
+     * OUTPUT/checkpoint.bin every @p options.interval of simulated time and
+     * at the end; with @p options.restart, continue from that file (call
+     * before setup()). The checkpoint names the build, the case, the
+     * particles, the bonds and the time step, and is refused when any of
+     * them differs. A restarted run computes the same numbers, bit for bit,
+     * as one that ran through.
+     */
+    void set_checkpointing(const CheckpointOptions &options);
+    bool restarting() const { return m_checkpoint.restart; }
+    /// Extra records of a checkpoint (e.g. the DSIF output's), written after
+    /// the solver's own and read back in the same order by on_restart.
+    std::function<void(restart::Writer &)> on_checkpoint;
+    std::function<void(restart::Reader &)> on_restart;
 
     /// Geometry, particles, bonds, loads and time step.
     void setup();
@@ -61,6 +91,14 @@ namespace peridsif::solver
     double      time_step() const { return m_time_step; }
     double      critical_time_step() const { return m_critical_time_step; }
     std::size_t n_steps() const { return m_n_steps; }
+    /// The largest drift of the energy balance of the run so far
+    /// (dynamics::Energy::balance_error(), signed), and whether it went
+    /// beyond Output/Energy tolerance.
+    double worst_energy_balance() const { return m_worst_balance; }
+    bool   energy_balance_exceeded() const { return m_balance_warned; }
+    /// The energies at the end of a dynamic run (kinetic, strain, work of the
+    /// loads, dissipated by cut bonds).
+    const dynamics::Energy &final_energy() const { return m_final_energy; }
 
   private:
     void setup_geometry();
@@ -72,6 +110,11 @@ namespace peridsif::solver
     void run_quasi_static();
     void output_results();
     void log(const std::string &line) const;
+    /// The particles, bonds and time step as checkpoint records (written, or
+    /// compared with @p reader's).
+    void fingerprint(restart::Writer *writer, restart::Reader *reader) const;
+    void write_checkpoint(const dynamics::CentralDifference &integrator) const;
+    void read_checkpoint(dynamics::CentralDifference &integrator);
 
     parameters::Case                      m_parameters;
     std::string                           m_output_directory;
@@ -93,6 +136,14 @@ namespace peridsif::solver
     double                                m_time_step          = 0.;
     std::size_t                           m_n_steps            = 0;
     double                                m_setup_seconds      = 0.;
+    CheckpointOptions                     m_checkpoint;
+    std::uint64_t                         m_setup_weighted_volume_hash = 0;
+    double                                m_next_checkpoint            = 0.;
+    /// The worst energy balance error seen (Energy::balance_error()), and
+    /// whether it was logged as above Output/Energy tolerance.
+    double                                m_worst_balance  = 0.;
+    bool                                  m_balance_warned = false;
+    dynamics::Energy                      m_final_energy;
     struct Output;
     std::unique_ptr<Output> m_output;
   };
