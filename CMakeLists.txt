@@ -8,6 +8,19 @@ project(peridsif VERSION 0.1.0 LANGUAGES CXX)
 
 option(PERIDSIF_NATIVE "Compile for the host CPU (-march=native)" ON)
 option(PERIDSIF_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PERIDSIF_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer on every target (use with CMAKE_BUILD_TYPE=Debug); adds the ctest label 'sanitize'" OFF)
+
+# Sanitizers: set before any target, so that the module object libraries, the
+# shared library, the program, the tests and the benchmarks all get them. Any
+# report is fatal (ASan always is; UBSan's checks are made non-recoverable), so
+# a report fails its test. Suppressions: tests/ubsan.supp, tests/lsan.supp.
+if(PERIDSIF_SANITIZE)
+  if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+    message(WARNING "PERIDSIF_SANITIZE is meant for CMAKE_BUILD_TYPE=Debug (now '${CMAKE_BUILD_TYPE}')")
+  endif()
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 include(GNUInstallDirs)
 
