@@ -292,6 +292,32 @@ TEST(Seeding, IrregularPerturbation)
   EXPECT_GT(n_different, regular.size() * 99 / 100);
 }
 
+// The irregular arrangement on a small plate with a hole (68 particles):
+// perturbation bound, boundary redraw, volumes summing to the area. The quick
+// form of the two checks above, for the sanitizer run (ctest -L sanitize),
+// where CGAL's exact arithmetic makes those take many minutes.
+TEST(Seeding, SmallIrregularPlateWithHole)
+{
+  Domain domain = rectangle_domain(5 * mm, 4 * mm);
+  domain.rings.push_back(circle_hole_ring({0., 0.}, 1. * mm, 16));
+  const double d         = 0.5 * mm;
+  const auto   regular   = seed_particles(domain, options(d, Arrangement::regular));
+  const auto   irregular = seed_particles(domain, options(d, Arrangement::irregular, 3));
+  ASSERT_EQ(irregular.size(), regular.size());
+  ASSERT_GT(irregular.size(), 50u);
+  for (std::size_t i = 0; i < regular.size(); ++i)
+    {
+      ASSERT_LE(std::abs(irregular.x[i] - regular.x[i]), 0.3 * d + 1e-15) << i;
+      ASSERT_LE(std::abs(irregular.y[i] - regular.y[i]), 0.3 * d + 1e-15) << i;
+      ASSERT_TRUE(reference_contains(domain, irregular.position(i))) << i;
+      ASSERT_GT(irregular.volume[i], 0.) << i;
+      ASSERT_LT(irregular.volume[i], 4. * d * d) << i;
+    }
+  const double area = reference_area(domain);
+  EXPECT_LT(std::abs(sum(irregular.volume) - area) / area, 1e-13);
+  EXPECT_LT(std::abs(sum(regular.volume) - area) / area, 1e-13);
+}
+
 // Hand-made configurations with exact Voronoi volumes. Tolerance 1e-14
 // absolute on volumes of order 1 m^2: round-off of a few operations.
 TEST(Voronoi, ThreeByThreeLatticeInSquare)
