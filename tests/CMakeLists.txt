@@ -1,5 +1,15 @@
 find_package(GTest REQUIRED)
 
+# PERIDSIF_SANITIZE: every test runs with the sanitizers' options and the
+# suppressions of third-party code (ubsan.supp: CGAL's headers; lsan.supp:
+# gmsh's leaks); the label 'sanitize' (below) picks the quick checks.
+if(PERIDSIF_SANITIZE)
+  set(PERIDSIF_SANITIZER_ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:check_initialization_order=1:strict_init_order=1"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/ubsan.supp"
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+endif()
+
 # peridsif_test(NAME LIBS...): tests/NAME.cc linked with the listed targets
 # (module object libraries such as peridsif_fracture, or the whole peridsif).
 # Each executable groups many checks: a deal.II process costs about 0.8 s to start.
@@ -20,6 +30,9 @@ function(peridsif_test name)
     PERIDSIF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES TIMEOUT 1500)
+  if(PERIDSIF_SANITIZE)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${PERIDSIF_SANITIZER_ENVIRONMENT}")
+  endif()
 endfunction()
 
 peridsif_test(test_geometry peridsif_geometry peridsif_base)
@@ -44,3 +57,40 @@ add_test(NAME install_and_find_package
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/consumer)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
 peridsif_test(test_cross_check peridsif)
+
+# The label 'sanitize' (PERIDSIF_SANITIZE=ON only): the quick checks of each
+# module under AddressSanitizer + UndefinedBehaviorSanitizer, a few minutes in
+# all (CGAL's exact arithmetic is slow there, so the large seedings and plates
+# are left to the full suite). Build them with the target
+# peridsif_sanitize_tests; run: ctest --test-dir build-sanitize -L sanitize
+# A filter that matches no test, or a sanitizer report (also from a child
+# process), fails the entry.
+if(PERIDSIF_SANITIZE)
+  add_custom_target(peridsif_sanitize_tests)
+  function(peridsif_sanitize_test name filter)
+    if(NOT TARGET ${name})
+      return()
+    endif()
+    add_test(NAME sanitize.${name} COMMAND ${name} --gtest_filter=${filter})
+    set_tests_properties(sanitize.${name} PROPERTIES LABELS sanitize TIMEOUT 900
+      ENVIRONMENT "${PERIDSIF_SANITIZER_ENVIRONMENT}"
+      FAIL_REGULAR_EXPRESSION "PASSED  \\] 0 tests;runtime error:;ERROR: [A-Za-z]+Sanitizer")
+    add_dependencies(peridsif_sanitize_tests ${name})
+  endfunction()
+  # Times: a few seconds to a minute each under the sanitizers (see README).
+  peridsif_sanitize_test(test_geometry
+    "SegmentsIntersect.*:CrackSeparates.*:Domain.HandMadeRectangleWithHole:Domain.CracksAndTips:Plates.InclinedCrack:Plates.LPlate:Plates.Chen:Plates.BadInput:-SegmentsIntersect.SymmetricAndTimed")
+  peridsif_sanitize_test(test_particles
+    "ParticleSet.*:Seeding.SmallIrregularPlateWithHole:Voronoi.*:DomainLocator.*:-Voronoi.ParticleSetOverloadMatches")
+  peridsif_sanitize_test(test_fracture "*:-InteractionIntegral.RecoversRunningCrackK")
+  peridsif_sanitize_test(test_meshfree
+    "*:-MlsDiffraction.LambdaChoiceOnCrackTipField:MlsTiming.*")
+  peridsif_sanitize_test(test_ospd "*")
+  peridsif_sanitize_test(test_growth "*")
+  peridsif_sanitize_test(test_dynamics
+    "Dynamics.FreeVibrationConservesEnergy:Dynamics.BoundaryConditionErrors")
+  peridsif_sanitize_test(test_coupling
+    "DsifParameters.*:SkinEffectRule.*:SifCsvWriter.*:PdSifExtractor.*:Westergaard.*")
+  peridsif_sanitize_test(test_fem
+    "FemMesh.*:FemParameters.*:FemStatic.BadDomainAndTip:FemStatic.CentreCrackInStripMatchesTada:FemRunning.ReleaseScheduleIsExact")
+endif()
