@@ -88,10 +88,11 @@ if(PERIDSIF_SANITIZE)
     "*:-MlsDiffraction.LambdaChoiceOnCrackTipField:MlsTiming.*")
   peridsif_sanitize_test(test_ospd "*")
   peridsif_sanitize_test(test_growth "*")
+  peridsif_sanitize_test(test_restart "*")
   peridsif_sanitize_test(test_dynamics
-    "Dynamics.FreeVibrationConservesEnergy:Dynamics.BoundaryConditionErrors")
+    "Dynamics.FreeVibrationConservesEnergy:Dynamics.BoundaryConditionErrors:Dynamics.StepLoadKeepsTheEnergyBalanceToRoundOff:Dynamics.NonFiniteValueStopsTheRunAtItsStep")
   peridsif_sanitize_test(test_coupling
-    "DsifParameters.*:SkinEffectRule.*:SifCsvWriter.*:PdSifExtractor.*:Westergaard.*")
+    "DsifParameters.*:SkinEffectRule.*:SifCsvWriter.*:PdSifExtractor.*:Westergaard.*:PdSolverCoupling.RestartAfterAFailureGivesTheSameCsv")
   peridsif_sanitize_test(test_fem
     "FemMesh.*:FemParameters.*:FemStatic.BadDomainAndTip:FemStatic.CentreCrackInStripMatchesTada:FemRunning.ReleaseScheduleIsExact")
 endif()

@@ -1316,3 +1316,61 @@ TEST(PdSolverCoupling, RunningCrackCaseFive)
               extractor->extraction_seconds());
   std::filesystem::remove_all(directory);
 }
+
+TEST(PdSolverCoupling, RestartAfterAFailureGivesTheSameCsv)
+{
+  // In one process (so that the sanitizers see the solver, the checkpoint
+  // and the output code): case 5's geometry at d = 1 mm with its tip
+  // running from 3 us, checkpoints every 1 us. A run that fails at 5.5 us
+  // (an exception from its per-step callback, after the checkpoint at
+  // 5 us), restarted into a new solver, writes the pd_dsif.csv of a run that
+  // went through, byte for byte; its energy balance is that run's too.
+  parameters::Case c;
+  c.geometry.mesh_file            = std::string(PERIDSIF_SOURCE_DIR) + "/meshes/running_crack.geo";
+  c.geometry.crack_groups         = {"crack"};
+  c.peridynamics.particle_spacing = 1e-3;
+  c.loads.tractions               = {{"top", 0., 1e6}, {"bottom", 0., -1e6}};
+  c.time.end_time                 = 8e-6;
+  c.output.field_interval         = 2e-6;
+  c.output.progress_interval      = 0.;
+  growth::CrackGrowthParameters g;
+  g.mode        = growth::CrackGrowthParameters::Mode::prescribed;
+  g.tips        = {0};
+  g.start_time  = 3e-6;
+  g.speed_table = {{3e-6, 1000.}};
+  DsifParameters p;
+  p.domains              = DsifParameters::parse_domains("B: circle 8e-3 1.2e-2");
+  p.output_interval      = 5e-7;
+  p.normalisation_length = 0.08;
+  const auto root        = std::filesystem::temp_directory_path() / "peridsif_test_restart_solver";
+  std::filesystem::remove_all(root);
+  const auto run = [&](const std::string &name, const bool restart, const double fail_at) {
+    const std::string directory = (root / name).string();
+    solver::PdSolver  solver(c, directory);
+    solver.set_crack_growth(g);
+    solver.set_checkpointing({1e-6, "case 5 at d = 1 mm", restart});
+    const auto extractor = coupling::attach_to_solver(solver, p, c.peridynamics.horizon(), directory);
+    solver.on_step       = [fail_at, previous = solver.on_step](const dynamics::State &state) {
+      previous(state);
+      if (state.time > fail_at)
+        throw Error("a failure at 5.5 us");
+    };
+    solver.run();
+    return solver.worst_energy_balance();
+  };
+  const double never   = 1.;
+  const double balance = run("through", false, never);
+  EXPECT_THROW(run("cut", false, 5.5e-6), Error);
+  EXPECT_EQ(run("cut", true, never), balance);
+  std::ifstream through(root / "through" / "pd_dsif.csv"), cut(root / "cut" / "pd_dsif.csv");
+  std::ostringstream a, b;
+  a << through.rdbuf();
+  b << cut.rdbuf();
+  EXPECT_GT(a.str().size(), 1000u);
+  EXPECT_EQ(a.str(), b.str());
+  // a checkpoint of another case is refused
+  solver::PdSolver other(c, (root / "cut").string());
+  other.set_crack_growth(g);
+  other.set_checkpointing({1e-6, "another case", true});
+  EXPECT_THROW(other.run(), Error);
+}
