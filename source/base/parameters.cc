@@ -54,15 +54,29 @@ namespace peridsif::parameters
 
     double to_double(const std::string &number, const std::string &what)
     {
-      if (const auto value = text::to_double(number))
+      if (const auto value = text::to_double(number); value && std::isfinite(*value))
         return *value;
-      throw Error("cannot read '" + number + "' as a number in " + what);
+      throw Error("cannot read '" + number + "' as a finite number in " + what);
     }
   } // namespace
 
   std::vector<std::string> split_list(const std::string &list, const char separator)
   {
     return text::split_list(list, separator);
+  }
+
+  std::size_t step_count(const double end_time, const double time_step,
+                         const std::string &step_entry)
+  {
+    const double n = std::ceil(end_time / time_step - 1e-9);
+    if (!(std::isfinite(n) && n <= max_time_steps))
+      {
+        std::ostringstream message;
+        message << "Time/End time = " << end_time << " s needs " << n << " steps of " << time_step
+                << " s (" << step_entry << "), more than " << max_time_steps;
+        throw Error(message.str());
+      }
+    return static_cast<std::size_t>(std::max(n, 0.));
   }
 
   // ---------------------------------------------------------------- Geometry
@@ -130,6 +144,15 @@ namespace peridsif::parameters
     prm.leave_subsection();
     require(youngs_modulus > 0., "Material/Young's modulus must be > 0");
     require(density > 0., "Material/Density must be > 0");
+    // A wave speed sqrt(E / rho) at or above the speed of light is no material
+    // (and overflows the stable step and the stiffness).
+    if (!(std::sqrt(youngs_modulus / density) < 299792458.))
+      {
+        std::ostringstream message;
+        message << "Material/Young's modulus / Density: the wave speed sqrt(E / rho) = "
+                << std::sqrt(youngs_modulus / density) << " m/s is not below the speed of light";
+        throw Error(message.str());
+      }
     require(poissons_ratio < 0.5 && poissons_ratio > -1.,
             "Material/Poisson's ratio must satisfy -1 < nu < 0.5 (got " +
               std::to_string(poissons_ratio) + ")");
@@ -180,6 +203,14 @@ namespace peridsif::parameters
             "Peridynamics/Horizon factor must be > 1: the horizon must be larger than the "
             "particle spacing (got " + std::to_string(horizon_factor) + ")");
     require(irregularity < 0.5, "Peridynamics/Irregularity must be < 0.5");
+    // The bond reach (delta + d/2) and the lattice extents must be finite numbers.
+    if (!std::isfinite(4. * horizon_factor * particle_spacing))
+      {
+        std::ostringstream message;
+        message << "Peridynamics/Particle spacing x Horizon factor (the horizon, "
+                << particle_spacing << " x " << horizon_factor << " m) must be a finite length";
+        throw Error(message.str());
+      }
   }
 
   // ------------------------------------------------------------------- Loads
@@ -323,6 +354,14 @@ namespace peridsif::parameters
     steps   = prm.get_integer("Steps");
     threads = prm.get("Threads");
     prm.leave_subsection();
+    const auto counts = split_list(threads);
+    require(!counts.empty(), "Benchmark/Threads: at least one thread count is needed");
+    for (const auto &count : counts)
+      {
+        const auto n = text::to_double(count);
+        require(n && *n >= 1. && *n <= 4096. && *n == std::floor(*n),
+                "Benchmark/Threads: '" + count + "' is not a whole number from 1 to 4096");
+      }
   }
 
   // -------------------------------------------------------------------- Case
@@ -382,6 +421,9 @@ namespace peridsif::parameters
     {
       std::ifstream probe(case_file);
       require(static_cast<bool>(probe), "cannot open the case file '" + case_file + "'");
+      std::error_code error;
+      require(!std::filesystem::is_directory(case_file, error),
+              "the case file '" + case_file + "' is a folder");
     }
     try
       {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 #include <utility>
 
 namespace peridsif::bonds
@@ -132,6 +133,25 @@ namespace peridsif::bonds
     require(options.horizon > options.spacing && options.spacing > 0.,
             "the horizon must be larger than the particle spacing");
     require(n < std::numeric_limits<std::uint32_t>::max(), "too many particles");
+    {
+      // A horizon as large as the plate leaves no interior particle (and bonds
+      // every particle to every other one).
+      double lo[2] = {0., 0.}, hi[2] = {0., 0.};
+      for (std::size_t i = 0; i < 2 * n; ++i)
+        {
+          const double v = positions[i];
+          lo[i % 2]      = i < 2 ? v : std::min(lo[i % 2], v);
+          hi[i % 2]      = i < 2 ? v : std::max(hi[i % 2], v);
+        }
+      const double span = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+      if (!(options.horizon < span))
+        {
+          std::ostringstream message;
+          message << "Peridynamics/Horizon factor: the horizon " << options.horizon
+                  << " m is not smaller than the plate (its particles span " << span << " m)";
+          throw Error(message.str());
+        }
+    }
     const double cutoff =
       options.partial_volumes ? options.horizon + 0.5 * options.spacing : options.horizon;
     const double   cutoff2 = cutoff * cutoff;

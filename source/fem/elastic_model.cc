@@ -1495,7 +1495,10 @@ namespace peridsif::fem
                                      default_time_step(fem.courant_number, fem.element_size,
                                                        fem.degree, c_d);
     const unsigned int n_steps =
-      end_time > 0. ? static_cast<unsigned int>(std::ceil(end_time / dt - 1e-9)) : 0;
+      end_time > 0. ?
+        static_cast<unsigned int>(parameters::step_count(
+          end_time, dt, fem.time_step > 0. ? "FEM/Time step" : "FEM/Courant number")) :
+        0;
     if (n_steps > 0)
       dt = end_time / n_steps;
     summary.time_step = dt;

@@ -64,7 +64,8 @@ namespace peridsif::fem
   {
     require(degree == 1 || degree == 2,
             "FEM/Degree must be 1 or 2, got " + std::to_string(degree));
-    require(std::isfinite(element_size) && element_size > 0., "FEM/Element size must be > 0 (m)");
+    require(std::isfinite(4. * element_size) && element_size > 0.,
+            "FEM/Element size must be > 0 and finite (m)");
     require(std::isfinite(tip_element_size) && tip_element_size > 0. &&
               tip_element_size <= element_size,
             "FEM/Tip element size must satisfy 0 < tip element size <= element size (m)");

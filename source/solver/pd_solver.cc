@@ -160,7 +160,8 @@ namespace peridsif::solver
       }
     else
       m_time_step = t.safety_factor * m_critical_time_step;
-    m_n_steps = static_cast<std::size_t>(std::ceil(t.end_time / m_time_step - 1e-9));
+    m_n_steps = parameters::step_count(t.end_time, m_time_step,
+                                       t.time_step > 0. ? "Time/Time step" : "Time/Safety factor");
     if (m_n_steps > 0)
       m_time_step = t.end_time / m_n_steps;
   }

@@ -6,6 +6,7 @@
  * the documentation, and parses them; derived values are checked here so that
  * a bad case fails before any work is done.
  */
+#include <cstddef>
 #include <map>
 #include <string>
 #include <utility>
@@ -158,5 +159,13 @@ namespace peridsif
 
     /// Split "a, b ,c" into trimmed non-empty items.
     std::vector<std::string> split_list(const std::string &text, char separator = ',');
+
+    /// The most time steps a run may take (10^9: days of wall time at any size).
+    inline constexpr double max_time_steps = 1e9;
+
+    /// The number of steps of @p time_step (s, > 0) to @p end_time (s), ceil(end / step)
+    /// less round-off; an Error naming Time/End time and @p step_entry when it is not
+    /// finite or above max_time_steps (an end time of 1e300 s, a step of 1e-300 s).
+    std::size_t step_count(double end_time, double time_step, const std::string &step_entry);
   } // namespace parameters
 } // namespace peridsif
