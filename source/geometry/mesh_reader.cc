@@ -85,6 +85,40 @@ namespace peridsif::geometry
       return extension;
     }
 
+    /// Throw if the .geo @p file includes itself, directly or through the
+    /// files it includes (gmsh would recurse without end). @p chain: the
+    /// files that include it, outermost first.
+    void check_includes(const fs::path &file, std::vector<fs::path> &chain)
+    {
+      std::error_code error;
+      const fs::path  canonical = fs::weakly_canonical(file, error);
+      if (!chain.empty())
+        {
+          const std::string top = chain.front().string();
+          require(std::find(chain.begin(), chain.end(), canonical) == chain.end(),
+                  "mesh file '" + top + "' includes '" + canonical.string() +
+                    "' within itself (an endless Include)");
+          require(chain.size() < 32, "mesh file '" + top + "' nests Include more than 32 deep");
+        }
+      std::ifstream in(canonical);
+      if (!in)
+        return; // gmsh reports a missing include itself
+      std::stringstream text;
+      text << in.rdbuf();
+      const std::string source = text.str();
+      static const std::regex include("Include\\s*\"([^\"]*)\"");
+      chain.push_back(canonical);
+      for (auto it = std::sregex_iterator(source.begin(), source.end(), include);
+           it != std::sregex_iterator(); ++it)
+        {
+          fs::path included((*it)[1].str());
+          if (included.is_relative())
+            included = canonical.parent_path() / included;
+          check_includes(included, chain);
+        }
+      chain.pop_back();
+    }
+
     /// Check the file and the overrides; return the extension (".geo" or ".msh").
     std::string check_options(const MeshOptions &options)
     {
@@ -113,6 +147,8 @@ namespace peridsif::geometry
         }
       else
         {
+          std::vector<fs::path> chain;
+          check_includes(path, chain);
           // Each override must be declared by DefineConstant in the file.
           std::stringstream text;
           text << probe.rdbuf();
@@ -124,8 +160,10 @@ namespace peridsif::geometry
           for (const auto &[name, value] : overrides)
             {
               require(std::regex_match(name, std::regex("[A-Za-z_][A-Za-z0-9_]*")),
-                      "constant name '" + name + "' is not a valid gmsh identifier");
-              require(std::isfinite(value), "constant '" + name + "' must be finite");
+                      "constant name '" + name + "' for '" + options.file +
+                        "' is not a valid gmsh identifier");
+              require(std::isfinite(value),
+                      "constant '" + name + "' for '" + options.file + "' must be finite");
               const std::regex declaration("(^|[^A-Za-z0-9_])" + name + "\\s*=\\s*\\{");
               require(has_define && std::regex_search(source, declaration),
                       "constant '" + name + "' is not declared with DefineConstant in '" + options.file +
@@ -213,12 +251,34 @@ namespace peridsif::geometry
         {
           const Point2 u = chain[i] - polyline.back();
           const Point2 v = chain[i + 1] - chain[i];
+          if (u.norm() == 0.)
+            continue; // a repeated point (a segment of zero length)
           if (std::abs(cross(u, v)) > 1e-10 * u.norm() * v.norm() || dot(u, v) <= 0.)
             polyline.push_back(chain[i]);
         }
-      polyline.push_back(chain.back());
+      if ((chain.back() - polyline.back()).norm() > 0. || polyline.size() == 1)
+        polyline.push_back(chain.back());
       require((polyline.back() - polyline.front()).norm() > 0. || polyline.size() > 2,
               "crack group '" + name + "' of '" + file + "' has zero length");
+      // A crack that crosses, touches or folds back over itself has no two faces.
+      for (std::size_t i = 0; i + 1 < polyline.size(); ++i)
+        for (std::size_t j = i + 1; j + 1 < polyline.size(); ++j)
+          {
+            const Point2 u = polyline[i + 1] - polyline[i], v = polyline[j + 1] - polyline[j];
+            const bool   meets =
+              j == i + 1 ? std::abs(cross(u, v)) <= 1e-10 * u.norm() * v.norm() && dot(u, v) < 0. :
+                           segments_intersect(polyline[i], polyline[i + 1], polyline[j],
+                                              polyline[j + 1]);
+            if (meets)
+              {
+                std::ostringstream message;
+                message << "crack group '" << name << "' of '" << file
+                        << "' crosses or folds back over itself (its segments " << i + 1
+                        << " and " << j + 1 << ", from " << polyline[i].x << ' ' << polyline[i].y
+                        << " and " << polyline[j].x << ' ' << polyline[j].y << ")";
+                throw Error(message.str());
+              }
+          }
       return polyline;
     }
 
@@ -244,7 +304,21 @@ namespace peridsif::geometry
         geometry::open_with_overrides(file, overrides, directory / "overrides.geo");
       });
       if (extension == ".geo")
-        gmsh_call("mesh", file, [&] { gmsh::model::mesh::generate(2); });
+        {
+          // A plate of 1e308 m (a DefineConstant overridden so) would be meshed for ever.
+          double x0 = 0., y0 = 0., z0 = 0., x1 = 0., y1 = 0., z1 = 0.;
+          gmsh_call("measure", file,
+                    [&] { gmsh::model::getBoundingBox(-1, -1, x0, y0, z0, x1, y1, z1); });
+          const double extent = std::max(x1 - x0, y1 - y0);
+          if (!(extent <= 1e3))
+            {
+              std::ostringstream message;
+              message << "the plate of '" << file << "' spans " << extent
+                      << " m, more than 1 km (see Geometry/Mesh parameters)";
+              throw Error(message.str());
+            }
+          gmsh_call("mesh", file, [&] { gmsh::model::mesh::generate(2); });
+        }
 
       GmshGroups groups;
       gmsh_call("read the physical groups of", file, [&] {
@@ -302,7 +376,7 @@ namespace peridsif::geometry
             require(found != 0, "crack group '" + name + "' is not a physical curve of '" + file +
                                   "' (physical curves: " + join(curves) + ")");
             require(std::count(groups.crack_tags.begin(), groups.crack_tags.end(), found) == 0,
-                    "crack group '" + name + "' is listed twice");
+                    "crack group '" + name + "' is listed twice for '" + file + "'");
             groups.crack_tags.push_back(found);
             groups.crack_polylines.push_back(crack_polyline(found, name, file));
           }

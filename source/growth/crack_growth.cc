@@ -312,6 +312,24 @@ namespace peridsif::growth
               require(at_end, where + ": the segment from " + point_text(a) + " to " +
                                 point_text(b) + " crosses the plate's boundary");
             }
+        // Nor may it run into a crack (leaving its own tip aside) or cross or
+        // fold back over itself.
+        const Point2 from = k == 1 ? a + (b - a) * 1e-9 : a;
+        for (const auto &crack : domain.cracks)
+          for (const auto &segment : crack.segments())
+            require(!geometry::segments_intersect(from, b, segment.a, segment.b),
+                    where + ": the segment from " + point_text(a) + " to " + point_text(b) +
+                      " runs into the crack '" + crack.name + "'");
+        for (std::size_t j = 1; j < k; ++j)
+          {
+            const Point2 c = m_vertices[j - 1], e = m_vertices[j];
+            const bool   meets =
+              j + 1 == k ? std::abs(cross(e - c, b - a)) <= 1e-10 * (e - c).norm() * l &&
+                             dot(e - c, b - a) < 0. :
+                           geometry::segments_intersect(a, b, c, e);
+            require(!meets, where + ": the segment from " + point_text(a) + " to " +
+                              point_text(b) + " crosses or folds back over the path");
+          }
       }
   }
 
