@@ -33,6 +33,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -87,15 +88,10 @@ namespace
         else if (a == "--threads")
           {
             const std::string v = value(a);
-            try
-              {
-                args.threads = std::stoul(v);
-              }
-            catch (...)
-              {
-                throw Error("--threads needs a positive integer, got '" + v + "'");
-              }
-            require(args.threads > 0, "--threads needs a positive integer");
+            const auto        n = text::to_double(v);
+            require(n && *n >= 1. && *n <= 4096. && *n == std::floor(*n),
+                    "--threads needs a whole number from 1 to 4096, got '" + v + "'");
+            args.threads = static_cast<unsigned int>(*n);
           }
         else if (!a.empty() && a[0] == '-')
           throw Error("unknown option '" + a + "'");
@@ -250,6 +246,9 @@ namespace
     const crosscheck::DsifHistory reference(files[0]);
     std::vector<std::pair<std::string, crosscheck::DsifHistory>> other;
     other.emplace_back("other", crosscheck::DsifHistory(files[1]));
+    for (std::size_t k = 0; k < 2; ++k)
+      require((k == 0 ? reference : other.front().second).times().size() >= 2,
+              "'" + files[k] + "' holds one output time only: compare needs two or more");
     const auto  &t        = reference.times();
     const double interval = t.size() > 1 ? (t.back() - t.front()) / double(t.size() - 1) : 1.;
     const crosscheck::Comparison c(reference, other, crosscheck::CrossCheckParameters(),
@@ -441,22 +440,22 @@ int main(int argc, char **argv)
     }
   catch (const peridsif::InstabilityError &e)
     {
-      std::cerr << "peridsif: error: " << e.what() << std::endl;
+      std::cerr << "peridsif: error: " << text::one_line(e.what()) << std::endl;
       return 3;
     }
   catch (const peridsif::Error &e)
     {
-      std::cerr << "peridsif: error: " << e.what() << std::endl;
+      std::cerr << "peridsif: error: " << text::one_line(e.what()) << std::endl;
       return 1;
     }
   catch (const dealii::ExceptionBase &e)
     {
-      std::cerr << "peridsif: error: " << e.get_exc_name() << std::endl;
+      std::cerr << "peridsif: error: " << text::one_line(e.get_exc_name()) << std::endl;
       return 1;
     }
   catch (const std::exception &e)
     {
-      std::cerr << "peridsif: error: " << e.what() << std::endl;
+      std::cerr << "peridsif: error: " << text::one_line(e.what()) << std::endl;
       return 1;
     }
   catch (...)

@@ -25,7 +25,8 @@ namespace peridsif::text
     bool        blank = false;
     for (const char c : text)
       {
-        if (std::isspace(static_cast<unsigned char>(c)))
+        const auto u = static_cast<unsigned char>(c);
+        if (std::isspace(u) || std::iscntrl(u)) // control characters too: one line on any terminal
           blank = !result.empty();
         else
           {

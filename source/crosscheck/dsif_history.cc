@@ -86,6 +86,7 @@ namespace peridsif::crosscheck
         const double tip = number(1);
         require(tip >= 0. && tip == std::floor(tip), where + ": the tip must be an index");
         require(!fields[2].empty(), where + ": empty domain name");
+        number(3), number(4); // K_I, K_II: unused here, but a history with a broken one is broken
         Row row{number(0), std::size_t(tip), fields[2], number(5), number(6), 0., 0., 0.};
         if (m_has_tip_motion)
           {

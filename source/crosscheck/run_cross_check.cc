@@ -515,6 +515,20 @@ namespace peridsif::crosscheck
                       variant.label +
                       "' sets it); clear the variants with --set \"Cross "
                       "check/Variants=\" to run one case");
+    // Every variant's case must read, before the first run: say which does not.
+    for (const auto &variant : top.cross.variants)
+      {
+        auto overrides = options.overrides;
+        overrides.insert(overrides.end(), variant.overrides.begin(), variant.overrides.end());
+        try
+          {
+            read_setup(options.case_file, overrides);
+          }
+        catch (const Error &e)
+          {
+            throw Error("Cross check/Variants: variant '" + variant.label + "': " + e.what());
+          }
+      }
     std::vector<std::pair<std::string, std::string>> overlay;
     for (const auto &variant : top.cross.variants)
       {

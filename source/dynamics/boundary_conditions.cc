@@ -72,7 +72,7 @@ namespace peridsif::dynamics
     std::vector<std::uint8_t> loaded(n, 0);
     for (const auto &t : loads.tractions)
       {
-        const auto &segments = domain.edge(t.edge);
+        const auto &segments = domain.edge(t.edge, "Loads/Tractions");
         const auto  members  = layer(segments, positions, spacing);
         require(!members.empty(), "Loads/Tractions: the edge '" + t.edge +
                                     "' has no particle within one spacing of it");
@@ -92,7 +92,8 @@ namespace peridsif::dynamics
       for (const auto &name : edges)
         {
           const auto members =
-            layer(domain.edge(name), positions, loads.constraint_layer * horizon);
+            layer(domain.edge(name, std::string("Loads/") + entry), positions,
+                  loads.constraint_layer * horizon);
           require(!members.empty(), std::string("Loads/") + entry + ": the edge '" + name +
                                       "' has no particle in its constraint layer");
           for (const auto i : members)

@@ -380,10 +380,17 @@ namespace peridsif::geometry
 
   const std::vector<Segment2> &Domain::edge(const std::string &name) const
   {
+    return edge(name, "");
+  }
+
+  const std::vector<Segment2> &Domain::edge(const std::string &name, const std::string &entry) const
+  {
     const auto it = edges.find(name);
     if (it == edges.end())
       {
         std::ostringstream message;
+        if (!entry.empty())
+          message << entry << ": ";
         message << "the domain has no boundary edge named '" << name << "' (edges present:";
         if (edges.empty())
           message << " none";

@@ -20,7 +20,8 @@ namespace peridsif::text
   std::string trim(const std::string &text);
 
   /**
-   * The text on one line: every run of white space (as std::isspace) becomes
+   * The text on one line: every run of white space and control characters (as
+   * std::isspace, std::iscntrl: newlines, NUL bytes, escapes) becomes
    * one space, and leading and trailing white space is dropped.
    *
    * @param text A text of one or more lines, such as an exception message.

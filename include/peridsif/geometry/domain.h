@@ -93,6 +93,8 @@ namespace peridsif::geometry
     double distance_to_boundary(const Point2 &p) const;
     /// The segments of a named edge; throws peridsif::Error if it is absent.
     const std::vector<Segment2> &edge(const std::string &name) const;
+    /// The same, with the case-file entry that names the edge in front of the error.
+    const std::vector<Segment2> &edge(const std::string &name, const std::string &entry) const;
     /// All crack tips, in the order of cracks and then of each crack's tips.
     std::vector<Point2> tips() const;
     /// All crack segments of all cracks.
