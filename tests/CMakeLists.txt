@@ -36,6 +36,15 @@ if(TARGET test_cli)
   target_compile_definitions(test_cli PRIVATE PERIDSIF_CLI="$<TARGET_FILE:peridsif-cli>")
   add_dependencies(test_cli peridsif-cli)
 endif()
+# Fuzzed inputs (issue 13): a fixed, seeded set of malformed command lines,
+# case files, meshes and histories; each must fail with exit status 1 and one
+# line on stderr naming the entry or file. `ctest -L fuzz` runs it alone.
+if(TARGET peridsif-cli AND PERIDSIF_PYTHON)
+  add_test(NAME fuzz_cli
+    COMMAND ${PERIDSIF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_cli.py
+            --cli $<TARGET_FILE:peridsif-cli> --source ${PROJECT_SOURCE_DIR})
+  set_tests_properties(fuzz_cli PROPERTIES TIMEOUT 1200 LABELS fuzz)
+endif()
 peridsif_test(test_fem peridsif_fem peridsif_growth peridsif_ospd peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
 
 # The installed package works from another deal.II project.
