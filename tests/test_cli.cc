@@ -126,6 +126,152 @@ TEST(Cli, BadInputGivesOneClearLine)
   expect_error("compare " + chen, "two DSIF histories");
 }
 
+// Inputs of the fuzz test (tests/fuzz_cli.py) that once hung, crashed or
+// were accepted or reported unclearly, each as it was found (issue 13).
+namespace
+{
+  // Chen's plate, coarse, with a q-domain the coarse horizon accepts without
+  // a warning (a warning is a second line on stderr).
+  const std::string fuzz_base =
+    "pd " + chen + quick + " --set \"DSIF/Domains=A: circle 2e-3 4e-3\" -o " + work + "/fuzz ";
+  const std::string fuzz_fem = "fem " + chen + quick +
+                               " --set \"DSIF/Domains=A: circle 2e-3 4e-3\""
+                               " --set \"FEM/Element size=2e-3\" --set \"FEM/Degree=1\""
+                               " --set \"FEM/Tip element size=4e-4\" -o " + work + "/fuzz ";
+  const std::string growing = " --set \"Crack growth/Mode=prescribed\" --set \"Crack growth/Tips=2\""
+                              " --set \"Crack growth/Speed=500\" --set \"Crack growth/Start time=1e-6\" ";
+
+  /// A .geo of Chen's plate whose crack is the polyline @p points ("x, y; x, y").
+  std::string crack_geo(const std::string &name, const std::string &points)
+  {
+    std::ostringstream geo;
+    geo << "B = 0.02; H = 0.04; lc = 0.002;\n"
+           "Point(1) = {-B/2, -H/2, 0, lc}; Point(2) = {B/2, -H/2, 0, lc};\n"
+           "Point(3) = {B/2, H/2, 0, lc}; Point(4) = {-B/2, H/2, 0, lc};\n"
+           "Line(1) = {1, 2}; Line(2) = {2, 3}; Line(3) = {3, 4}; Line(4) = {4, 1};\n"
+           "Curve Loop(1) = {1, 2, 3, 4}; Plane Surface(1) = {1};\n";
+    std::istringstream list(points);
+    std::string        point, lines;
+    int                n = 0;
+    while (std::getline(list, point, ';'))
+      geo << "Point(" << 10 + n++ << ") = {" << point << ", 0, lc};\n";
+    for (int k = 0; k + 1 < n; ++k)
+      {
+        geo << "Line(" << 10 + k << ") = {" << 10 + k << ", " << 11 + k << "};\n";
+        lines += (k ? ", " : "") + std::to_string(10 + k);
+      }
+    geo << "Physical Surface(\"plate\") = {1}; Physical Curve(\"bottom\") = {1};\n"
+           "Physical Curve(\"right\") = {2}; Physical Curve(\"top\") = {3};\n"
+           "Physical Curve(\"left\") = {4}; Physical Curve(\"crack\") = {" << lines << "};\n";
+    return write_case(name, geo.str());
+  }
+} // namespace
+
+TEST(Cli, FuzzRegressionHugeHorizonFactorHung)
+{
+  // 1e308 x 4e-4 m: every particle bonded to every other, for minutes.
+  expect_error(fuzz_base + "--set \"Peridynamics/Horizon factor=1e308\"", "Horizon factor");
+}
+
+TEST(Cli, FuzzRegressionTinyOrHugeTimesHung)
+{
+  // ceil(end / step) beyond any step counter: a run without end.
+  expect_error(fuzz_base + "--set \"Time/Time step=1e-300\"", "Time/Time step");
+  expect_error(fuzz_base + "--set \"Time/End time=1e300\"", "Time/End time");
+  expect_error(fuzz_fem + "--set \"FEM/Time step=1e-300\"", "FEM/Time step");
+  // It reported a CHOLMOD failure ("is the plate free to move?").
+  expect_error(fuzz_fem + "--set \"Time/End time=1e300\"", "Time/End time");
+}
+
+TEST(Cli, FuzzRegressionOverflowingSizesNamedTheirEntry)
+{
+  // "DomainLocator: the tile size must be positive and finite".
+  expect_error(fuzz_base + "--set \"Peridynamics/Particle spacing=1e308\"", "Particle spacing");
+  // "no free particle: every displacement is constrained".
+  expect_error(fuzz_base + "--set \"Material/Young's modulus=1e308\"", "Young's modulus");
+  // "mesh size must be >= 0 (0: the file's own `lc`), got inf".
+  expect_error(fuzz_fem + "--set \"FEM/Element size=1e308\"", "FEM/Element size");
+}
+
+TEST(Cli, FuzzRegressionMalformedThreadCountsAccepted)
+{
+  // std::stoul took "-1" as 2^64 - 1 threads and "2x" as 2.
+  expect_error(fuzz_base + "--threads -1", "--threads");
+  expect_error(fuzz_base + "--threads 2x", "--threads");
+}
+
+TEST(Cli, FuzzRegressionCrossingCracksAndPathsAccepted)
+{
+  expect_error(fuzz_base + "--set \"Geometry/Mesh file=" +
+                 crack_geo("self_crossing.geo", "-3e-3, 0; 3e-3, 0; 3e-3, 2e-3; 0, -2e-3") + "\"",
+               "crosses or folds back over itself");
+  expect_error(fuzz_base + "--set \"Geometry/Mesh file=" +
+                 crack_geo("folded.geo", "-3e-3, 0; 3e-3, 0; -1e-3, 0") + "\"",
+               "crosses or folds back over itself");
+  // Two points at one place: "crack advance direction must be a non-zero, finite vector".
+  expect_error(fuzz_base + "--set \"Geometry/Mesh file=" +
+                 crack_geo("point.geo", "1e-3, 1e-3; 1e-3, 1e-3") + "\"",
+               "zero length");
+  expect_error(fuzz_base + growing + "--set \"Crack growth/Path=5e-3 0, 5e-3 2e-3, 3e-3 -1e-3\"",
+               "crosses or folds back over the path");
+  expect_error(fuzz_base + growing + "--set \"Crack growth/Path=5e-3 0, 0 0\"",
+               "runs into the crack");
+}
+
+TEST(Cli, FuzzRegressionCaseFileFolderOrBinary)
+{
+  // A folder read as an empty case file: "mesh file '.../inclined_crack.geo' does not exist".
+  std::filesystem::create_directories(work + "/folder.prm");
+  expect_error("pd " + work + "/folder.prm -o " + work + "/fuzz", "is a folder");
+  // Random bytes quoted with their control characters: four lines on stderr.
+  std::string noise;
+  for (int k = 0; k < 512; ++k)
+    noise += static_cast<char>((k * 7919 + 13) % 256);
+  expect_error("pd " + write_case("noise.prm", noise) + " -o " + work + "/fuzz", "noise.prm");
+}
+
+TEST(Cli, FuzzRegressionEndlessGeometries)
+{
+  // gmsh recursed without end on a .geo that includes itself, and meshed a
+  // plate 1e308 m tall for ever.
+  const std::string self = write_case("self.geo", "Include \"self.geo\";\n");
+  expect_error(fuzz_base + "--set \"Geometry/Mesh file=" + self + "\"", "endless Include");
+  expect_error(fuzz_base + "--set \"Geometry/Mesh parameters=H=1e308\"", "more than 1 km");
+}
+
+TEST(Cli, FuzzRegressionEntriesNamedInTheirErrors)
+{
+  // Each named the value only: "the domain has no boundary edge named 'nowhere'",
+  // "constant 'a' must be finite", "--set 'Nowhere/Entry=1': ...".
+  expect_error(fuzz_base + "--set \"Loads/Tractions=nowhere: 0 1e6\"", "Loads/Tractions");
+  expect_error(fuzz_base + "--set \"Loads/Clamped edges=nowhere\"", "Loads/Clamped edges");
+  expect_error(fuzz_base + "--set \"Geometry/Mesh parameters=a=nan\"", "Geometry/Mesh parameters");
+  expect_error("cross-check " + chen + " --set \"Cross check/Variants=a: Nowhere/Entry=1\" -o " +
+                 work + "/fuzz",
+               "Cross check/Variants");
+  // Benchmark/Threads: "stoul" for 'abc'; an empty list, 0 and '2x' were run.
+  for (const char *threads : {"", "abc", "0", "2x"})
+    expect_error("benchmark " + chen + quick + " --set \"Benchmark/Threads=" + threads + "\"",
+                 "Benchmark/Threads");
+}
+
+TEST(Cli, FuzzRegressionBrokenHistoriesCompared)
+{
+  std::ostringstream csv;
+  csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
+  for (int k = 0; k < 5; ++k)
+    csv << k * 1e-7 << ",0,A," << (k == 2 ? "x" : "1") << ",0,1,0,0,0,0\n";
+  const std::string good = write_case("good.csv", "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,"
+                                                  "tip_x,tip_y,speed\n0,0,A,1,0,1,0,0,0,0\n"
+                                                  "1e-7,0,A,1,0,1,0,0,0,0\n");
+  // A K_I that is no number was accepted (the column is not compared).
+  expect_error("compare " + good + " " + write_case("broken.csv", csv.str()), "broken.csv");
+  // One output time: "interpolate: time 0.000000 s lies outside the series".
+  const std::string one = write_case("one.csv", "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,"
+                                                "tip_x,tip_y,speed\n0,0,A,1,0,1,0,0,0,0\n");
+  expect_error("compare " + good + " " + one, "one.csv");
+}
+
 TEST(Cli, RunWritesParametersAndFields)
 {
   const std::string dir = work + "/run";
