@@ -1320,7 +1320,7 @@ TEST(PdSolverCoupling, RunningCrackCaseFive)
 TEST(PdSolverCoupling, RestartAfterAFailureGivesTheSameCsv)
 {
   // In one process (so that the sanitizers see the solver, the checkpoint
-  // and the output code): case 5's geometry at d = 1 mm with its tip
+  // and the output code): case 5's geometry at d = 2 mm with its tip
   // running from 3 us, checkpoints every 1 us. A run that fails at 5.5 us
   // (an exception from its per-step callback, after the checkpoint at
   // 5 us), restarted into a new solver, writes the pd_dsif.csv of a run that
@@ -1328,7 +1328,7 @@ TEST(PdSolverCoupling, RestartAfterAFailureGivesTheSameCsv)
   parameters::Case c;
   c.geometry.mesh_file            = std::string(PERIDSIF_SOURCE_DIR) + "/meshes/running_crack.geo";
   c.geometry.crack_groups         = {"crack"};
-  c.peridynamics.particle_spacing = 1e-3;
+  c.peridynamics.particle_spacing = 2e-3;
   c.loads.tractions               = {{"top", 0., 1e6}, {"bottom", 0., -1e6}};
   c.time.end_time                 = 8e-6;
   c.output.field_interval         = 2e-6;
@@ -1339,7 +1339,7 @@ TEST(PdSolverCoupling, RestartAfterAFailureGivesTheSameCsv)
   g.start_time  = 3e-6;
   g.speed_table = {{3e-6, 1000.}};
   DsifParameters p;
-  p.domains              = DsifParameters::parse_domains("B: circle 8e-3 1.2e-2");
+  p.domains              = DsifParameters::parse_domains("B: circle 1.6e-2 2.4e-2");
   p.output_interval      = 5e-7;
   p.normalisation_length = 0.08;
   const auto root        = std::filesystem::temp_directory_path() / "peridsif_test_restart_solver";
@@ -1348,7 +1348,7 @@ TEST(PdSolverCoupling, RestartAfterAFailureGivesTheSameCsv)
     const std::string directory = (root / name).string();
     solver::PdSolver  solver(c, directory);
     solver.set_crack_growth(g);
-    solver.set_checkpointing({1e-6, "case 5 at d = 1 mm", restart});
+    solver.set_checkpointing({1e-6, "case 5 at d = 2 mm", restart});
     const auto extractor = coupling::attach_to_solver(solver, p, c.peridynamics.horizon(), directory);
     solver.on_step       = [fail_at, previous = solver.on_step](const dynamics::State &state) {
       previous(state);
