@@ -1558,6 +1558,14 @@ namespace peridsif::fem
                 now[tip].frame, d, snapshot_displacement, with_inertia ? &snapshot_acceleration : nullptr,
                 nullptr, now[tip].speed > 0. ? &snapshot_velocity : nullptr, now[tip].speed,
                 std::min(fem.near_tip_exclusion * fem.tip_element_size, d.inner_radius()));
+              if (!std::isfinite(K.K_I) || !std::isfinite(K.K_II))
+                {
+                  std::ostringstream message;
+                  message << "the FEM DSIF of tip " << tip << ", q-domain " << d.name
+                          << ", is not finite at t = " << t
+                          << " s; fem_dsif.csv keeps the rows before it";
+                  throw InstabilityError(message.str());
+                }
               text << t << ',' << tip << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
                    << K.K_I / norm << ',' << K.K_II / norm << ',' << now[tip].frame.tip.x << ','
                    << now[tip].frame.tip.y << ',' << now[tip].speed << '\n';
