@@ -532,12 +532,7 @@ namespace peridsif::coupling
   void SifCsvWriter::truncate(const std::uint64_t bytes)
   {
     m_stream.close();
-    std::error_code error;
-    const auto      length = std::filesystem::file_size(m_file_name, error);
-    require(!error && length >= bytes, "cannot restart: '" + m_file_name +
-                                         "' is shorter than at the checkpoint (was it edited?)");
-    std::filesystem::resize_file(m_file_name, bytes, error);
-    require(!error, "cannot restart: cannot cut '" + m_file_name + "' back to its checkpoint");
+    restart::cut_back(m_file_name, bytes);
     m_stream.open(m_file_name, std::ios::out | std::ios::app);
     require(m_stream.good(), "cannot open '" + m_file_name + "' for writing");
   }

@@ -311,6 +311,13 @@ namespace peridsif::crosscheck
 
       geometry::Domain                 domain;
       std::map<std::string, RunRecord> previous; // compare_only: the earlier runs
+      // An earlier run's record @p earlier, kept under this run's names and files.
+      auto keep = [&](const RunRecord &record, RunRecord earlier) {
+        earlier.title     = record.title;
+        earlier.directory = record.directory;
+        earlier.dsif_file = record.dsif_file;
+        outcome.runs.push_back(earlier);
+      };
       // compare_only: take @p record's run from the earlier cross-check.
       auto reuse = [&](const RunRecord &record) {
         if (previous.empty())
@@ -319,11 +326,7 @@ namespace peridsif::crosscheck
         require(r != previous.end() && fs::exists(record.dsif_file),
                 "--compare-only: " + directory.string() + " holds no complete " + record.title +
                     " run");
-        RunRecord kept = r->second;
-        kept.title     = record.title;
-        kept.directory = record.directory;
-        kept.dsif_file = record.dsif_file;
-        outcome.runs.push_back(kept);
+        keep(record, r->second);
         outcome.compared_only = true;
       };
       // restart: keep @p record's run if it completed before the cut.
@@ -335,11 +338,7 @@ namespace peridsif::crosscheck
         const auto r       = earlier.find(record.name);
         if (r == earlier.end())
           return false;
-        RunRecord kept = r->second;
-        kept.title     = record.title;
-        kept.directory = record.directory;
-        kept.dsif_file = record.dsif_file;
-        outcome.runs.push_back(kept);
+        keep(record, r->second);
         log << "cross-check " << outcome.case_title << ": " << record.title
             << " completed before the restart; kept" << std::endl;
         return true;

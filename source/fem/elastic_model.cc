@@ -1706,10 +1706,7 @@ namespace peridsif::fem
             pvd.emplace_back(t, name.str());
           }
         csv.close();
-        require(fs::file_size(csv_name, error) >= length && !error,
-                "cannot restart: '" + csv_name + "' is shorter than at the checkpoint");
-        fs::resize_file(csv_name, length, error);
-        require(!error, "cannot restart: cannot cut '" + csv_name + "' back to its checkpoint");
+        restart::cut_back(csv_name, length);
         csv.open(csv_name, std::ios::out | std::ios::app);
         require(csv.good(), "cannot open '" + csv_name + "' for writing");
         csv << std::setprecision(10);

@@ -81,6 +81,16 @@ namespace peridsif::restart
       reader->expect(name, value, what);
   }
 
+  void cut_back(const std::string &file, const std::uint64_t bytes)
+  {
+    std::error_code error;
+    const auto      length = std::filesystem::file_size(file, error);
+    require(!error && length >= bytes, "cannot restart: '" + file +
+                                         "' is shorter than at the checkpoint (was it edited?)");
+    std::filesystem::resize_file(file, bytes, error);
+    require(!error, "cannot restart: cannot cut '" + file + "' back to its checkpoint");
+  }
+
   std::string checkpoint_file(const std::string &directory)
   {
     return (std::filesystem::path(directory.empty() ? "." : directory) / "checkpoint.bin")

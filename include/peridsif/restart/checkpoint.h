@@ -53,6 +53,11 @@ namespace peridsif::restart
   void fingerprint_record(Writer *writer, Reader *reader, const std::string &name,
                           std::uint64_t value, const std::string &what);
 
+  /// Cut @p file (a history a run appends to) back to its first @p bytes,
+  /// the length a checkpoint recorded, so that the restarted run appends
+  /// without duplicates. @throws peridsif::Error if it is shorter.
+  void cut_back(const std::string &file, std::uint64_t bytes);
+
   /// The checkpoint file of an output folder.
   std::string checkpoint_file(const std::string &directory);
 
