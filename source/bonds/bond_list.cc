@@ -133,6 +133,9 @@ namespace peridsif::bonds
     require(options.horizon > options.spacing && options.spacing > 0.,
             "the horizon must be larger than the particle spacing");
     require(n < std::numeric_limits<std::uint32_t>::max(), "too many particles");
+    const std::size_t n_rows = std::min(n, options.n_rows);
+    // (a distributed caller checks the whole plate's span)
+    if (n_rows == n)
     {
       // A horizon as large as the plate leaves no interior particle (and bonds
       // every particle to every other one).
@@ -160,7 +163,7 @@ namespace peridsif::bonds
     // Per-particle candidate rows, built in parallel, then concatenated.
     std::vector<std::vector<std::uint32_t>> rows(n);
     std::vector<std::uint32_t>              n_cut(n, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024),
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_rows, 1024),
                       [&](const tbb::blocked_range<std::size_t> &range) {
                         for (std::size_t i = range.begin(); i != range.end(); ++i)
                           {

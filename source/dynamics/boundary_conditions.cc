@@ -63,9 +63,19 @@ namespace peridsif::dynamics
                                               const std::vector<double> &volumes,
                                               const double               spacing,
                                               const double               horizon,
-                                              const parameters::Loads   &loads)
+                                              const parameters::Loads   &loads,
+                                              const Distribution        *distribution)
   {
     const std::size_t  n = positions.size() / 2;
+    const std::size_t  n_owned = distribution ? distribution->owned(n) : n;
+    // counts and sums over the owned particles of every process
+    const auto total = [&](const double local) {
+      return distribution ? distribution->sum_of(local) : local;
+    };
+    const auto owned_members = [&](const std::vector<std::size_t> &members) {
+      return total(double(std::count_if(members.begin(), members.end(),
+                                        [&](const std::size_t i) { return i < n_owned; })));
+    };
     BoundaryConditions bc;
     bc.body_force.assign(2 * n, 0.);
     bc.fixed.assign(2 * n, 0);
@@ -74,11 +84,13 @@ namespace peridsif::dynamics
       {
         const auto &segments = domain.edge(t.edge, "Loads/Tractions");
         const auto  members  = layer(segments, positions, spacing);
-        require(!members.empty(), "Loads/Tractions: the edge '" + t.edge +
-                                    "' has no particle within one spacing of it");
+        require(owned_members(members) > 0., "Loads/Tractions: the edge '" + t.edge +
+                                               "' has no particle within one spacing of it");
         double layer_volume = 0.;
         for (const auto i : members)
-          layer_volume += volumes[i];
+          if (i < n_owned)
+            layer_volume += volumes[i];
+        layer_volume = total(layer_volume);
         const double L = length(segments);
         for (const auto i : members)
           {
@@ -94,8 +106,8 @@ namespace peridsif::dynamics
           const auto members =
             layer(domain.edge(name, std::string("Loads/") + entry), positions,
                   loads.constraint_layer * horizon);
-          require(!members.empty(), std::string("Loads/") + entry + ": the edge '" + name +
-                                      "' has no particle in its constraint layer");
+          require(owned_members(members) > 0., std::string("Loads/") + entry + ": the edge '" +
+                                                 name + "' has no particle in its constraint layer");
           for (const auto i : members)
             {
               if (fix_x)
@@ -108,9 +120,11 @@ namespace peridsif::dynamics
     constrain(loads.clamped_edges, true, true, "Clamped edges");
     constrain(loads.fixed_x_edges, true, false, "Fixed x edges");
     constrain(loads.fixed_y_edges, false, true, "Fixed y edges");
-    bc.n_loaded = std::count(loaded.begin(), loaded.end(), 1);
-    for (std::size_t i = 0; i < n; ++i)
+    bc.n_loaded = std::count(loaded.begin(), loaded.begin() + n_owned, 1);
+    for (std::size_t i = 0; i < n_owned; ++i)
       bc.n_constrained += (bc.fixed[2 * i] || bc.fixed[2 * i + 1]) ? 1 : 0;
+    bc.n_loaded      = static_cast<std::size_t>(total(double(bc.n_loaded)));
+    bc.n_constrained = static_cast<std::size_t>(total(double(bc.n_constrained)));
     return bc;
   }
 } // namespace peridsif::dynamics

@@ -15,16 +15,43 @@ namespace peridsif::dynamics
   {
     const std::size_t      n = fixed.size();
     std::vector<double>    v(n), f(n);
-    std::mt19937_64        generator(12345);
-    std::uniform_real_distribution<double> uniform(-1., 1.);
-    for (std::size_t k = 0; k < n; ++k)
-      v[k] = fixed[k] ? 0. : uniform(generator);
+    const Distribution    *distribution = forces.distribution();
+    if (distribution && distribution->distributed())
+      {
+        // The start vector from each particle's global id, so that it does
+        // not depend on how the particles are distributed (SplitMix64 of the
+        // component's global index: 53 bits to [-1, 1)).
+        require(distribution->global_id, "estimate_max_eigenvalue: no global ids");
+        for (std::size_t k = 0; k < n; ++k)
+          {
+            std::uint64_t z = 2 * (*distribution->global_id)[k / 2] + k % 2 + 0x9e3779b97f4a7c15ull;
+            z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+            z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+            z ^= z >> 31;
+            v[k] = fixed[k] ? 0. : 2. * (static_cast<double>(z >> 11) * 0x1.0p-53) - 1.;
+          }
+      }
+    else
+      {
+        std::mt19937_64                        generator(12345);
+        std::uniform_real_distribution<double> uniform(-1., 1.);
+        for (std::size_t k = 0; k < n; ++k)
+          v[k] = fixed[k] ? 0. : uniform(generator);
+      }
+    // sums over the owned components (all of them on one process)
+    const std::size_t n_owned = 2 * (distribution ? distribution->owned(n / 2) : n / 2);
+    const auto        sum     = [distribution](std::vector<double> values) {
+      if (distribution && distribution->sum)
+        distribution->sum(values);
+      return values;
+    };
     double lambda = 0.;
     for (unsigned int it = 0; it < n_iterations; ++it)
       {
         double norm2 = 0.;
-        for (const double x : v)
-          norm2 += x * x;
+        for (std::size_t k = 0; k < n_owned; ++k)
+          norm2 += v[k] * v[k];
+        norm2 = sum({norm2})[0];
         require(norm2 > 0., "no free particle: every displacement is constrained");
         const double scale = 1. / std::sqrt(norm2);
         for (double &x : v)
@@ -34,10 +61,16 @@ namespace peridsif::dynamics
         for (std::size_t k = 0; k < n; ++k)
           {
             const double av = fixed[k] ? 0. : -f[k] / density;
-            rayleigh += v[k] * av;
-            next2 += av * av;
+            if (k < n_owned)
+              {
+                rayleigh += v[k] * av;
+                next2 += av * av;
+              }
             f[k] = av;
           }
+        const auto sums = sum({rayleigh, next2});
+        rayleigh        = sums[0];
+        next2           = sums[1];
         lambda = std::max(lambda, rayleigh);
         std::swap(v, f);
         if (next2 == 0.)
@@ -116,16 +149,19 @@ namespace peridsif::dynamics
     const std::size_t n2 = state.displacement.size();
     const double      load_old = m_load_factor(state.time);
     const double      load_new = m_load_factor(state.time + dt);
+    const Distribution *distribution = m_forces.distribution();
+    const std::size_t n_owned = 2 * (distribution ? distribution->owned(n2 / 2) : n2 / 2);
     double            work     = 0.;
     for (std::size_t k = 0; k < n2; ++k)
       {
         state.velocity[k] += 0.5 * dt * state.acceleration[k];
         const double du = m_bc.fixed[k] ? 0. : dt * state.velocity[k];
         state.displacement[k] += du;
-        // trapezoidal work of the body force over the step
-        work += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
+        // trapezoidal work of the body force over the step (owned particles)
+        if (k < n_owned)
+          work += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
       }
-    m_external_work += work;
+    m_external_work += distribution ? distribution->sum_of(work) : work;
     if (before_forces)
       before_forces(state.time + dt);
     m_forces.evaluate(state.displacement, state.force);
@@ -140,6 +176,9 @@ namespace peridsif::dynamics
         state.velocity[k] = m_bc.fixed[k] ? 0. : state.velocity[k] + 0.5 * dt * state.acceleration[k];
         probe += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
       }
+    // every process stops at the same step
+    if (distribution)
+      probe = distribution->sum_of(probe);
     state.time += dt;
     ++state.step;
     if (!std::isfinite(probe))
@@ -157,7 +196,9 @@ namespace peridsif::dynamics
   Energy CentralDifference::energy(const State &state) const
   {
     Energy            e;
-    const std::size_t n2 = state.displacement.size();
+    const Distribution *distribution = m_forces.distribution();
+    const std::size_t   n2 = 2 * (distribution ? distribution->owned(state.displacement.size() / 2) :
+                                                 state.displacement.size() / 2);
     for (std::size_t k = 0; k < n2; ++k)
       {
         const double V = m_volumes[k / 2];
@@ -166,6 +207,14 @@ namespace peridsif::dynamics
         if (k < state.acceleration.size())
           e.scheme_correction -= 0.125 * m_time_step * m_time_step * m_density * V *
                                  state.acceleration[k] * state.acceleration[k];
+      }
+    if (distribution && distribution->sum)
+      {
+        std::vector<double> sums{e.kinetic, e.strain, e.scheme_correction};
+        distribution->sum(sums);
+        e.kinetic           = sums[0];
+        e.strain            = sums[1];
+        e.scheme_correction = sums[2];
       }
     e.external_work = m_external_work;
     e.dissipated    = m_dissipated;

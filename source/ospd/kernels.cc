@@ -427,9 +427,33 @@ namespace peridsif::ospd
         m_ux[i] = displacement[2 * i];
         m_uy[i] = displacement[2 * i + 1];
       }
+    const bool exchange = m_distribution && m_distribution->update_ghosts;
+    if (exchange)
+      m_distribution->update_ghosts({&m_ux, &m_uy});
     compute_dilatation(m_bonds, m_px, m_py, m_ux, m_uy, m_weighted_volume, m_dilatation);
     compute_force_factors(m_material, m_weighted_volume, m_dilatation, m_a, m_b);
+    // a ghost's factors need its whole family, which its owner has
+    if (exchange)
+      m_distribution->update_ghosts({&m_a, &m_b});
     compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force);
+  }
+
+  void ForceEvaluator::update_ghosts(std::vector<double> &displacement)
+  {
+    if (!m_distribution || !m_distribution->update_ghosts)
+      return;
+    const std::size_t n = m_bonds.n_particles();
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        m_ux[i] = displacement[2 * i];
+        m_uy[i] = displacement[2 * i + 1];
+      }
+    m_distribution->update_ghosts({&m_ux, &m_uy});
+    for (std::size_t i = m_distribution->owned(n); i < n; ++i)
+      {
+        displacement[2 * i]     = m_ux[i];
+        displacement[2 * i + 1] = m_uy[i];
+      }
   }
 
   void ForceEvaluator::collapsed_stress(const std::vector<double> &displacement,

@@ -71,6 +71,9 @@ namespace peridsif::bonds
     double    spacing = 0.;      ///< nominal particle spacing d (m)
     Influence influence = Influence::gaussian;
     bool      partial_volumes = true;
+    /// Rows for the first n_rows particles only (a distributed run's owned
+    /// ones, ghosts after them); the others get empty rows. All by default.
+    std::size_t n_rows = static_cast<std::size_t>(-1);
   };
 
   /// The directed bonds of every particle.

@@ -8,6 +8,7 @@
  * displacement components of the particles within a layer of thickness
  * (Constraint layer) x horizon.
  */
+#include <peridsif/base/distribution.h>
 #include <peridsif/base/parameters.h>
 #include <peridsif/base/point.h>
 #include <peridsif/geometry/domain.h>
@@ -34,12 +35,15 @@ namespace peridsif::dynamics
   /**
    * Build the loads and constraints for particles at @p positions with
    * @p volumes. Throws peridsif::Error for an edge the domain lacks or an
-   * edge layer that holds no particle.
+   * edge layer that holds no particle. Distributed (@p distribution): the
+   * layers' volumes and the counts are summed over the owned particles of
+   * every process (every process must call it).
    */
   BoundaryConditions make_boundary_conditions(const geometry::Domain      &domain,
                                               const std::vector<double>   &positions,
                                               const std::vector<double>   &volumes,
                                               double                       spacing,
                                               double                       horizon,
-                                              const parameters::Loads     &loads);
+                                              const parameters::Loads     &loads,
+                                              const Distribution          *distribution = nullptr);
 } // namespace peridsif::dynamics

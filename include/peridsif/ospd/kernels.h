@@ -8,6 +8,7 @@
  * only the rows of its own particles (gather form), so results do not depend
  * on the number of threads, and none allocates.
  */
+#include <peridsif/base/distribution.h>
 #include <peridsif/base/point.h>
 #include <peridsif/bonds/bond_list.h>
 #include <peridsif/ospd/material.h>
@@ -63,7 +64,22 @@ namespace peridsif::ospd
     ForceEvaluator &operator=(const ForceEvaluator &) = delete;
 
     /// Dilatation then force for @p displacement; results in force().
+    /// Distributed (set_distribution()): the ghosts' displacements are taken
+    /// from their owners, not from @p displacement, and so are their force
+    /// factors; the ghosts' forces are 0 (their rows live elsewhere).
     void evaluate(const std::vector<double> &displacement, std::vector<double> &force);
+
+    /// A distributed run: the ghosts lie after the owned particles, the bond
+    /// list has rows for the owned ones only, and evaluate() exchanges the
+    /// displacements and the force factors with the ghosts' owners.
+    /// @p distribution must outlive the evaluator; nullptr: one process.
+    void set_distribution(const Distribution *distribution) { m_distribution = distribution; }
+    const Distribution *distribution() const { return m_distribution; }
+    /// Fill the ghost entries of @p displacement (interleaved) from their
+    /// owners (one exchange; nothing on one process). collapsed_stress() and
+    /// strain_energy() read the neighbours' displacements from their
+    /// argument, so a distributed caller updates it first.
+    void update_ghosts(std::vector<double> &displacement);
 
     const std::vector<double> &weighted_volume() const { return m_weighted_volume; }
     /// Recompute the weighted volume of the listed @p particles from their
@@ -107,5 +123,6 @@ namespace peridsif::ospd
     // the displacement split by component, and the force factors, so that
     // the lattice blocks load them with plain vector loads
     std::vector<double> m_px, m_py, m_ux, m_uy, m_a, m_b;
+    const Distribution *m_distribution = nullptr;
   };
 } // namespace peridsif::ospd
