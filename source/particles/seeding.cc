@@ -32,7 +32,16 @@ namespace peridsif::particles
     }
   } // namespace
 
-  ParticleSet seed_particles(const geometry::Domain &domain, const SeedOptions &options)
+  std::vector<Point2> seed_positions(const geometry::Domain &domain, const SeedOptions &options)
+  {
+    require(std::isfinite(options.spacing) && options.spacing > 0.,
+            "Particle spacing must be positive and finite (got " +
+              to_string_precise(options.spacing) + " m)");
+    const DomainLocator locator(domain, 4. * options.spacing);
+    return seed_positions(locator, options);
+  }
+
+  std::vector<Point2> seed_positions(const DomainLocator &locator, const SeedOptions &options)
   {
     const double d = options.spacing;
     require(std::isfinite(d) && d > 0.,
@@ -44,8 +53,6 @@ namespace peridsif::particles
     require(std::isfinite(beta) && beta >= 0. && beta < 0.5,
             "Irregularity beta_irr must lie in [0, 0.5) (got " + to_string_precise(beta) + ")");
 
-    // Tiles of four spacings: containment and clipping stay local.
-    const DomainLocator locator(domain, 4. * d);
     const auto [lower, upper] = locator.bounding_box();
     const double n_x_real     = std::ceil((upper.x - lower.x) / d);
     const double n_y_real     = std::ceil((upper.y - lower.y) / d);
@@ -95,8 +102,19 @@ namespace peridsif::particles
               // else: draw again; after max_attempts keep the lattice point.
             }
       }
+    return positions;
+  }
 
-    const std::vector<double> volumes = voronoi_volumes(positions, locator);
+  ParticleSet seed_particles(const geometry::Domain &domain, const SeedOptions &options)
+  {
+    require(std::isfinite(options.spacing) && options.spacing > 0.,
+            "Particle spacing must be positive and finite (got " +
+              to_string_precise(options.spacing) + " m)");
+    const double d = options.spacing;
+    // Tiles of four spacings: containment and clipping stay local.
+    const DomainLocator       locator(domain, 4. * d);
+    const std::vector<Point2> positions = seed_positions(locator, options);
+    const std::vector<double> volumes   = voronoi_volumes(positions, locator);
 
     ParticleSet particles;
     particles.spacing = d;

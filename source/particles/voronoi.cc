@@ -11,6 +11,7 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <numeric>
 #include <sstream>
@@ -72,8 +73,16 @@ namespace peridsif::particles
   std::vector<double> voronoi_volumes(const std::vector<Point2> &positions,
                                       const DomainLocator       &domain)
   {
+    return voronoi_volumes(positions, domain, positions.size());
+  }
+
+  std::vector<double> voronoi_volumes(const std::vector<Point2> &positions,
+                                      const DomainLocator       &domain,
+                                      const std::size_t          n_plate)
+  {
     const std::size_t n = positions.size();
     require(n > 0, "voronoi_volumes: no particles");
+    require(n_plate > 0, "voronoi_volumes: no particles in the plate");
 
     // Bounding box of the particles and the domain.
     auto [lower, upper] = domain.bounding_box();
@@ -124,7 +133,7 @@ namespace peridsif::particles
     // gap wider than about h, irregularity adds at most 0.5 h), so a dummy q
     // closer to it than p would be within 4h of p.
     {
-      const double h       = std::sqrt(domain.area() / static_cast<double>(n));
+      const double h       = std::sqrt(domain.area() / static_cast<double>(n_plate));
       const double spacing = 2. * h, reach = 10. * h;
       std::vector<std::pair<CgalPoint, std::size_t>> near;
       const long   nx = static_cast<long>((upper.x - lower.x + 2. * reach) / spacing) + 1;
@@ -147,14 +156,31 @@ namespace peridsif::particles
       triangulation.insert(near.begin(), near.end());
     }
 
-    // Number the triangles and compute their circumcentres.
+    // Number the triangles and compute their circumcentres. Each from its
+    // points in one order, the lowest (x, then y) first: a cell's vertices
+    // then do not depend on how the triangulation stores its triangles, so
+    // a particle gets the same volume, bit for bit, from any set of points
+    // that holds its neighbourhood (a distributed run's piece).
+    const auto lower_point = [](const CgalPoint &a, const CgalPoint &b) {
+      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+    };
+    const auto circumcentre = [&](CgalPoint a, CgalPoint b, CgalPoint c) {
+      // rotate (keeping the orientation) so that the lowest point leads
+      while (lower_point(b, a) || lower_point(c, a))
+        {
+          const CgalPoint t = a;
+          a = b, b = c, c = t;
+        }
+      const CgalPoint centre = CGAL::circumcenter(a, b, c);
+      return Point2{centre.x(), centre.y()};
+    };
     std::vector<Point2> circumcentres;
     circumcentres.reserve(triangulation.number_of_faces());
     for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
       {
-        f->info()         = circumcentres.size();
-        const CgalPoint c = triangulation.circumcenter(f);
-        circumcentres.push_back({c.x(), c.y()});
+        f->info() = circumcentres.size();
+        circumcentres.push_back(
+          circumcentre(f->vertex(0)->point(), f->vertex(1)->point(), f->vertex(2)->point()));
       }
 
     // Merge neighbouring triangles whose four points are exactly cocircular:
@@ -180,6 +206,29 @@ namespace peridsif::particles
         }
     for (std::size_t f = 0; f < parent.size(); ++f)
       parent[f] = find_root(parent, f);
+    // A group of cocircular points (a lattice square) may be split into
+    // triangles either way: its one circumcentre comes from its three
+    // lowest points, whichever triangles hold them.
+    {
+      std::vector<std::vector<CgalPoint>> group(parent.size());
+      std::vector<std::uint8_t> merged(parent.size(), 0);
+      for (std::size_t f = 0; f < parent.size(); ++f)
+        if (parent[f] != f)
+          merged[f] = merged[parent[f]] = 1;
+      for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
+        if (merged[f->info()])
+          for (int k = 0; k < 3; ++k)
+            group[parent[f->info()]].push_back(f->vertex(k)->point());
+      for (std::size_t f = 0; f < parent.size(); ++f)
+        if (parent[f] == f && merged[f])
+          {
+            auto &points = group[f];
+            std::sort(points.begin(), points.end(), lower_point);
+            points.erase(std::unique(points.begin(), points.end()), points.end());
+            const CgalPoint centre = CGAL::circumcenter(points[0], points[1], points[2]);
+            circumcentres[f]       = {centre.x(), centre.y()};
+          }
+    }
 
     // Each particle's cell: the representative circumcentres of its incident
     // triangles, counter-clockwise, without repeats; then clip.
@@ -212,6 +261,13 @@ namespace peridsif::particles
         while (++face != done);
         if (cell.size() > 1 && previous == first)
           cell.pop_back();
+        // start at the lowest vertex (the order around the particle stays)
+        std::rotate(cell.begin(),
+                    std::min_element(cell.begin(), cell.end(),
+                                     [](const Point2 &a, const Point2 &b) {
+                                       return a.x < b.x || (a.x == b.x && a.y < b.y);
+                                     }),
+                    cell.end());
         // Nearly cocircular points (a lattice up to round-off) give
         // circumcentres a few ulps apart: such slivers of edges make the
         // polygon clipping fail, so vertices closer than 1e-9 of the cell's

@@ -63,4 +63,14 @@ namespace peridsif::particles
    * @param[in] options spacing, arrangement, irregularity and seed
    */
   ParticleSet seed_particles(const geometry::Domain &domain, const SeedOptions &options);
+
+  class DomainLocator;
+  /**
+   * The positions seed_particles() gives its particles, in the same order
+   * (global id = index), without their volumes; the same checks and errors.
+   * A distributed run seeds them on every process and keeps its piece.
+   */
+  std::vector<Point2> seed_positions(const geometry::Domain &domain, const SeedOptions &options);
+  /// As above with the domain's locator already built (tiles of 4 d).
+  std::vector<Point2> seed_positions(const DomainLocator &locator, const SeedOptions &options);
 } // namespace peridsif::particles

@@ -54,6 +54,16 @@ namespace peridsif::particles
   /// the tiles twice when seeding).
   std::vector<double> voronoi_volumes(const std::vector<Point2> &positions,
                                       const DomainLocator       &domain);
+  /**
+   * As above for @p positions that are part of a plate of @p n_plate
+   * particles (a distributed run's piece and its neighbourhood): the
+   * helper points that bound the cells at the plate's edges are placed as
+   * for the whole plate, so a particle whose neighbours within 30 spacings
+   * are all in @p positions gets its whole-plate volume, bit for bit.
+   */
+  std::vector<double> voronoi_volumes(const std::vector<Point2> &positions,
+                                      const DomainLocator       &domain,
+                                      std::size_t                n_plate);
 
   /// As above for every particle of @p particles (owned and ghosts).
   std::vector<double> voronoi_volumes(const ParticleSet &particles, const geometry::Domain &domain);
