@@ -27,7 +27,7 @@ include(GNUInstallDirs)
 # The library: one object library per module (source/<module>/*.cc), each
 # listing the modules it depends on, joined into the shared library peridsif.
 # Tests link only the modules they exercise.
-set(PERIDSIF_MODULES base restart geometry particles bonds ospd dynamics growth meshfree fracture fem coupling io solver crosscheck)
+set(PERIDSIF_MODULES base restart geometry particles parallel bonds ospd dynamics growth meshfree fracture fem coupling io solver crosscheck)
 set(PERIDSIF_MODULE_TARGETS)
 function(peridsif_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/source/${name}/*.cc)

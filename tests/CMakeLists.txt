@@ -44,7 +44,7 @@ peridsif_test(test_meshfree peridsif_meshfree peridsif_geometry peridsif_base)
 peridsif_test(test_ospd peridsif_ospd peridsif_bonds peridsif_geometry peridsif_base)
 peridsif_test(test_growth peridsif_growth peridsif_ospd peridsif_bonds peridsif_geometry peridsif_base)
 peridsif_test(test_dynamics peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_geometry peridsif_base)
-peridsif_test(test_coupling peridsif_coupling peridsif_solver peridsif_restart peridsif_growth peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_meshfree peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
+peridsif_test(test_coupling peridsif_coupling peridsif_solver peridsif_parallel peridsif_restart peridsif_growth peridsif_dynamics peridsif_ospd peridsif_bonds peridsif_particles peridsif_meshfree peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
 peridsif_test(test_cli)
 if(TARGET test_cli)
   target_compile_definitions(test_cli PRIVATE PERIDSIF_CLI="$<TARGET_FILE:peridsif-cli>")
@@ -104,4 +104,29 @@ if(PERIDSIF_SANITIZE)
     "DsifParameters.*:SkinEffectRule.*:SifCsvWriter.*:PdSifExtractor.*:Westergaard.*:PdSolverCoupling.RestartAfterAFailureGivesTheSameCsv")
   peridsif_sanitize_test(test_fem
     "FemMesh.*:FemParameters.*:FemStatic.BadDomainAndTip:FemStatic.CentreCrackInStripMatchesTada:FemRunning.ReleaseScheduleIsExact")
+endif()
+
+# The distributed particle model (issue 11): test_parallel has its own main
+# (MPI through deal.II) and runs under mpirun with 1, 2 and 3 processes; as
+# root mpirun needs --allow-run-as-root, and more processes than cores
+# --oversubscribe. `ctest -L mpi` runs these alone.
+find_program(PERIDSIF_MPIRUN NAMES mpirun mpiexec)
+if(PERIDSIF_MPIRUN AND TARGET peridsif_parallel)
+  add_executable(test_parallel test_parallel.cc)
+  deal_ii_setup_target(test_parallel)
+  target_link_libraries(test_parallel peridsif_parallel peridsif_ospd peridsif_bonds
+    peridsif_particles peridsif_geometry peridsif_base ${GMSH_LIBRARY} GTest::gtest)
+  foreach(n 1 2 3)
+    add_test(NAME test_parallel_np${n}
+      COMMAND ${PERIDSIF_MPIRUN} --allow-run-as-root --oversubscribe -np ${n} $<TARGET_FILE:test_parallel>)
+    set_tests_properties(test_parallel_np${n} PROPERTIES TIMEOUT 300 LABELS mpi)
+  endforeach()
+endif()
+# The command line under mpirun: coarse case 1 PD on 1, 2 and 3 processes.
+if(PERIDSIF_MPIRUN AND TARGET peridsif-cli AND PERIDSIF_PYTHON)
+  add_test(NAME mpi_cli
+    COMMAND ${PERIDSIF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_cli.py
+            --cli $<TARGET_FILE:peridsif-cli> --mpirun ${PERIDSIF_MPIRUN}
+            --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_cli)
+  set_tests_properties(mpi_cli PROPERTIES TIMEOUT 900 LABELS mpi)
 endif()

@@ -1,0 +1,163 @@
+#pragma once
+/**
+ * @file communication.h
+ * Distributed runs over MPI: the process's place in MPI_COMM_WORLD, the
+ * partition of the particles into compact pieces, the ghost halo exchanged
+ * with non-blocking messages, sums over the processes, and the gather of
+ * selected particles' values to rank 0 in global-id order (for the outputs
+ * rank 0 writes). Built on MPI itself; the program starts MPI (through
+ * deal.II's MPI_InitFinalize) only when an MPI launcher started it, so a
+ * plain run never touches MPI.
+ */
+#include <peridsif/base/distribution.h>
+#include <peridsif/base/point.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace peridsif::geometry
+{
+  class Domain;
+}
+
+namespace peridsif::parallel
+{
+  /// Whether an MPI launcher (mpirun, mpiexec, srun) started this process.
+  bool launched_by_mpi();
+  /// Whether MPI is initialised (and not finalised).
+  bool mpi_active();
+  /// This process's rank in MPI_COMM_WORLD (0 without MPI).
+  unsigned int rank();
+  /// The number of processes in MPI_COMM_WORLD (1 without MPI).
+  unsigned int n_ranks();
+  /// Whether this is a distributed run: MPI active (with any number of ranks).
+  inline bool distributed() { return mpi_active(); }
+
+  /// @p value summed over the processes (every process gets it).
+  double sum(double value);
+  /// The largest @p value over the processes.
+  double max(double value);
+  /// Element-wise sums, in place.
+  void sum(std::vector<double> &values);
+  /// Whether @p condition holds on every process (collective).
+  bool all(bool condition);
+  /**
+   * Collective check: throws peridsif::Error with @p message on every
+   * process unless @p condition holds on all of them (the message of the
+   * lowest failing rank, sent to all, so that rank 0 prints it).
+   */
+  void require_everywhere(bool condition, const std::string &message);
+  /// Wait for every process.
+  void barrier();
+  /// @p text from rank 0 on every process.
+  std::string broadcast(const std::string &text);
+
+  /**
+   * The part (0 .. n_parts - 1) of each point: recursive coordinate
+   * bisection, splitting the longer side of each box at the point that
+   * divides the count in proportion to the parts on either side (ties by
+   * index, so the result is deterministic). Compact pieces of nearly equal
+   * size; every process computing it from the same points gets the same.
+   */
+  std::vector<unsigned int> bisect(const std::vector<Point2> &points, unsigned int n_parts);
+
+  /**
+   * The ghost halo of one process: which owned particles go to which
+   * process, and which ghost range each process fills. Ghosts are stored by
+   * owner, each owner's range by global id.
+   */
+  class Halo
+  {
+  public:
+    struct Neighbour
+    {
+      unsigned int               rank = 0;
+      std::vector<std::uint32_t> send; ///< local indices of owned particles it needs
+      std::size_t                ghost_begin = 0, ghost_end = 0; ///< its range of our ghosts
+    };
+    std::vector<Neighbour> neighbours;
+
+    /// Copy the owners' values into the ghost entries of @p arrays (one
+    /// value per local particle), with one message per neighbour each way
+    /// (non-blocking sends and receives, packed arrays).
+    void exchange(const std::vector<std::vector<double> *> &arrays) const;
+    /// Ghost values received / sent per exchange of one array (counts).
+    std::size_t n_received() const;
+    std::size_t n_sent() const;
+  };
+
+  /// One process's particles: owned ones first (by global id), then the ghosts.
+  struct LocalParticles
+  {
+    std::vector<double>        positions; ///< interleaved x y (m)
+    std::vector<double>        volumes;   ///< Voronoi volumes (m^2)
+    std::vector<std::uint64_t> global_id;
+    std::size_t                n_owned  = 0;
+    std::size_t                n_global = 0; ///< particles over all processes
+    Halo                       halo;
+    /// The Distribution the particle modules use (hooks on this halo and
+    /// MPI sums); valid while this object lives and is not moved.
+    Distribution distribution;
+  };
+
+  /**
+   * Distribute the particles at @p all (every process passes the same
+   * positions, in global-id order) over the processes: bisect() into
+   * n_ranks() pieces, keep this process's piece and, as ghosts, every other
+   * particle within @p reach of it; Voronoi volumes (clipped to @p domain,
+   * as particles::voronoi_volumes()) computed here for the piece and its
+   * ghosts from the particles within reach + 30 spacings, the ghosts'
+   * volumes then taken from their owners. Throws (on every process) when
+   * there are fewer particles than processes.
+   */
+  std::unique_ptr<LocalParticles> distribute(const std::vector<Point2> &all,
+                                             const geometry::Domain   &domain,
+                                             double                    reach,
+                                             double                    spacing);
+
+  /**
+   * Gather of selected owned particles to rank 0, in global-id order: rank
+   * 0 gets the values of the union of every process's selection, ordered
+   * by global id, exactly as one process holding all of them would order
+   * them (so what rank 0 computes from them does not depend on the number
+   * of processes).
+   */
+  class Gather
+  {
+  public:
+    /// @p selection: local indices of owned particles; @p global_id of every local particle.
+    Gather(const std::vector<std::uint32_t> &selection, const std::vector<std::uint64_t> &global_id);
+    /// The number of gathered particles (on rank 0; 0 elsewhere).
+    std::size_t size() const { return m_order.size(); }
+    /// Their global ids in order (rank 0).
+    const std::vector<std::uint64_t> &global_ids() const { return m_ids; }
+    /// @p values (components per local particle) of the selection, on
+    /// rank 0 in global-id order (components per particle); empty elsewhere.
+    std::vector<double> gather(const std::vector<double> &values, unsigned int components) const;
+
+  private:
+    std::vector<std::uint32_t> m_selection;
+    std::vector<int>           m_counts; ///< per rank (rank 0)
+    std::vector<std::size_t>   m_order;  ///< received position of each sorted entry (rank 0)
+    std::vector<std::uint64_t> m_ids;
+  };
+} // namespace peridsif::parallel
+
+namespace peridsif::parallel
+{
+  /// Call once after MPI starts (collective): sets up the channel report_error() uses.
+  void start();
+  /**
+   * The end of a run that failed with @p line (one line for the user) and
+   * exit status @p code. On one process: print it, return @p code. In a
+   * distributed run the processes wait for each other on a channel of their
+   * own for up to @p wait_seconds: when every process failed (an input
+   * error each sees, or a collective check), rank 0 alone prints the line
+   * and each returns @p code; when some process is still busy (an error only
+   * this one hit), this one prints the line with its rank and aborts the
+   * run (MPI_Abort, status @p code on every process), so nothing hangs.
+   */
+  int report_error(const std::string &line, int code, double wait_seconds = 10.);
+} // namespace peridsif::parallel
