@@ -20,9 +20,11 @@
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/growth/crack_growth.h>
+#include <peridsif/parallel/communication.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <deal.II/base/exceptions.h>
+#include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 
 #include <boost/property_tree/json_parser.hpp>
@@ -57,7 +59,8 @@ namespace
     "  peridsif compare REFERENCE.csv OTHER.csv [--window T0 T1]\n"
     "  peridsif benchmark [CASE.prm] [--set ...]... [--threads N]\n"
     "  peridsif --print-parameters\n"
-    "  peridsif --help\n";
+    "  peridsif --help\n"
+    "  (pd also runs distributed: mpirun -np N peridsif pd CASE.prm ...; --threads per process)\n";
 
   struct Arguments
   {
@@ -134,6 +137,9 @@ namespace
 
   void write_used_parameters(const dealii::ParameterHandler &prm, const std::string &directory)
   {
+    // one file from a distributed run: rank 0's (every process read the same case)
+    if (parallel::rank() != 0)
+      return;
     std::filesystem::create_directories(directory);
     const auto    file = std::filesystem::path(directory) / "used_parameters.prm";
     std::ofstream out(file);
@@ -189,6 +195,8 @@ namespace
     const auto       extractor =
       coupling::attach_to_solver(solver, dsif, c.peridynamics.horizon(), directory);
     solver.run();
+    if (!extractor) // the other ranks of a distributed run
+      return 0;
     std::cout << "DSIF: " << extractor->n_extractions() << " extractions, "
               << extractor->extraction_seconds() << " s (set-up "
               << extractor->setup_seconds() << " s";
@@ -434,8 +442,44 @@ namespace
   }
 } // namespace
 
+namespace
+{
+  /// The value of --threads in @p argv (0 if absent or not a number).
+  unsigned int threads_argument(const int argc, char **argv)
+  {
+    for (int k = 1; k + 1 < argc; ++k)
+      if (std::string(argv[k]) == "--threads")
+        {
+          const auto n = peridsif::text::to_double(argv[k + 1]);
+          if (n && *n >= 1. && *n <= 4096. && *n == std::floor(*n))
+            return static_cast<unsigned int>(*n);
+        }
+    return 0;
+  }
+
+  int run(int argc, char **argv);
+} // namespace
+
 int main(int argc, char **argv)
 {
+  // MPI only when an MPI launcher started the program: a plain run stays a
+  // plain process. Threads per process: --threads, else deal.II shares the
+  // cores among the processes of the node.
+  std::optional<dealii::Utilities::MPI::MPI_InitFinalize> mpi;
+  if (peridsif::parallel::launched_by_mpi())
+    {
+      const unsigned int threads = threads_argument(argc, argv);
+      mpi.emplace(argc, argv, threads > 0 ? threads : dealii::numbers::invalid_unsigned_int);
+      peridsif::parallel::start();
+    }
+  return run(argc, argv);
+}
+
+namespace
+{
+int run(int argc, char **argv)
+{
+  using peridsif::parallel::report_error;
   try
     {
       Arguments args;
@@ -456,6 +500,11 @@ int main(int argc, char **argv)
         return run_pd(args);
       if (args.command == "benchmark")
         return run_benchmark(args);
+      if ((args.command == "fem" || args.command == "cross-check" ||
+           args.command == "benchmark") &&
+          parallel::n_ranks() > 1)
+        throw Error("peridsif " + args.command + " runs on one process for now (run it without "
+                    "mpirun, or with mpirun -np 1); peridsif pd runs on several");
       if (args.command == "fem")
         return run_fem(args);
       if (args.command == "cross-check")
@@ -464,27 +513,23 @@ int main(int argc, char **argv)
     }
   catch (const peridsif::InstabilityError &e)
     {
-      std::cerr << "peridsif: error: " << text::one_line(e.what()) << std::endl;
-      return 3;
+      return report_error("peridsif: error: " + text::one_line(e.what()), 3);
     }
   catch (const peridsif::Error &e)
     {
-      std::cerr << "peridsif: error: " << text::one_line(e.what()) << std::endl;
-      return 1;
+      return report_error("peridsif: error: " + text::one_line(e.what()), 1);
     }
   catch (const dealii::ExceptionBase &e)
     {
-      std::cerr << "peridsif: error: " << text::one_line(e.get_exc_name()) << std::endl;
-      return 1;
+      return report_error("peridsif: error: " + text::one_line(e.get_exc_name()), 1);
     }
   catch (const std::exception &e)
     {
-      std::cerr << "peridsif: error: " << text::one_line(e.what()) << std::endl;
-      return 1;
+      return report_error("peridsif: error: " + text::one_line(e.what()), 1);
     }
   catch (...)
     {
-      std::cerr << "peridsif: error: unknown exception" << std::endl;
-      return 1;
+      return report_error("peridsif: error: unknown exception", 1);
     }
 }
+} // namespace

@@ -3,6 +3,7 @@
 #include <peridsif/fracture/analytic.h>
 #include <peridsif/fracture/integration_grid.h>
 #include <peridsif/meshfree/mls.h>
+#include <peridsif/parallel/communication.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <algorithm>
@@ -549,29 +550,180 @@ namespace peridsif::coupling
   }
 
   // --------------------------------------------------------- attach_to_solver
+  namespace
+  {
+    /// The extractor of @p solver's case for the particles at @p positions
+    /// with @p volumes, and the output folder created.
+    std::shared_ptr<PdSifExtractor> make_extractor(const std::vector<double> &positions,
+                                                   const std::vector<double> &volumes,
+                                                   const solver::PdSolver    &solver,
+                                                   const double               horizon,
+                                                   const DsifParameters      &parameters,
+                                                   const std::string         &output_directory)
+    {
+      const auto                      &pd = solver.material();
+      const fracture::ElasticConstants material(pd.youngs_modulus, pd.poissons_ratio,
+                                                to_fracture(pd.plane_condition));
+      auto extractor = std::make_shared<PdSifExtractor>(positions, volumes, solver.domain(),
+                                                        material, pd.density, horizon, parameters);
+      if (solver.growth())
+        extractor->set_growth(solver.growth(), solver.end_time());
+      if (!output_directory.empty())
+        {
+          std::error_code error;
+          std::filesystem::create_directories(output_directory, error);
+          require(!error, "cannot create the output folder '" + output_directory + "'");
+        }
+      return extractor;
+    }
+
+    std::string dsif_file(const std::string &output_directory)
+    {
+      return (std::filesystem::path(output_directory.empty() ? "." : output_directory) /
+              "pd_dsif.csv")
+        .string();
+    }
+
+    /**
+     * A distributed run's DSIF: the owned particles within reach of every
+     * tip's q-domains and MLS clouds (along the whole path of a running tip)
+     * are gathered to rank 0 in global-id order, where one extractor, built
+     * from exactly the particles a one-process run would use, computes K.
+     * The K therefore come out of the same sums in the same order on any
+     * number of processes; only the fields fed in differ, by the round-off
+     * of the force sums (the ghosts' place in each row).
+     */
+    std::shared_ptr<PdSifExtractor> attach_distributed(solver::PdSolver     &solver,
+                                                       const DsifParameters &parameters,
+                                                       const double          horizon,
+                                                       const std::string    &output_directory)
+    {
+      const auto *local = solver.local_particles();
+      // Where the samples and their MLS clouds can be: around every tip,
+      // at the q-domains' reach plus the MLS support (and a horizon spare).
+      double reach = 0.;
+      for (const auto &q : parameters.domains)
+        reach = std::max(reach, q.support_radius());
+      reach += (parameters.mls_support + 1.) * horizon;
+      std::vector<Point2> tips;
+      for (const auto &f : tip_frames(solver.domain()))
+        tips.push_back(f.tip);
+      double step = 0.;
+      if (solver.growth())
+        {
+          const int n_samples = 400;
+          std::vector<Point2> previous = tips;
+          for (int k = 1; k <= n_samples; ++k)
+            {
+              const auto frames =
+                tip_frames(solver.growth()->domain_at(solver.end_time() * k / n_samples));
+              for (std::size_t t = 0; t < frames.size() && t < previous.size(); ++t)
+                {
+                  step = std::max(step, (frames[t].tip - previous[t]).norm());
+                  previous[t] = frames[t].tip;
+                  tips.push_back(frames[t].tip);
+                }
+            }
+        }
+      reach += step;
+      const auto                &x = solver.positions();
+      std::vector<std::uint32_t> selection;
+      for (std::size_t i = 0; i < local->n_owned; ++i)
+        for (const auto &tip : tips)
+          if ((Point2{x[2 * i], x[2 * i + 1]} - tip).norm() <= reach)
+            {
+              selection.push_back(static_cast<std::uint32_t>(i));
+              break;
+            }
+      auto       gather    = std::make_shared<parallel::Gather>(selection, local->global_id);
+      const auto positions = gather->gather(x, 2);
+      const auto volumes   = gather->gather(solver.volumes(), 1);
+      const bool root      = parallel::rank() == 0;
+
+      // rank 0 builds the extractor; an error there stops every process
+      std::shared_ptr<PdSifExtractor> extractor;
+      std::shared_ptr<SifCsvWriter>   writer;
+      std::string                     failure;
+      if (root)
+        try
+          {
+            extractor = make_extractor(positions, volumes, solver, horizon, parameters,
+                                       output_directory);
+            writer    = std::make_shared<SifCsvWriter>(dsif_file(output_directory), false);
+          }
+        catch (const std::exception &e)
+          {
+            failure = e.what();
+            if (failure.empty())
+              failure = "the DSIF set-up failed";
+          }
+      parallel::require_everywhere(failure.empty(), failure);
+
+      const bool collapsed = parameters.stress == DsifParameters::StressSource::collapsed;
+      auto       next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
+      const double interval = parameters.output_interval;
+      solver.on_step = [&solver, extractor, writer, gather, selection, collapsed, next_time,
+                        interval, previous = solver.on_step](const dynamics::State &state) {
+        if (previous)
+          previous(state);
+        const double tolerance = 1e-3 * solver.time_step();
+        if (state.time + tolerance < *next_time)
+          return;
+        std::vector<double> stress;
+        if (collapsed)
+          {
+            auto u = state.displacement;
+            solver.forces().update_ghosts(u);
+            std::vector<unsigned int> particles(selection.begin(), selection.end());
+            solver.forces().collapsed_stress(u, particles, stress);
+          }
+        const auto u = gather->gather(state.displacement, 2);
+        const auto v = gather->gather(state.velocity, 2);
+        const auto a = gather->gather(state.acceleration, 2);
+        const auto sigma = collapsed ? gather->gather(stress, 4) : std::vector<double>();
+        std::string failure;
+        if (extractor)
+          {
+            extractor->move_tips(state.time);
+            const auto rows = extractor->extract(state.time, u, v, a, sigma);
+            for (const auto &r : rows)
+              if (failure.empty() && (!std::isfinite(r.K_I) || !std::isfinite(r.K_II)))
+                {
+                  std::ostringstream message;
+                  message << "the DSIF of tip " << r.tip << ", q-domain " << r.domain
+                          << ", is not finite at step " << state.step << " (t = " << state.time
+                          << " s); pd_dsif.csv keeps the rows before it";
+                  failure = message.str();
+                }
+            if (failure.empty())
+              writer->write(rows);
+          }
+        failure = parallel::broadcast(failure);
+        if (!failure.empty())
+          throw InstabilityError(failure);
+        if (interval > 0.)
+          {
+            if (*next_time < 0.)
+              *next_time = 0.;
+            while (*next_time <= state.time + tolerance)
+              *next_time += interval;
+          }
+      };
+      return extractor;
+    }
+  } // namespace
+
   std::shared_ptr<PdSifExtractor> attach_to_solver(solver::PdSolver     &solver,
                                                    const DsifParameters &parameters,
                                                    const double          horizon,
                                                    const std::string    &output_directory)
   {
     solver.setup();
-    const auto                      &pd = solver.material();
-    const fracture::ElasticConstants material(pd.youngs_modulus, pd.poissons_ratio,
-                                              to_fracture(pd.plane_condition));
-    auto extractor = std::make_shared<PdSifExtractor>(solver.positions(), solver.volumes(),
-                                                      solver.domain(), material, pd.density,
-                                                      horizon, parameters);
-    if (solver.growth())
-      extractor->set_growth(solver.growth(), solver.end_time());
-    if (!output_directory.empty())
-      {
-        std::error_code error;
-        std::filesystem::create_directories(output_directory, error);
-        require(!error, "cannot create the output folder '" + output_directory + "'");
-      }
-    const std::string file =
-      (std::filesystem::path(output_directory.empty() ? "." : output_directory) / "pd_dsif.csv")
-        .string();
+    if (solver.local_particles())
+      return attach_distributed(solver, parameters, horizon, output_directory);
+    auto extractor = make_extractor(solver.positions(), solver.volumes(), solver, horizon,
+                                    parameters, output_directory);
+    const std::string file = dsif_file(output_directory);
     auto         writer    = std::make_shared<SifCsvWriter>(file, solver.restarting());
     auto         stress    = std::make_shared<std::vector<double>>();
     auto         next_time = std::make_shared<double>(-std::numeric_limits<double>::max());

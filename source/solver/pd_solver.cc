@@ -2,6 +2,7 @@
 #include <peridsif/bonds/surface_correction.h>
 #include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/io/field_writer.h>
+#include <peridsif/parallel/communication.h>
 #include <peridsif/particles/seeding.h>
 #include <peridsif/solver/pd_solver.h>
 
@@ -10,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <numeric>
 #include <sstream>
 
 namespace peridsif::solver
@@ -25,8 +27,11 @@ namespace peridsif::solver
 
   struct PdSolver::Output
   {
-    std::unique_ptr<io::FieldWriter> fields;
+    std::unique_ptr<io::FieldWriter> fields; // rank 0 in a distributed run
     double                           next_time = 0.;
+    bool                             write = false;
+    /// Distributed: every owned particle, to rank 0 in global-id order.
+    std::unique_ptr<parallel::Gather> gather;
   };
 
   PdSolver::PdSolver(const parameters::Case &parameters, const std::string &output_directory)
@@ -54,7 +59,8 @@ namespace peridsif::solver
 
   void PdSolver::log(const std::string &line) const
   {
-    std::cout << line << std::endl;
+    if (parallel::rank() == 0)
+      std::cout << line << std::endl;
   }
 
   void PdSolver::setup()
@@ -93,6 +99,32 @@ namespace peridsif::solver
                                                           particles::Arrangement::regular;
     options.irregularity = p.irregularity;
     options.seed         = p.random_seed;
+    if (parallel::distributed())
+      {
+        // Every process seeds the positions (16 bytes a particle, freed
+        // here) and keeps its piece and ghosts, with their Voronoi volumes.
+        require(m_parameters.time.analysis == "dynamic",
+                "Time/Analysis = quasi-static runs on one process for now (run it without mpirun)");
+        const std::vector<Point2> all = particles::seed_positions(m_domain, options);
+        {
+          double x0 = all[0].x, x1 = x0, y0 = all[0].y, y1 = y0;
+          for (const auto &q : all)
+            x0 = std::min(x0, q.x), x1 = std::max(x1, q.x), y0 = std::min(y0, q.y),
+            y1 = std::max(y1, q.y);
+          const double span = std::max(x1 - x0, y1 - y0);
+          if (!(p.horizon() < span))
+            {
+              std::ostringstream message;
+              message << "Peridynamics/Horizon factor: the horizon " << p.horizon()
+                      << " m is not smaller than the plate (its particles span " << span << " m)";
+              throw Error(message.str());
+            }
+        }
+        m_local     = parallel::distribute(all, m_domain, bond_reach(), p.particle_spacing);
+        m_positions = std::move(m_local->positions);
+        m_volumes   = std::move(m_local->volumes);
+        return;
+      }
     const auto        set = particles::seed_particles(m_domain, options);
     const std::size_t n   = set.size();
     m_positions.resize(2 * n);
@@ -114,6 +146,8 @@ namespace peridsif::solver
     options.spacing         = p.particle_spacing;
     options.influence       = bonds::influence_from_string(p.influence);
     options.partial_volumes = p.partial_volumes;
+    if (m_local)
+      options.n_rows = m_local->n_owned; // ghosts have no rows here
     // Crack mouths on the boundary are carried into the void beyond it by the
     // bond reach (delta + d/2 with partial volumes), so that no bond ties the
     // faces together around the mouth.
@@ -121,14 +155,25 @@ namespace peridsif::solver
                                  m_domain.bond_cutting_segments(p.horizon() + p.particle_spacing),
                                  options);
     if (p.surface_correction == "volume")
-      bonds::apply_volume_correction(m_bonds,
-                                     bonds::family_volumes(m_bonds, m_positions, m_volumes, options),
-                                     bonds::lattice_family_volume(options));
+      {
+        auto family = bonds::family_volumes(m_bonds, m_positions, m_volumes, options);
+        if (m_local) // a bond's factor needs both ends' families
+          m_local->halo.exchange({&family});
+        bonds::apply_volume_correction(m_bonds, family, bonds::lattice_family_volume(options));
+      }
     // A crack that cuts no bond lies off the particles: say so rather than
     // silently computing an uncracked plate.
-    std::size_t n_cut = 0;
+    double n_cut = 0;
     for (const auto c : m_bonds.n_cut)
       n_cut += c;
+    m_n_bonds_global = m_bonds.n_bonds();
+    if (m_local)
+      {
+        std::vector<double> counts{n_cut, double(m_bonds.n_bonds())};
+        parallel::sum(counts);
+        n_cut            = counts[0];
+        m_n_bonds_global = static_cast<std::size_t>(counts[1]);
+      }
     require(m_domain.cracks.empty() || n_cut > 0,
             "the crack cuts no bond: it lies outside the particles or is shorter than the "
             "particle spacing");
@@ -148,6 +193,14 @@ namespace peridsif::solver
         m_growth = growth;
       }
     m_forces = std::make_unique<ospd::ForceEvaluator>(m_bonds, m_positions, m_material);
+    if (m_local)
+      m_forces->set_distribution(&m_local->distribution);
+  }
+
+  double PdSolver::bond_reach() const
+  {
+    const auto &p = m_parameters.peridynamics;
+    return p.horizon() + (p.partial_volumes ? 0.5 * p.particle_spacing : 0.);
   }
 
   void PdSolver::setup_loads()
@@ -155,7 +208,8 @@ namespace peridsif::solver
     const auto &p = m_parameters.peridynamics;
     m_bc          = dynamics::make_boundary_conditions(m_domain, m_positions, m_volumes,
                                               p.particle_spacing, p.horizon(),
-                                              m_parameters.loads);
+                                              m_parameters.loads,
+                                              m_local ? &m_local->distribution : nullptr);
   }
 
   void PdSolver::choose_time_step()
@@ -189,17 +243,35 @@ namespace peridsif::solver
     setup();
     {
       std::ostringstream line;
-      line << "peridsif pd: " << m_volumes.size() << " particles, " << m_bonds.n_bonds()
+      line << "peridsif pd: " << n_particles_global() << " particles, " << m_n_bonds_global
            << " bonds, d = " << m_parameters.peridynamics.particle_spacing
            << " m, delta = " << m_parameters.peridynamics.horizon() << " m, "
            << m_domain.cracks.size() << " crack(s), " << m_bc.n_loaded << " loaded and "
            << m_bc.n_constrained << " constrained particles; stable step "
            << m_critical_time_step << " s, step " << m_time_step << " s, " << m_n_steps
            << " steps (set up in " << m_setup_seconds << " s)";
+      if (m_local)
+        line << "; " << parallel::n_ranks() << " MPI processes, " << m_local->n_owned
+             << " particles and " << m_local->halo.n_received() << " ghosts on rank 0";
       log(line.str());
     }
-    if (m_parameters.output.write_fields)
+    m_output->write = m_parameters.output.write_fields;
+    if (m_output->write && m_local)
+      {
+        // rank 0 writes the fields of the whole plate, in global-id order:
+        // the files of a one-process run
+        std::vector<std::uint32_t> owned(m_local->n_owned);
+        std::iota(owned.begin(), owned.end(), 0u);
+        m_output->gather = std::make_unique<parallel::Gather>(owned, m_local->global_id);
+        const auto positions = m_output->gather->gather(m_positions, 2);
+        if (parallel::rank() == 0)
+          m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, positions);
+      }
+    else if (m_output->write)
       m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, m_positions);
+    require(!m_local || (m_checkpoint.interval == 0. && !m_checkpoint.restart),
+            "Output/Checkpoint interval and --restart run on one process for now (run without "
+            "mpirun, or set Output/Checkpoint interval = 0)");
     require(m_parameters.time.analysis == "dynamic" ||
               (m_checkpoint.interval == 0. && !m_checkpoint.restart),
             "checkpoints and --restart need Time/Analysis = dynamic");
@@ -211,12 +283,28 @@ namespace peridsif::solver
 
   void PdSolver::output_results()
   {
-    if (!m_output->fields)
+    if (!m_output->write)
       return;
+    if (m_local)
+      m_forces->update_ghosts(m_state.displacement);
     std::vector<double> stress;
     m_forces->collapsed_stress(m_state.displacement, stress);
     const auto damage =
       m_cutter ? bonds::damage(m_bonds, m_cutter->cut_counts()) : bonds::damage(m_bonds);
+    if (m_local)
+      {
+        const auto &g            = *m_output->gather;
+        const auto  displacement = g.gather(m_state.displacement, 2);
+        const auto  velocity     = g.gather(m_state.velocity, 2);
+        const auto  all_damage   = g.gather(damage, 1);
+        const auto  all_stress   = g.gather(stress, 4);
+        if (m_output->fields)
+          m_output->fields->write(m_state.time, {{"displacement", 2, &displacement},
+                                                 {"velocity", 2, &velocity},
+                                                 {"damage", 1, &all_damage},
+                                                 {"stress", 4, &all_stress}});
+        return;
+      }
     m_output->fields->write(m_state.time, {{"displacement", 2, &m_state.displacement},
                                            {"velocity", 2, &m_state.velocity},
                                            {"damage", 1, &damage},
@@ -320,16 +408,24 @@ namespace peridsif::solver
     if (m_cutter)
       integrator.before_forces = [this, &integrator](const double t) {
         const auto start = std::chrono::steady_clock::now();
+        // Distributed: the neighbours' displacements at t for the energies
+        // (every process takes part, cutting or not).
+        if (m_local)
+          m_forces->update_ghosts(m_state.displacement);
         // The strain energy the cut bonds held, on the particles that lose
         // one (before and after the cut, at the step's new displacement).
         const auto due = m_cutter->particles_due(t);
+        double     dissipated = 0.;
         if (!due.empty())
           {
             const double before = m_forces->strain_energy(m_state.displacement, m_volumes, due);
             m_cutter->cut_until(t, m_bonds, *m_forces);
-            integrator.add_dissipated_energy(
-              before - m_forces->strain_energy(m_state.displacement, m_volumes, due));
+            dissipated = before - m_forces->strain_energy(m_state.displacement, m_volumes, due);
           }
+        if (m_local)
+          integrator.add_dissipated_energy(parallel::sum(dissipated));
+        else if (!due.empty())
+          integrator.add_dissipated_energy(dissipated);
         m_cut_seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       };
@@ -441,8 +537,13 @@ namespace peridsif::solver
            << std::setprecision(3) << (elapsed > 0. ? 100. * callback_seconds / elapsed : 0.)
            << " % of the steps' time)" << std::setprecision(6);
     if (m_cutter)
-      line << "; crack growth: " << m_cutter->n_cut() << " of " << m_cutter->n_scheduled()
-           << " scheduled bonds cut in " << m_cut_seconds << " s";
+      {
+        std::vector<double> counts{double(m_cutter->n_cut()), double(m_cutter->n_scheduled())};
+        if (m_local)
+          parallel::sum(counts);
+        line << "; crack growth: " << std::size_t(counts[0]) << " of " << std::size_t(counts[1])
+             << " scheduled bonds cut in " << m_cut_seconds << " s";
+      }
     log(line.str());
   }
 

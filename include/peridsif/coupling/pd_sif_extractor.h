@@ -242,7 +242,14 @@ namespace peridsif::coupling
    * @param[in] parameters the DSIF subsection
    * @param[in] horizon delta (m)
    * @param[in] output_directory folder of pd_dsif.csv (created if missing)
-   * @return the extractor (shared with the callback) for logs and timings
+   * Distributed (solver.local_particles()): the owned particles near the
+   * tips (along their paths) are gathered to rank 0 in global-id order at
+   * each output time; rank 0 alone holds the extractor, built from those
+   * particles, and writes pd_dsif.csv (the same rows on any number of
+   * processes, to the round-off of the fields). Every process calls this
+   * and every process's on_step takes part.
+   * @return the extractor (shared with the callback) for logs and timings;
+   *   null on the ranks other than 0 of a distributed run
    */
   std::shared_ptr<PdSifExtractor> attach_to_solver(solver::PdSolver     &solver,
                                                    const DsifParameters &parameters,

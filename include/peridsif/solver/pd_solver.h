@@ -14,6 +14,7 @@
 #include <peridsif/growth/bond_cutting.h>
 #include <peridsif/growth/crack_growth.h>
 #include <peridsif/ospd/kernels.h>
+#include <peridsif/parallel/communication.h>
 #include <peridsif/restart/checkpoint.h>
 
 #include <functional>
@@ -75,8 +76,17 @@ namespace peridsif::solver
     std::function<void(const dynamics::State &)> on_step;
 
     const geometry::Domain             &domain() const { return m_domain; }
+    /// The particles of this process (distributed: its owned ones, then
+    /// its ghosts; see local_particles()).
     const std::vector<double>          &positions() const { return m_positions; }
     const std::vector<double>          &volumes() const { return m_volumes; }
+    /// A distributed run (MPI active): the piece of the plate this process
+    /// owns, its ghosts and their halo; null on one process without MPI.
+    const parallel::LocalParticles     *local_particles() const { return m_local.get(); }
+    /// The particles over all processes.
+    std::size_t n_particles_global() const { return m_local ? m_local->n_global : m_volumes.size(); }
+    /// The bonds over all processes.
+    std::size_t n_bonds_global() const { return m_n_bonds_global; }
     const bonds::BondList              &bonds() const { return m_bonds; }
     const dynamics::State              &state() const { return m_state; }
     const dynamics::BoundaryConditions &boundary_conditions() const { return m_bc; }
@@ -106,6 +116,8 @@ namespace peridsif::solver
     void setup_bonds();
     void setup_loads();
     void choose_time_step();
+    /// The reach of a bond: delta, plus d/2 with partial volumes (m).
+    double bond_reach() const;
     void run_dynamic();
     void run_quasi_static();
     void output_results();
@@ -122,6 +134,8 @@ namespace peridsif::solver
     geometry::Domain                      m_domain;
     std::vector<double>                   m_positions; // interleaved x y
     std::vector<double>                   m_volumes;
+    std::unique_ptr<parallel::LocalParticles> m_local;
+    std::size_t                           m_n_bonds_global = 0;
     bonds::BondList                       m_bonds;
     ospd::Material                        m_material;
     std::unique_ptr<ospd::ForceEvaluator> m_forces;

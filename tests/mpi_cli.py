@@ -1,0 +1,151 @@
+#!/usr/bin/env python3
+"""`peridsif pd` under mpirun (issue 11): the same pd_dsif.csv on 1, 2 and 3
+processes, one used_parameters.prm and field series, and errors that stop
+every process with one line and never hang.
+
+usage: mpi_cli.py --cli PERIDSIF --mpirun MPIRUN --source SOURCE_DIR --work DIR
+"""
+import argparse
+import csv
+import os
+import shutil
+import subprocess
+import sys
+
+TIME_LIMIT = 240  # s per run: a hang fails the test instead of stalling it
+
+
+def run(command, time_limit=TIME_LIMIT):
+    try:
+        p = subprocess.run(command, capture_output=True, text=True, timeout=time_limit)
+    except subprocess.TimeoutExpired:
+        raise SystemExit("FAIL (hang): " + " ".join(command))
+    return p
+
+
+def read_dsif(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return [(float(r["time"]), int(r["tip"]), r["domain"], float(r["K_I"]), float(r["K_II"]))
+            for r in rows]
+
+
+def main():
+    a = argparse.ArgumentParser()
+    a.add_argument("--cli", required=True)
+    a.add_argument("--mpirun", required=True)
+    a.add_argument("--source", required=True)
+    a.add_argument("--work", required=True)
+    args = a.parse_args()
+    mpirun = [args.mpirun, "--allow-run-as-root", "--oversubscribe"]
+    case = os.path.join(args.source, "cross_check", "inclined_crack.prm")
+    # coarse case 1 (d = 0.4 mm, delta = 1.6 mm), fields written every 2 us
+    sets = ["--set", "Peridynamics/Particle spacing=4e-4", "--set", "Time/End time=6e-6",
+            "--set", "DSIF/Domains=A: circle 2.4e-3 3.2e-3", "--set", "Output/Write fields=true",
+            "--set", "Output/Field interval=2e-6", "--set", "Output/Progress interval=0"]
+    failures = []
+    shutil.rmtree(args.work, ignore_errors=True)
+    os.makedirs(args.work)
+
+    def runs(name, case_file, extra, labels):
+        results = {}
+        for label in labels:
+            prefix = [] if label == "serial" else mpirun + ["-np", label[2:]]
+            out = os.path.join(args.work, name + "_" + label)
+            p = run(prefix + [args.cli, "pd", case_file] + extra + ["-o", out])
+            if p.returncode != 0:
+                failures.append(f"{name} {label}: exit {p.returncode}: {p.stderr.strip()[-400:]}")
+                continue
+            # one progress report: the set-up line once
+            if p.stdout.count("peridsif pd:") != 1:
+                failures.append(f"{name} {label}: {p.stdout.count('peridsif pd:')} set-up lines")
+            results[label] = read_dsif(os.path.join(out, "pd_dsif.csv"))
+            print(f"{name} {label}: {len(results[label])} rows; "
+                  + next((l for l in p.stdout.splitlines() if l.startswith("peridsif pd:")), ""))
+        return results
+
+    def compare(name, results):
+        # The K of N = 1, 2 and 3 processes agree to 1e-10 of the peak: rank
+        # 0 computes them from the same particles in the same order on any
+        # N; the fields differ at most by the force sums' round-off (a
+        # ghost's place in a row), 1e-16 relative.
+        if "np1" not in results:
+            return
+        reference = results["np1"]
+        peak = max(max(abs(r[3]), abs(r[4])) for r in reference)
+        for label, other in results.items():
+            if label == "np1":
+                continue
+            if len(other) != len(reference) or any(
+                    (x[0], x[1], x[2]) != (y[0], y[1], y[2]) for x, y in zip(reference, other)):
+                failures.append(f"{name} {label}: other rows than np1 ({len(other)} / {len(reference)})")
+                continue
+            worst = max(max(abs(x[3] - y[3]), abs(x[4] - y[4])) for x, y in zip(reference, other))
+            print(f"{name} {label} against np1: largest K difference {worst / peak:.3e} of the peak")
+            # (the one-process run without MPI starts its stable-step estimate
+            # from another random vector: with the same step count its K agree
+            # to round-off too)
+            if worst > 1e-10 * peak:
+                failures.append(f"{name} {label}: K differ from np1 by {worst / peak:.3e} of the peak")
+
+    # Case 1, regular particles, with the field series.
+    results = runs("case1", case, sets, ["serial", "np1", "np2", "np3"])
+    compare("case1", results)
+    for label in results:
+        out = os.path.join(args.work, "case1_" + label)
+        for name in ["used_parameters.prm", "fields.xdmf", "particles.h5"]:
+            if not os.path.isfile(os.path.join(out, name)):
+                failures.append(f"case1 {label}: no {name}")
+    # Irregular particles (Voronoi volumes from each piece's neighbourhood).
+    irregular = sets[:6] + ["--set", "Output/Progress interval=0", "--set",
+                            "Output/Write fields=false", "--set",
+                            "Peridynamics/Arrangement=irregular"]
+    compare("irregular", runs("irregular", case, irregular, ["np1", "np2", "np3"]))
+    # Case 5, a prescribed running crack: each process cuts the bonds of its
+    # own rows; a bond across a rank boundary is cut on both sides.
+    running = os.path.join(args.source, "cross_check", "running_crack.prm")
+    compare("running", runs("running", running,
+                            ["--set", "Peridynamics/Particle spacing=4e-4", "--set",
+                             "Time/End time=8e-6", "--set", "DSIF/Domains=A: circle 2.4e-3 3.2e-3",
+                             "--set", "Output/Write fields=false", "--set",
+                             "Output/Progress interval=0"],
+                            ["serial", "np1", "np2", "np3"]))
+
+    # The field series of 2 processes holds the one-process particles.
+    if os.path.isfile(os.path.join(args.work, "case1_np2", "fields.xdmf")):
+        a_ = open(os.path.join(args.work, "case1_serial", "fields.xdmf")).read()
+        b_ = open(os.path.join(args.work, "case1_np2", "fields.xdmf")).read()
+        if a_ != b_:
+            failures.append("np2: fields.xdmf differs from the one-process index")
+
+    # A bad input: every process stops, rank 0 says it once, non-zero exit.
+    out = os.path.join(args.work, "bad")
+    p = run(mpirun + ["-np", "2", args.cli, "pd", case, "--set",
+                      "Peridynamics/Particle spacing=-1", "-o", out])
+    lines = [l for l in p.stderr.splitlines() if l.startswith("peridsif: error:")]
+    if p.returncode == 0 or len(lines) != 1 or "Particle spacing" not in lines[0]:
+        failures.append(f"bad input: exit {p.returncode}, error lines {lines}")
+
+    # An error on rank 0 alone (it writes used_parameters.prm into a folder
+    # that is a file) while the others go on: it stops them all, no hang.
+    blocker = os.path.join(args.work, "a_file")
+    open(blocker, "w").close()
+    p = run(mpirun + ["-np", "2", args.cli, "pd", case] + sets + ["-o", blocker], 120)
+    lines = [l for l in p.stderr.splitlines() if l.startswith("peridsif: error:")]
+    if p.returncode == 0 or len(lines) != 1:
+        failures.append(f"error on one rank: exit {p.returncode}, error lines {lines}")
+
+    # fem and cross-check run on one process for now: a clear refusal on 2.
+    p = run(mpirun + ["-np", "2", args.cli, "fem", case, "-o", os.path.join(args.work, "fem")])
+    lines = [l for l in p.stderr.splitlines() if l.startswith("peridsif: error:")]
+    if p.returncode == 0 or len(lines) != 1 or "one process" not in lines[0]:
+        failures.append(f"fem on 2 processes: exit {p.returncode}, error lines {lines}")
+
+    for f in failures:
+        print("FAIL:", f)
+    print("mpi_cli:", "FAILED" if failures else "passed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
