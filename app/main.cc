@@ -246,6 +246,8 @@ namespace
     options.compare_only     = args.compare_only;
     options.restart          = !args.restart_directory.empty();
     const auto outcome       = crosscheck::run_cross_check(options);
+    if (parallel::rank() != 0) // rank 0 compares, reports and draws
+      return 0;
     std::cout << crosscheck::summary_text(outcome) << std::flush;
     // Everything else is written; missing plots are an error all the same.
     require(outcome.plot_error.empty(), "plots not written: " + outcome.plot_error);

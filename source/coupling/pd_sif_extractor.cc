@@ -540,11 +540,12 @@ namespace peridsif::coupling
 
   void SifCsvWriter::write(const std::vector<SifRow> &rows)
   {
-    m_stream << std::setprecision(10);
+    // the output times to 10 digits (they match the FEM's rows); K and the
+    // tip to 17, every bit (so that runs can be compared to round-off)
     for (const auto &r : rows)
-      m_stream << r.time << ',' << r.tip << ',' << r.domain << ',' << r.K_I << ',' << r.K_II << ','
-               << r.K_I_norm << ',' << r.K_II_norm << ',' << r.tip_x << ',' << r.tip_y << ','
-               << r.speed << '\n';
+      m_stream << std::setprecision(10) << r.time << std::setprecision(17) << ',' << r.tip << ','
+               << r.domain << ',' << r.K_I << ',' << r.K_II << ',' << r.K_I_norm << ','
+               << r.K_II_norm << ',' << r.tip_x << ',' << r.tip_y << ',' << r.speed << '\n';
     m_stream.flush();
     require(m_stream.good(), "cannot write to '" + m_file_name + "'");
   }

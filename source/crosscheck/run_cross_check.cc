@@ -13,6 +13,8 @@
 
 #include "write_file.h"
 
+#include <peridsif/parallel/communication.h>
+
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/parameter_handler.h>
 
@@ -394,8 +396,8 @@ namespace peridsif::crosscheck
               const auto extractor = coupling::attach_to_solver(
                   solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
               domain      = solver.domain();
-              record.size = thousands(solver.volumes().size()) + " particles, " +
-                            fixed(double(solver.bonds().n_bonds()) * 1e-6, 2) + " M bonds";
+              record.size = thousands(solver.n_particles_global()) + " particles, " +
+                            fixed(double(solver.n_bonds_global()) * 1e-6, 2) + " M bonds";
               solver.run();
               record.time_step      = solver.time_step();
               record.n_steps        = solver.n_steps();
@@ -409,8 +411,9 @@ namespace peridsif::crosscheck
               throw;
             }
           record.wall_seconds = seconds_since(start);
-          fs::copy_file(fs::path(record.directory) / "pd_dsif.csv", record.dsif_file,
-                        fs::copy_options::overwrite_existing);
+          if (parallel::rank() == 0)
+            fs::copy_file(fs::path(record.directory) / "pd_dsif.csv", record.dsif_file,
+                          fs::copy_options::overwrite_existing);
           record.completed = true;
           write_completed_record(record);
           outcome.runs.push_back(record);
@@ -463,15 +466,19 @@ namespace peridsif::crosscheck
                 throw;
               }
             record.wall_seconds = seconds_since(start);
-            fs::copy_file(fs::path(record.directory) / "fem_dsif.csv", record.dsif_file,
-                          fs::copy_options::overwrite_existing);
+            if (parallel::rank() == 0)
+              fs::copy_file(fs::path(record.directory) / "fem_dsif.csv", record.dsif_file,
+                            fs::copy_options::overwrite_existing);
             record.completed = true;
             write_completed_record(record);
             outcome.runs.push_back(record);
           }
       }
 
-      // The comparison.
+      // The comparison, by rank 0 in a distributed run (the runs above took
+      // every process; the rest reads and writes files).
+      if (parallel::rank() != 0)
+        return outcome;
       const DsifHistory                                fem_history(outcome.runs.back().dsif_file);
       std::vector<std::pair<std::string, DsifHistory>> pd;
       for (const auto &r : outcome.runs)
@@ -546,7 +553,9 @@ namespace peridsif::crosscheck
   CrossCheckOutcome run_cross_check(const CrossCheckOptions &options)
   {
     require(!options.case_file.empty(), "cross-check needs a case file");
-    std::ostream     &log = options.log ? *options.log : std::cout;
+    // a distributed run logs from rank 0
+    std::ostream      silent(nullptr);
+    std::ostream     &log = parallel::rank() != 0 ? silent : options.log ? *options.log : std::cout;
     const CaseSetup   top = read_setup(options.case_file, options.overrides);
     CrossCheckOutcome outcome;
     outcome.case_file = options.case_file;
@@ -604,15 +613,19 @@ namespace peridsif::crosscheck
         catch (const Error &e)
           {
             outcome.failure = variant.label + ": " + e.what();
-            write_sweep_report(outcome, {});
+            if (parallel::rank() == 0)
+              write_sweep_report(outcome, {});
             throw;
           }
         if (!variant_plot_error.empty() && outcome.plot_error.empty())
           outcome.plot_error = variant.label + ": " + variant_plot_error;
         overlay.emplace_back(variant.label,
                              (directory / folder_name(variant.label) / "comparison.csv").string());
-        write_sweep_report(outcome, {});
+        if (parallel::rank() == 0)
+          write_sweep_report(outcome, {});
       }
+    if (parallel::rank() != 0)
+      return outcome; // rank 0 draws and reports
     if (top.cross.plots && outcome.plot_error.empty())
       {
         const auto &first = outcome.variants.front();

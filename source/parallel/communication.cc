@@ -189,6 +189,7 @@ namespace peridsif::parallel
   {
     if (neighbours.empty() || arrays.empty())
       return;
+    const auto               start    = std::chrono::steady_clock::now();
     const std::size_t        n_arrays = arrays.size();
     std::vector<MPI_Request> requests;
     requests.reserve(2 * neighbours.size());
@@ -225,6 +226,8 @@ namespace peridsif::parallel
             check(MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE,
                             static_cast<int>(nb.rank), halo_tag, MPI_COMM_WORLD, &requests.back()),
                   "the halo exchange");
+            ++m_statistics.messages;
+            m_statistics.bytes += sizeof(double) * buffer.size();
           }
       }
     check(MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE),
@@ -236,6 +239,9 @@ namespace peridsif::parallel
         for (std::size_t a = 0; a < n_arrays; ++a)
           std::copy_n(receive[k].data() + a * m, m, arrays[a]->data() + nb.ghost_begin);
       }
+    ++m_statistics.exchanges;
+    m_statistics.seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   std::size_t Halo::n_received() const

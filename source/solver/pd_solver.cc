@@ -472,6 +472,8 @@ namespace peridsif::solver
 
     const auto start      = std::chrono::steady_clock::now();
     auto       last_print = start;
+    const auto halo_before =
+      m_local ? m_local->halo.statistics() : parallel::Halo::Statistics();
     double callback_seconds = 0.; // the DSIF extraction, when attached
     for (std::size_t s = first_step; s < m_n_steps; ++s)
       {
@@ -536,6 +538,20 @@ namespace peridsif::solver
       line << "; per-step callbacks (DSIF) " << callback_seconds << " s ("
            << std::setprecision(3) << (elapsed > 0. ? 100. * callback_seconds / elapsed : 0.)
            << " % of the steps' time)" << std::setprecision(6);
+    if (m_local)
+      {
+        // rank 0's halo, over the steps of this run (set-up and time step aside)
+        const auto &h = m_local->halo.statistics();
+        const auto  n = double(std::max<std::size_t>(n_run, 1));
+        line << "; halo of rank 0: " << m_local->halo.neighbours.size() << " neighbours, "
+             << m_local->halo.n_received() << " ghosts, "
+             << double(h.messages - halo_before.messages) / n << " messages and "
+             << double(h.bytes - halo_before.bytes) / n / 1e3 << " kB sent per step, "
+             << h.seconds - halo_before.seconds << " s exchanging ("
+             << std::setprecision(3)
+             << (elapsed > 0. ? 100. * (h.seconds - halo_before.seconds) / elapsed : 0.)
+             << " % of the steps' time)" << std::setprecision(6);
+      }
     if (m_cutter)
       {
         std::vector<double> counts{double(m_cutter->n_cut()), double(m_cutter->n_scheduled())};

@@ -86,6 +86,18 @@ namespace peridsif::parallel
     /// Ghost values received / sent per exchange of one array (counts).
     std::size_t n_received() const;
     std::size_t n_sent() const;
+
+    /// What the exchanges cost so far: calls, messages sent, bytes sent and
+    /// wall time (packing, waiting and unpacking).
+    struct Statistics
+    {
+      std::size_t exchanges = 0, messages = 0, bytes = 0;
+      double      seconds   = 0.;
+    };
+    const Statistics &statistics() const { return m_statistics; }
+
+  private:
+    mutable Statistics m_statistics;
   };
 
   /// One process's particles: owned ones first (by global id), then the ghosts.
