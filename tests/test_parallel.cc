@@ -155,6 +155,20 @@ namespace
         error = std::max(error, std::abs(f[2 * k + c] - f_all[2 * local->global_id[k] + c]));
     error = parallel::max(error);
     EXPECT_LT(error, 1e-12 * f_max) << "largest force " << f_max;
+    // The exchange overlapped with the blocks that read no ghost gives the
+    // forces of the plain exchange, bit for bit.
+    {
+      Distribution plain        = local->distribution;
+      plain.start_ghost_update  = {};
+      plain.finish_ghost_update = {};
+      ospd::ForceEvaluator serial_exchange(local_bonds, local->positions, material);
+      serial_exchange.set_distribution(&plain);
+      std::vector<double> g;
+      serial_exchange.evaluate(u, g);
+      ASSERT_TRUE(static_cast<bool>(local->distribution.start_ghost_update));
+      for (std::size_t k = 0; k < 2 * local->n_owned; ++k)
+        ASSERT_EQ(f[k], g[k]) << "component " << k;
+    }
     // the crack crosses the rank boundaries: some ghosts are across it
     if (parallel::n_ranks() > 1)
       EXPECT_GT(local->halo.n_received(), 0u);

@@ -27,6 +27,20 @@ namespace peridsif::ospd
                         });
     }
 
+    /// The same over the listed @p blocks only (all when null).
+    template <typename Body>
+    void for_each_block(const std::size_t n, const std::vector<std::uint32_t> *blocks,
+                        const Body &body)
+    {
+      if (!blocks)
+        return for_each_block(n, body);
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks->size(), 64),
+                        [&](const tbb::blocked_range<std::size_t> &range) {
+                          for (std::size_t k = range.begin(); k != range.end(); ++k)
+                            body((*blocks)[k]);
+                        });
+    }
+
     bool contiguous(const bonds::BondList &bonds, const std::size_t block)
     {
       return block < bonds.contiguous_block.size() && bonds.contiguous_block[block];
@@ -130,7 +144,8 @@ namespace peridsif::ospd
                           const std::vector<double> &ux,
                           const std::vector<double> &uy,
                           const std::vector<double> &weighted_volume,
-                          std::vector<double>       &dilatation)
+                          std::vector<double>       &dilatation,
+                          const std::vector<std::uint32_t> *blocks)
   {
     const std::size_t n = bonds.n_particles();
     dilatation.resize(n);
@@ -144,7 +159,7 @@ namespace peridsif::ospd
     const double *__restrict sxi       = st.xi.data();
     const double *__restrict sc        = st.weight.data();
 
-    for_each_block(n, [&](const std::size_t block) {
+    for_each_block(n, blocks, [&](const std::size_t block) {
       const std::size_t i0 = block * B;
       if (contiguous(bonds, block))
         {
@@ -246,7 +261,8 @@ namespace peridsif::ospd
                      const std::vector<double> &uy,
                      const std::vector<double> &a,
                      const std::vector<double> &b,
-                     std::vector<double>       &force)
+                     std::vector<double>       &force,
+                     const std::vector<std::uint32_t> *blocks)
   {
     const std::size_t n = bonds.n_particles();
     force.resize(2 * n);
@@ -264,7 +280,7 @@ namespace peridsif::ospd
     const double *__restrict sc        = st.weight.data();
     const double *__restrict sc2       = st.weight_over_length2.data();
 
-    for_each_block(n, [&](const std::size_t block) {
+    for_each_block(n, blocks, [&](const std::size_t block) {
       const std::size_t i0 = block * B;
       if (contiguous(bonds, block))
         {
@@ -427,6 +443,25 @@ namespace peridsif::ospd
         m_ux[i] = displacement[2 * i];
         m_uy[i] = displacement[2 * i + 1];
       }
+    const bool overlap = m_distribution && m_distribution->start_ghost_update;
+    if (overlap)
+      {
+        // The ghosts' values travel while the blocks that do not read them
+        // compute; each particle's sums are those of the one-pass loops.
+        m_distribution->start_ghost_update({&m_ux, &m_uy});
+        compute_dilatation(m_bonds, m_px, m_py, m_ux, m_uy, m_weighted_volume, m_dilatation,
+                           &m_interior_blocks);
+        m_distribution->finish_ghost_update();
+        compute_dilatation(m_bonds, m_px, m_py, m_ux, m_uy, m_weighted_volume, m_dilatation,
+                           &m_boundary_blocks);
+        compute_force_factors(m_material, m_weighted_volume, m_dilatation, m_a, m_b);
+        // a ghost's factors need its whole family, which its owner has
+        m_distribution->start_ghost_update({&m_a, &m_b});
+        compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force, &m_interior_blocks);
+        m_distribution->finish_ghost_update();
+        compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force, &m_boundary_blocks);
+        return;
+      }
     const bool exchange = m_distribution && m_distribution->update_ghosts;
     if (exchange)
       m_distribution->update_ghosts({&m_ux, &m_uy});
@@ -436,6 +471,30 @@ namespace peridsif::ospd
     if (exchange)
       m_distribution->update_ghosts({&m_a, &m_b});
     compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force);
+  }
+
+  void ForceEvaluator::set_distribution(const Distribution *distribution)
+  {
+    m_distribution = distribution;
+    m_interior_blocks.clear();
+    m_boundary_blocks.clear();
+    if (!distribution)
+      return;
+    // A block reads a ghost when a row's neighbour, or one of the 8
+    // consecutive particles a lattice or padded block loads from there, is
+    // one; blocks holding ghosts themselves go with them.
+    const std::size_t n        = m_bonds.n_particles();
+    const std::size_t n_owned  = distribution->owned(n);
+    const std::size_t n_blocks = (n + B - 1) / B;
+    for (std::size_t block = 0; block < n_blocks; ++block)
+      {
+        const std::size_t i0 = block * B, i1 = std::min(n, i0 + B);
+        bool              reads_ghosts = i1 > n_owned;
+        for (auto b = m_bonds.offsets[i0]; b < m_bonds.offsets[i1] && !reads_ghosts; ++b)
+          reads_ghosts = std::size_t(m_bonds.neighbours[b]) + B - 1 >= n_owned;
+        (reads_ghosts ? m_boundary_blocks : m_interior_blocks)
+          .push_back(static_cast<std::uint32_t>(block));
+      }
   }
 
   void ForceEvaluator::update_ghosts(std::vector<double> &displacement)

@@ -187,31 +187,39 @@ namespace peridsif::parallel
   // -------------------------------------------------------------------- Halo
   void Halo::exchange(const std::vector<std::vector<double> *> &arrays) const
   {
+    start(arrays);
+    finish();
+  }
+
+  void Halo::start(const std::vector<std::vector<double> *> &arrays) const
+  {
+    require(m_pending.arrays.empty(), "Halo::start: an exchange is already under way");
     if (neighbours.empty() || arrays.empty())
       return;
-    const auto               start    = std::chrono::steady_clock::now();
-    const std::size_t        n_arrays = arrays.size();
-    std::vector<MPI_Request> requests;
-    requests.reserve(2 * neighbours.size());
-    thread_local std::vector<std::vector<double>> receive, send;
-    receive.resize(neighbours.size());
-    send.resize(neighbours.size());
+    const auto        start_time = std::chrono::steady_clock::now();
+    const std::size_t n_arrays   = arrays.size();
+    auto             &p          = m_pending;
+    p.arrays                     = arrays;
+    p.requests.clear();
+    p.receive.resize(neighbours.size());
+    p.send.resize(neighbours.size());
     for (std::size_t k = 0; k < neighbours.size(); ++k)
       {
         const auto &nb = neighbours[k];
-        receive[k].resize(n_arrays * (nb.ghost_end - nb.ghost_begin));
-        if (!receive[k].empty())
+        p.receive[k].resize(n_arrays * (nb.ghost_end - nb.ghost_begin));
+        if (!p.receive[k].empty())
           {
-            requests.emplace_back();
-            check(MPI_Irecv(receive[k].data(), static_cast<int>(receive[k].size()), MPI_DOUBLE,
-                            static_cast<int>(nb.rank), halo_tag, MPI_COMM_WORLD, &requests.back()),
+            p.requests.emplace_back();
+            check(MPI_Irecv(p.receive[k].data(), static_cast<int>(p.receive[k].size()),
+                            MPI_DOUBLE, static_cast<int>(nb.rank), halo_tag, MPI_COMM_WORLD,
+                            &p.requests.back()),
                   "the halo exchange");
           }
       }
     for (std::size_t k = 0; k < neighbours.size(); ++k)
       {
-        const auto &nb = neighbours[k];
-        auto       &buffer = send[k];
+        const auto &nb     = neighbours[k];
+        auto       &buffer = p.send[k];
         buffer.resize(n_arrays * nb.send.size());
         for (std::size_t a = 0; a < n_arrays; ++a)
           {
@@ -222,26 +230,39 @@ namespace peridsif::parallel
           }
         if (!buffer.empty())
           {
-            requests.emplace_back();
+            p.requests.emplace_back();
             check(MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE,
-                            static_cast<int>(nb.rank), halo_tag, MPI_COMM_WORLD, &requests.back()),
+                            static_cast<int>(nb.rank), halo_tag, MPI_COMM_WORLD,
+                            &p.requests.back()),
                   "the halo exchange");
             ++m_statistics.messages;
             m_statistics.bytes += sizeof(double) * buffer.size();
           }
       }
-    check(MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE),
+    m_statistics.seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  }
+
+  void Halo::finish() const
+  {
+    auto &p = m_pending;
+    if (p.arrays.empty())
+      return;
+    const auto start_time = std::chrono::steady_clock::now();
+    check(MPI_Waitall(static_cast<int>(p.requests.size()), p.requests.data(),
+                      MPI_STATUSES_IGNORE),
           "the halo exchange");
     for (std::size_t k = 0; k < neighbours.size(); ++k)
       {
         const auto       &nb = neighbours[k];
         const std::size_t m  = nb.ghost_end - nb.ghost_begin;
-        for (std::size_t a = 0; a < n_arrays; ++a)
-          std::copy_n(receive[k].data() + a * m, m, arrays[a]->data() + nb.ghost_begin);
+        for (std::size_t a = 0; a < p.arrays.size(); ++a)
+          std::copy_n(p.receive[k].data() + a * m, m, p.arrays[a]->data() + nb.ghost_begin);
       }
+    p.arrays.clear();
     ++m_statistics.exchanges;
     m_statistics.seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   }
 
   std::size_t Halo::n_received() const
@@ -445,6 +466,10 @@ namespace peridsif::parallel
     d.update_ghosts  = [halo](const std::vector<std::vector<double> *> &arrays) {
       halo->exchange(arrays);
     };
+    d.start_ghost_update = [halo](const std::vector<std::vector<double> *> &arrays) {
+      halo->start(arrays);
+    };
+    d.finish_ghost_update = [halo]() { halo->finish(); };
     return local;
   }
 

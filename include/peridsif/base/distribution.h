@@ -34,6 +34,11 @@ namespace peridsif
     /// Copy the owners' values into the ghost entries of the listed arrays
     /// (one value per local particle each), in one exchange.
     std::function<void(const std::vector<std::vector<double> *> &arrays)> update_ghosts;
+    /// update_ghosts() in two halves: start() sends and posts the receives,
+    /// finish() waits and fills the ghosts; work in between overlaps the
+    /// messages. One update at a time.
+    std::function<void(const std::vector<std::vector<double> *> &arrays)> start_ghost_update;
+    std::function<void()>                                                  finish_ghost_update;
 
     bool distributed() const { return static_cast<bool>(sum); }
     /// The number of owned particles among @p n local ones.

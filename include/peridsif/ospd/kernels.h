@@ -33,7 +33,8 @@ namespace peridsif::ospd
                           const std::vector<double> &ux,
                           const std::vector<double> &uy,
                           const std::vector<double> &weighted_volume,
-                          std::vector<double>       &dilatation);
+                          std::vector<double>       &dilatation,
+                          const std::vector<std::uint32_t> *blocks = nullptr);
 
   /// Per-particle factors of the force pass: a_i = 2 (lambda*-G) theta_i / m_i
   /// and b_i = 8 G / m_i.
@@ -45,6 +46,8 @@ namespace peridsif::ospd
 
   /// Force density f_i (N/m^3 per unit thickness), interleaved, from the
   /// displacement components and the factors of compute_force_factors().
+  /// Both passes take an optional list of the aligned blocks of 8 particles
+  /// to compute (the others are left as they are); null: every block.
   void compute_force(const bonds::BondList     &bonds,
                      const std::vector<double> &px,
                      const std::vector<double> &py,
@@ -52,7 +55,8 @@ namespace peridsif::ospd
                      const std::vector<double> &uy,
                      const std::vector<double> &a,
                      const std::vector<double> &b,
-                     std::vector<double>       &force);
+                     std::vector<double>       &force,
+                     const std::vector<std::uint32_t> *blocks = nullptr);
 
   /// Scratch space and the two passes together.
   class ForceEvaluator
@@ -71,9 +75,11 @@ namespace peridsif::ospd
 
     /// A distributed run: the ghosts lie after the owned particles, the bond
     /// list has rows for the owned ones only, and evaluate() exchanges the
-    /// displacements and the force factors with the ghosts' owners.
+    /// displacements and the force factors with the ghosts' owners; with
+    /// Distribution::start_ghost_update, while the blocks that read no ghost
+    /// compute (the same sums, so the same forces).
     /// @p distribution must outlive the evaluator; nullptr: one process.
-    void set_distribution(const Distribution *distribution) { m_distribution = distribution; }
+    void set_distribution(const Distribution *distribution);
     const Distribution *distribution() const { return m_distribution; }
     /// Fill the ghost entries of @p displacement (interleaved) from their
     /// owners (one exchange; nothing on one process). collapsed_stress() and
@@ -124,5 +130,7 @@ namespace peridsif::ospd
     // the lattice blocks load them with plain vector loads
     std::vector<double> m_px, m_py, m_ux, m_uy, m_a, m_b;
     const Distribution *m_distribution = nullptr;
+    // the blocks that read no ghost, and the others (distributed)
+    std::vector<std::uint32_t> m_interior_blocks, m_boundary_blocks;
   };
 } // namespace peridsif::ospd

@@ -12,6 +12,8 @@
 #include <peridsif/base/distribution.h>
 #include <peridsif/base/point.h>
 
+#include <mpi.h>
+
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -83,6 +85,11 @@ namespace peridsif::parallel
     /// value per local particle), with one message per neighbour each way
     /// (non-blocking sends and receives, packed arrays).
     void exchange(const std::vector<std::vector<double> *> &arrays) const;
+    /// exchange() in two halves: start() packs and sends the owned values
+    /// and posts the receives; finish() waits and fills the ghosts. The
+    /// arrays must stay in place in between; one exchange at a time.
+    void start(const std::vector<std::vector<double> *> &arrays) const;
+    void finish() const;
     /// Ghost values received / sent per exchange of one array (counts).
     std::size_t n_received() const;
     std::size_t n_sent() const;
@@ -98,6 +105,13 @@ namespace peridsif::parallel
 
   private:
     mutable Statistics m_statistics;
+    struct Pending
+    {
+      std::vector<std::vector<double> *> arrays;
+      std::vector<MPI_Request>           requests;
+      std::vector<std::vector<double>>   receive, send;
+    };
+    mutable Pending m_pending;
   };
 
   /// One process's particles: owned ones first (by global id), then the ghosts.
