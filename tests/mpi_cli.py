@@ -118,6 +118,32 @@ def main():
         if a_ != b_:
             failures.append("np2: fields.xdmf differs from the one-process index")
 
+    # The HDF5 files written collectively hold the one-process data: the
+    # coordinates exactly, each field to 1e-10 of its largest value (the
+    # round-off of the force sums; measured about 1e-15).
+    h5diff, h5dump = shutil.which("h5diff"), shutil.which("h5dump")
+    serial_dir = os.path.join(args.work, "case1_serial")
+    np3_dir = os.path.join(args.work, "case1_np3")
+    if h5diff and h5dump and os.path.isfile(os.path.join(np3_dir, "fields_000003.h5")):
+        p = run([h5diff, os.path.join(serial_dir, "particles.h5"),
+                 os.path.join(np3_dir, "particles.h5")])
+        if p.returncode != 0:
+            failures.append("case1 np3: particles.h5 differs from the one-process file")
+        for field in ["displacement", "velocity", "damage", "stress"]:
+            a_file = os.path.join(serial_dir, "fields_000003.h5")
+            dump = run([h5dump, "-d", "/" + field, "-y", "-w", "0", a_file]).stdout
+            body = dump[dump.find("DATA {") + 6:]
+            values = [abs(float(x)) for x in body.replace("}", " ").replace(",", " ").split()
+                      if x[0] in "-0123456789"]
+            delta = 1e-10 * max(values + [0.])
+            p = run([h5diff, "-d", repr(delta), a_file, os.path.join(np3_dir, "fields_000003.h5"),
+                     "/" + field, "/" + field])
+            if p.returncode != 0:
+                failures.append(f"case1 np3: {field} differs from the one-process file by more "
+                                f"than {delta:.3e}: {p.stdout.strip()[-200:]}")
+    else:
+        failures.append("h5diff/h5dump (hdf5-tools) missing, or no field file to compare")
+
     # A bad input: every process stops, rank 0 says it once, non-zero exit.
     out = os.path.join(args.work, "bad")
     p = run(mpirun + ["-np", "2", args.cli, "pd", case, "--set",

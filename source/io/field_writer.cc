@@ -2,6 +2,7 @@
 #include <peridsif/io/field_writer.h>
 
 #include <hdf5.h>
+#include <mpi.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -35,6 +36,58 @@ namespace peridsif::io
       require(file >= 0, "cannot create the HDF5 file '" + path + "'");
       return file;
     }
+
+    /// Collective (MPI-IO) versions: every process writes its rows, the
+    /// runs of consecutive @p runs (first row, count) of the whole dataset.
+    hid_t create_file_collective(const std::string &path)
+    {
+      const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+      H5Pset_fapl_mpio(access, MPI_COMM_WORLD, MPI_INFO_NULL);
+      const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+      H5Pclose(access);
+      // every process learns whether the file opened (no one waits alone)
+      int ok = file >= 0 ? 1 : 0;
+      MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+      if (!ok && file >= 0)
+        H5Fclose(file);
+      require(ok == 1, "cannot create the HDF5 file '" + path + "'");
+      return file;
+    }
+
+    void write_dataset_collective(const hid_t file, const std::string &name,
+                                  const std::vector<double> &data, const std::size_t n_local,
+                                  const std::size_t                                    n_rows,
+                                  const std::vector<std::pair<std::size_t, std::size_t>> &runs,
+                                  const unsigned int columns)
+    {
+      hsize_t     dims[2] = {n_rows, columns};
+      const int   rank    = columns > 1 ? 2 : 1;
+      const hid_t space   = H5Screate_simple(rank, dims, nullptr);
+      const hid_t set = H5Dcreate2(file, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT);
+      H5Sselect_none(space);
+      for (const auto &[first, count] : runs)
+        {
+          hsize_t start[2] = {first, 0}, block[2] = {count, columns};
+          H5Sselect_hyperslab(space, H5S_SELECT_OR, start, nullptr, block, nullptr);
+        }
+      hsize_t     local[2] = {n_local, columns};
+      const hid_t memory   = H5Screate_simple(rank, local, nullptr);
+      if (n_local == 0)
+        H5Sselect_none(memory);
+      const hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
+      H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE);
+      const herr_t status =
+        set < 0 ? -1 : H5Dwrite(set, H5T_NATIVE_DOUBLE, memory, space, transfer, data.data());
+      H5Pclose(transfer);
+      H5Sclose(memory);
+      if (set >= 0)
+        H5Dclose(set);
+      H5Sclose(space);
+      int ok = status >= 0 ? 1 : 0;
+      MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+      require(ok == 1, "cannot write the HDF5 dataset '" + name + "'");
+    }
   } // namespace
 
   FieldWriter::FieldWriter(const std::string &directory, const std::vector<double> &positions)
@@ -46,6 +99,39 @@ namespace peridsif::io
     std::filesystem::create_directories(directory);
     const hid_t file = create_file((std::filesystem::path(directory) / "particles.h5").string());
     write_dataset(file, "/coordinates", positions, m_n_particles, 2);
+    H5Fclose(file);
+  }
+
+  FieldWriter::FieldWriter(const std::string                &directory,
+                           const std::vector<double>        &positions,
+                           const std::vector<std::uint64_t> &rows,
+                           const std::size_t                 n_rows)
+    : m_directory(directory)
+    , m_index((std::filesystem::path(directory) / "fields.xdmf").string())
+    , m_n_particles(n_rows)
+    , m_collective(true)
+    , m_n_local(rows.size())
+  {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    require(positions.size() >= 2 * rows.size(), "FieldWriter: fewer positions than rows");
+    for (std::size_t k = 0; k < rows.size(); ++k)
+      {
+        require(rows[k] < n_rows && (k == 0 || rows[k] > rows[k - 1]),
+                "FieldWriter: the rows must ascend and lie in the dataset");
+        if (!m_runs.empty() && m_runs.back().first + m_runs.back().second == rows[k])
+          ++m_runs.back().second;
+        else
+          m_runs.emplace_back(rows[k], 1);
+      }
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    m_root = rank == 0;
+    if (m_root)
+      std::filesystem::create_directories(directory);
+    MPI_Barrier(MPI_COMM_WORLD);
+    const hid_t file =
+      create_file_collective((std::filesystem::path(directory) / "particles.h5").string());
+    write_dataset_collective(file, "/coordinates", positions, m_n_local, n_rows, m_runs, 2);
     H5Fclose(file);
   }
 
@@ -82,17 +168,29 @@ namespace peridsif::io
   {
     const std::string name = file_name(m_entries.size());
     const std::string path = (std::filesystem::path(m_directory) / name).string();
-    const hid_t       file = create_file(path);
+    const hid_t       file = m_collective ? create_file_collective(path) : create_file(path);
     Entry             entry{time, name, {}};
     for (const auto &f : fields)
       {
-        require(f.values && f.values->size() == m_n_particles * f.n_components,
-                "field '" + f.name + "' has the wrong size");
-        write_dataset(file, "/" + f.name, *f.values, m_n_particles, f.n_components);
+        if (m_collective)
+          {
+            require(f.values && f.values->size() >= m_n_local * f.n_components,
+                    "field '" + f.name + "' has the wrong size");
+            write_dataset_collective(file, "/" + f.name, *f.values, m_n_local, m_n_particles,
+                                     m_runs, f.n_components);
+          }
+        else
+          {
+            require(f.values && f.values->size() == m_n_particles * f.n_components,
+                    "field '" + f.name + "' has the wrong size");
+            write_dataset(file, "/" + f.name, *f.values, m_n_particles, f.n_components);
+          }
         entry.fields.emplace_back(f.name, f.n_components);
       }
     H5Fclose(file);
     m_entries.push_back(entry);
+    if (!m_root)
+      return; // rank 0 writes the index
 
     // Rewrite the index through a temporary file, so it is never half written.
     const std::string tmp = m_index + ".tmp";

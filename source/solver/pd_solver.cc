@@ -27,11 +27,9 @@ namespace peridsif::solver
 
   struct PdSolver::Output
   {
-    std::unique_ptr<io::FieldWriter> fields; // rank 0 in a distributed run
+    std::unique_ptr<io::FieldWriter> fields;
     double                           next_time = 0.;
     bool                             write = false;
-    /// Distributed: every owned particle, to rank 0 in global-id order.
-    std::unique_ptr<parallel::Gather> gather;
   };
 
   PdSolver::PdSolver(const parameters::Case &parameters, const std::string &output_directory)
@@ -258,14 +256,12 @@ namespace peridsif::solver
     m_output->write = m_parameters.output.write_fields;
     if (m_output->write && m_local)
       {
-        // rank 0 writes the fields of the whole plate, in global-id order:
-        // the files of a one-process run
-        std::vector<std::uint32_t> owned(m_local->n_owned);
-        std::iota(owned.begin(), owned.end(), 0u);
-        m_output->gather = std::make_unique<parallel::Gather>(owned, m_local->global_id);
-        const auto positions = m_output->gather->gather(m_positions, 2);
-        if (parallel::rank() == 0)
-          m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, positions);
+        // every process writes its owned particles' rows (their global ids)
+        // into the files of a one-process run, collectively
+        const std::vector<std::uint64_t> rows(m_local->global_id.begin(),
+                                              m_local->global_id.begin() + m_local->n_owned);
+        m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, m_positions,
+                                                             rows, m_local->n_global);
       }
     else if (m_output->write)
       m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, m_positions);
@@ -291,20 +287,6 @@ namespace peridsif::solver
     m_forces->collapsed_stress(m_state.displacement, stress);
     const auto damage =
       m_cutter ? bonds::damage(m_bonds, m_cutter->cut_counts()) : bonds::damage(m_bonds);
-    if (m_local)
-      {
-        const auto &g            = *m_output->gather;
-        const auto  displacement = g.gather(m_state.displacement, 2);
-        const auto  velocity     = g.gather(m_state.velocity, 2);
-        const auto  all_damage   = g.gather(damage, 1);
-        const auto  all_stress   = g.gather(stress, 4);
-        if (m_output->fields)
-          m_output->fields->write(m_state.time, {{"displacement", 2, &displacement},
-                                                 {"velocity", 2, &velocity},
-                                                 {"damage", 1, &all_damage},
-                                                 {"stress", 4, &all_stress}});
-        return;
-      }
     m_output->fields->write(m_state.time, {{"displacement", 2, &m_state.displacement},
                                            {"velocity", 2, &m_state.velocity},
                                            {"damage", 1, &damage},

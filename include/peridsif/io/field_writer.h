@@ -7,7 +7,10 @@
  * through a temporary file and a rename). A run killed half way therefore
  * leaves an index that names only complete files.
  */
+#include <cstddef>
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace peridsif::io
@@ -26,6 +29,18 @@ namespace peridsif::io
     /// Write the particle coordinates (interleaved x y, m) into
     /// @p directory/particles.h5; the index is @p directory/fields.xdmf.
     FieldWriter(const std::string &directory, const std::vector<double> &positions);
+    /**
+     * A distributed run's series, written collectively (parallel HDF5 over
+     * MPI-IO; every process calls this and write()): this process holds the
+     * particles whose rows in the datasets are @p rows (ascending; in a
+     * distributed run their global ids), of @p n_rows in all, with their
+     * @p positions first in every array it passes. The files are those of
+     * one process holding every particle; rank 0 writes the index.
+     */
+    FieldWriter(const std::string                &directory,
+                const std::vector<double>        &positions,
+                const std::vector<std::uint64_t> &rows,
+                std::size_t                       n_rows);
 
     /// Write the fields of one output time and rewrite the index.
     void write(double time, const std::vector<Field> &fields);
@@ -53,6 +68,10 @@ namespace peridsif::io
     std::string        m_index;
     std::size_t        m_n_particles = 0;
     std::vector<Entry> m_entries;
+    bool               m_collective = false;
+    bool               m_root       = true;
+    std::size_t        m_n_local    = 0;
+    std::vector<std::pair<std::size_t, std::size_t>> m_runs; ///< (first row, count)
   };
 
   /// Append-only CSV file, flushed after every row.
