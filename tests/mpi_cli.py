@@ -9,8 +9,10 @@ import argparse
 import csv
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 TIME_LIMIT = 240  # s per run: a hang fails the test instead of stalling it
 
@@ -117,6 +119,57 @@ def main():
         b_ = open(os.path.join(args.work, "case1_np2", "fields.xdmf")).read()
         if a_ != b_:
             failures.append("np2: fields.xdmf differs from the one-process index")
+
+    # Checkpoints of a distributed run: rank 0 writes the one-process file
+    # (global-id order); a run killed right after its first checkpoint
+    # continues on the same number of processes (pd_dsif.csv byte for byte
+    # that of a run that went through), on another number (to 1e-10 of the
+    # peak: the sums' order changes after the restart) or without MPI.
+    ck_sets = ["--set", "Peridynamics/Particle spacing=2e-4", "--set", "Time/End time=8e-6",
+               "--set", "DSIF/Domains=A: circle 2.4e-3 3.2e-3", "--set",
+               "Output/Progress interval=0", "--set", "Output/Write fields=false", "--set",
+               "Output/Checkpoint interval=3e-6"]
+    full = os.path.join(args.work, "checkpoint_full")
+    p = run(mpirun + ["-np", "2", args.cli, "pd", case] + ck_sets + ["-o", full])
+    if p.returncode != 0:
+        failures.append(f"checkpointed run: exit {p.returncode}: {p.stderr.strip()[-300:]}")
+    for label, first, again in [("2 -> 2", ["-np", "2"], mpirun + ["-np", "2"]),
+                                ("2 -> 3", ["-np", "2"], mpirun + ["-np", "3"]),
+                                ("2 -> none", ["-np", "2"], [])]:
+        out = os.path.join(args.work, "checkpoint_" + label.replace(" ", "").replace(">", ""))
+        job = subprocess.Popen(mpirun + first + [args.cli, "pd", case] + ck_sets + ["-o", out],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                               start_new_session=True)
+        deadline = time.time() + TIME_LIMIT
+        while (not os.path.exists(os.path.join(out, "checkpoint.bin")) and job.poll() is None
+               and time.time() < deadline):
+            time.sleep(0.01)
+        try:
+            os.killpg(job.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        job.wait()
+        p = run(again + [args.cli, "pd", case] + ck_sets + ["--restart", out])
+        restarted = next((l for l in p.stdout.splitlines() if l.startswith("restarted from")), "")
+        words = restarted.split()
+        if p.returncode != 0 or not restarted or words[-7] == words[-5]:
+            failures.append(f"checkpoint {label}: exit {p.returncode}, '{restarted}' "
+                            f"(the kill must come before the end): {p.stderr.strip()[-300:]}")
+            continue
+        a_, b_ = read_dsif(os.path.join(full, "pd_dsif.csv")), read_dsif(os.path.join(out, "pd_dsif.csv"))
+        if label == "2 -> 2":
+            if open(os.path.join(full, "pd_dsif.csv"), "rb").read() != \
+                    open(os.path.join(out, "pd_dsif.csv"), "rb").read():
+                failures.append("checkpoint 2 -> 2: pd_dsif.csv differs from the run that went through")
+            continue
+        peak = max(max(abs(r[3]), abs(r[4])) for r in a_)
+        if len(a_) != len(b_):
+            failures.append(f"checkpoint {label}: {len(b_)} rows, not {len(a_)}")
+            continue
+        worst = max(max(abs(x[3] - y[3]), abs(x[4] - y[4])) for x, y in zip(a_, b_))
+        print(f"checkpoint {label} ({restarted}): largest K difference {worst / peak:.3e} of the peak")
+        if worst > 1e-10 * peak:
+            failures.append(f"checkpoint {label}: K differ by {worst / peak:.3e} of the peak")
 
     # The HDF5 files written collectively hold the one-process data: the
     # coordinates exactly, each field to 1e-10 of its largest value (the

@@ -650,7 +650,8 @@ namespace peridsif::coupling
           {
             extractor = make_extractor(positions, volumes, solver, horizon, parameters,
                                        output_directory);
-            writer    = std::make_shared<SifCsvWriter>(dsif_file(output_directory), false);
+            writer    = std::make_shared<SifCsvWriter>(dsif_file(output_directory),
+                                                       solver.restarting());
           }
         catch (const std::exception &e)
           {
@@ -663,6 +664,22 @@ namespace peridsif::coupling
       const bool collapsed = parameters.stress == DsifParameters::StressSource::collapsed;
       auto       next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
       const double interval = parameters.output_interval;
+      // rank 0 writes the checkpoints; every process reads them back
+      solver.on_checkpoint = [writer, next_time, previous = solver.on_checkpoint](
+                               restart::Writer &checkpoint) {
+        if (previous)
+          previous(checkpoint);
+        checkpoint.put("DSIF next output time", *next_time);
+        checkpoint.put("DSIF file length", writer ? writer->size() : 0);
+      };
+      solver.on_restart = [writer, next_time,
+                           previous = solver.on_restart](restart::Reader &checkpoint) {
+        if (previous)
+          previous(checkpoint);
+        *next_time = checkpoint.get_double("DSIF next output time");
+        if (writer)
+          writer->truncate(checkpoint.get_integer("DSIF file length"));
+      };
       solver.on_step = [&solver, extractor, writer, gather, selection, collapsed, next_time,
                         interval, previous = solver.on_step](const dynamics::State &state) {
         if (previous)

@@ -117,6 +117,12 @@ namespace peridsif::parallel
     return result;
   }
 
+  void broadcast(std::vector<double> &values)
+  {
+    if (mpi_active() && !values.empty())
+      MPI_Bcast(values.data(), static_cast<int>(values.size()), MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  }
+
   void require_everywhere(const bool condition, const std::string &message)
   {
     if (!mpi_active())

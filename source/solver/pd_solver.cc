@@ -71,7 +71,17 @@ namespace peridsif::solver
     setup_bonds();
     setup_loads();
     choose_time_step();
-    m_setup_weighted_volume_hash = restart::Hash().add(m_forces->weighted_volume()).value();
+    if (m_local)
+      {
+        // the fingerprints of the whole plate in global-id order, hashed by
+        // rank 0 and sent to all: a checkpoint does not depend on N
+        std::vector<std::uint32_t> owned(m_local->n_owned);
+        std::iota(owned.begin(), owned.end(), 0u);
+        m_all_owned = std::make_unique<parallel::Gather>(owned, m_local->global_id);
+        m_positions_hash = global_hash(m_positions, 2);
+        m_volumes_hash   = global_hash(m_volumes, 1);
+      }
+    m_setup_weighted_volume_sums = weighted_volume_sums();
     m_setup_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     m_set_up = true;
@@ -195,6 +205,12 @@ namespace peridsif::solver
       m_forces->set_distribution(&m_local->distribution);
   }
 
+  std::uint64_t PdSolver::cut_bonds_global() const
+  {
+    const double n = m_cutter ? double(m_cutter->n_cut()) : 0.;
+    return static_cast<std::uint64_t>(m_local ? parallel::sum(n) : n);
+  }
+
   double PdSolver::bond_reach() const
   {
     const auto &p = m_parameters.peridynamics;
@@ -265,9 +281,7 @@ namespace peridsif::solver
       }
     else if (m_output->write)
       m_output->fields = std::make_unique<io::FieldWriter>(m_output_directory, m_positions);
-    require(!m_local || (m_checkpoint.interval == 0. && !m_checkpoint.restart),
-            "Output/Checkpoint interval and --restart run on one process for now (run without "
-            "mpirun, or set Output/Checkpoint interval = 0)");
+
     require(m_parameters.time.analysis == "dynamic" ||
               (m_checkpoint.interval == 0. && !m_checkpoint.restart),
             "checkpoints and --restart need Time/Analysis = dynamic");
@@ -293,6 +307,58 @@ namespace peridsif::solver
                                            {"stress", 4, &stress}});
   }
 
+  std::uint64_t PdSolver::global_hash(const std::vector<double> &values,
+                                      const unsigned int         components) const
+  {
+    const auto all = m_all_owned->gather(values, components);
+    return std::stoull(
+      parallel::broadcast(std::to_string(restart::Hash().add(all).value())));
+  }
+
+  std::vector<double> PdSolver::weighted_volume_sums() const
+  {
+    // in global-id order, by rank 0 in a distributed run, sent to all
+    const auto &m = m_forces->weighted_volume();
+    const auto  all = m_local ? m_all_owned->gather(m, 1) : m;
+    double      s = 0., s2 = 0.;
+    for (const double v : all)
+      s += v, s2 += v * v;
+    std::vector<double> sums{s, s2};
+    if (m_local)
+      parallel::broadcast(sums);
+    return sums;
+  }
+
+  void PdSolver::check_sums(restart::Writer *writer, restart::Reader *reader,
+                            const std::string &name, const std::vector<double> &sums,
+                            const std::string &what) const
+  {
+    if (writer)
+      {
+        writer->put(name, sums);
+        return;
+      }
+    // The weighted volumes are sums over bonds whose order depends on the
+    // number of processes: they agree to round-off, 1e-16 (one bond more
+    // or less changes the sum by about 1 / (68 N): 1e-9 at N = 11.5 M).
+    const auto stored = reader->get_doubles(name);
+    bool       same   = stored.size() == sums.size();
+    for (std::size_t k = 0; same && k < sums.size(); ++k)
+      same = std::abs(stored[k] - sums[k]) <= 1e-11 * std::abs(sums[k]);
+    require(same, "the checkpoint '" + reader->file() + "' belongs to another run: " + what +
+                    " differ");
+  }
+
+  std::vector<double> PdSolver::owned_part(const std::vector<double> &all,
+                                           const unsigned int         components) const
+  {
+    std::vector<double> part(components * m_volumes.size(), 0.);
+    for (std::size_t k = 0; k < m_local->n_owned; ++k)
+      for (unsigned int c = 0; c < components; ++c)
+        part[components * k + c] = all[components * m_local->global_id[k] + c];
+    return part;
+  }
+
   void PdSolver::fingerprint(restart::Writer *writer, restart::Reader *reader) const
   {
     const auto record = [&](const std::string &name, const std::uint64_t value,
@@ -301,11 +367,14 @@ namespace peridsif::solver
     };
     record("case", restart::Hash().add(m_checkpoint.case_fingerprint).value(),
            "the case (an entry outside Output)");
-    record("particles", m_volumes.size(), "the number of particles");
-    record("positions", restart::Hash().add(m_positions).value(), "the particle positions");
-    record("volumes", restart::Hash().add(m_volumes).value(), "the particle volumes");
-    record("bonds", m_bonds.n_bonds(), "the number of bonds");
-    record("weighted volumes", m_setup_weighted_volume_hash, "the bonds' weights");
+    record("particles", n_particles_global(), "the number of particles");
+    record("positions", m_local ? m_positions_hash : restart::Hash().add(m_positions).value(),
+           "the particle positions");
+    record("volumes", m_local ? m_volumes_hash : restart::Hash().add(m_volumes).value(),
+           "the particle volumes");
+    record("bonds", m_n_bonds_global, "the number of bonds");
+    check_sums(writer, reader, "weighted volumes", m_setup_weighted_volume_sums,
+               "the bonds' weights (their weighted volumes)");
     record("time step", restart::Hash().add(m_time_step).value(), "the time step");
     record("steps", m_n_steps, "the number of steps");
   }
@@ -313,17 +382,30 @@ namespace peridsif::solver
   void PdSolver::write_checkpoint(const dynamics::CentralDifference &integrator) const
   {
     const auto      start = std::chrono::steady_clock::now();
+    // Distributed: the state of the whole plate gathered to rank 0 in
+    // global-id order, which writes the file a one-process run writes.
+    const auto whole = [this](const std::vector<double> &v) {
+      return m_local ? m_all_owned->gather(v, 2) : v;
+    };
+    const auto displacement = whole(m_state.displacement);
+    const auto velocity     = whole(m_state.velocity);
+    const auto acceleration = whole(m_state.acceleration);
+    const auto force        = whole(m_state.force);
+    const auto n_cut        = cut_bonds_global();
+    const auto m_sums       = weighted_volume_sums();
+    if (parallel::rank() != 0)
+      return;
     restart::Writer w("pd");
     fingerprint(&w, nullptr);
     w.put("step", std::uint64_t(m_state.step));
     w.put("time", m_state.time);
-    w.put("displacement", m_state.displacement);
-    w.put("velocity", m_state.velocity);
-    w.put("acceleration", m_state.acceleration);
-    w.put("force", m_state.force);
+    w.put("displacement", displacement);
+    w.put("velocity", velocity);
+    w.put("acceleration", acceleration);
+    w.put("force", force);
     w.put("integrator", integrator.accounts());
-    w.put("cut bonds", std::uint64_t(m_cutter ? m_cutter->n_cut() : 0));
-    w.put("weighted volumes now", restart::Hash().add(m_forces->weighted_volume()).value());
+    w.put("cut bonds", n_cut);
+    w.put("weighted volumes now", m_sums);
     w.put("next field time", m_output->next_time);
     w.put("field times", m_output->fields ? m_output->fields->times() : std::vector<double>());
     w.put("next checkpoint time", m_next_checkpoint);
@@ -342,9 +424,11 @@ namespace peridsif::solver
 
   void PdSolver::read_checkpoint(dynamics::CentralDifference &integrator)
   {
+    // Every process reads the file (a distributed run takes its particles'
+    // entries by global id), so every process makes the same checks.
     restart::Reader r(restart::checkpoint_file(m_output_directory), "pd");
     fingerprint(nullptr, &r);
-    const std::size_t n2 = m_state.displacement.size();
+    const std::size_t n2 = 2 * n_particles_global();
     m_state.step         = r.get_integer("step");
     m_state.time         = r.get_double("time");
     m_state.displacement = r.get_doubles("displacement");
@@ -354,6 +438,14 @@ namespace peridsif::solver
     require(m_state.displacement.size() == n2 && m_state.velocity.size() == n2 &&
               m_state.acceleration.size() == n2 && m_state.force.size() == n2,
             "the checkpoint '" + r.file() + "' holds fields of another size");
+    if (m_local)
+      {
+        m_state.displacement = owned_part(m_state.displacement, 2);
+        m_state.velocity     = owned_part(m_state.velocity, 2);
+        m_state.acceleration = owned_part(m_state.acceleration, 2);
+        m_state.force        = owned_part(m_state.force, 2);
+        m_forces->update_ghosts(m_state.displacement);
+      }
     integrator.restore(r.get_doubles("integrator"));
     // The cut bonds: cut again up to the checkpoint's time. The weighted
     // volumes are recomputed from the weights (one sum per particle), so this
@@ -361,11 +453,11 @@ namespace peridsif::solver
     const std::uint64_t n_cut = r.get_integer("cut bonds");
     if (m_cutter)
       m_cutter->cut_until(m_state.time, m_bonds, *m_forces);
-    require((m_cutter ? m_cutter->n_cut() : 0) == n_cut &&
-              restart::Hash().add(m_forces->weighted_volume()).value() ==
-                r.get_integer("weighted volumes now"),
+    require(cut_bonds_global() == n_cut,
             "the checkpoint '" + r.file() + "' does not fit this run: the bonds cut by its time "
             "differ");
+    check_sums(nullptr, &r, "weighted volumes now", weighted_volume_sums(),
+               "the bonds cut by its time (the weighted volumes)");
     m_output->next_time = r.get_double("next field time");
     const auto field_times = r.get_doubles("field times");
     if (m_output->fields)

@@ -55,6 +55,8 @@ namespace peridsif::parallel
   void barrier();
   /// @p text from rank 0 on every process.
   std::string broadcast(const std::string &text);
+  /// @p values from rank 0 on every process (in place; the sizes must agree).
+  void broadcast(std::vector<double> &values);
 
   /**
    * The part (0 .. n_parts - 1) of each point: recursive coordinate

@@ -127,6 +127,20 @@ namespace peridsif::solver
     void fingerprint(restart::Writer *writer, restart::Reader *reader) const;
     void write_checkpoint(const dynamics::CentralDifference &integrator) const;
     void read_checkpoint(dynamics::CentralDifference &integrator);
+    /// Distributed: the hash of @p values (components per owned particle)
+    /// over the whole plate in global-id order, the same on every process.
+    std::uint64_t global_hash(const std::vector<double> &values, unsigned int components) const;
+    /// Distributed: this process's entries (owned; ghosts 0) of an array of the whole plate.
+    std::vector<double> owned_part(const std::vector<double> &all, unsigned int components) const;
+    /// The sum and the sum of squares of the weighted volumes, over the
+    /// whole plate in global-id order (the same on every process).
+    std::vector<double> weighted_volume_sums() const;
+    /// Write @p sums as checkpoint record @p name, or compare them with the
+    /// stored ones to round-off (peridsif::Error naming @p what otherwise).
+    void check_sums(restart::Writer *writer, restart::Reader *reader, const std::string &name,
+                    const std::vector<double> &sums, const std::string &what) const;
+    /// The bonds the running crack has cut, over all processes.
+    std::uint64_t cut_bonds_global() const;
 
     parameters::Case                      m_parameters;
     std::string                           m_output_directory;
@@ -135,6 +149,8 @@ namespace peridsif::solver
     std::vector<double>                   m_positions; // interleaved x y
     std::vector<double>                   m_volumes;
     std::unique_ptr<parallel::LocalParticles> m_local;
+    std::unique_ptr<parallel::Gather>         m_all_owned; // every owned particle, to rank 0
+    std::uint64_t                             m_positions_hash = 0, m_volumes_hash = 0;
     std::size_t                           m_n_bonds_global = 0;
     bonds::BondList                       m_bonds;
     ospd::Material                        m_material;
@@ -151,7 +167,7 @@ namespace peridsif::solver
     std::size_t                           m_n_steps            = 0;
     double                                m_setup_seconds      = 0.;
     CheckpointOptions                     m_checkpoint;
-    std::uint64_t                         m_setup_weighted_volume_hash = 0;
+    std::vector<double>                   m_setup_weighted_volume_sums;
     double                                m_next_checkpoint            = 0.;
     /// The worst energy balance error seen (Energy::balance_error()), and
     /// whether it was logged as above Output/Energy tolerance.
