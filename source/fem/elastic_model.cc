@@ -9,6 +9,8 @@
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/fracture/analytic.h>
 
+#include "fem_internal.h"
+
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/base/timer.h>
@@ -151,6 +153,12 @@ namespace peridsif::fem
       static char                                  **argv = arguments;
       static dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv);
     }
+
+    bool distributed_run()
+    {
+      return dealii::Utilities::MPI::job_supports_mpi() &&
+             dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD) > 1;
+    }
   } // namespace internal
 
   namespace
@@ -159,47 +167,7 @@ namespace peridsif::fem
 
     Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
 
-    /// Stress and von Mises stress from the displacement gradient.
-    template <int dim>
-    class StressPostprocessor : public dealii::DataPostprocessor<dim>
-    {
-    public:
-      explicit StressPostprocessor(const fracture::ElasticConstants &material)
-        : material(material)
-      {}
-
-      void evaluate_vector_field(const dealii::DataPostprocessorInputs::Vector<dim> &inputs,
-                                 std::vector<dealii::Vector<double>> &computed) const override
-      {
-        for (unsigned int q = 0; q < inputs.solution_gradients.size(); ++q)
-          {
-            const auto   &g = inputs.solution_gradients[q];
-            const Tensor2 s = material.stress({{g[0][0], g[0][1], g[1][0], g[1][1]}});
-            // sigma_33 (plane strain nu (s11 + s22), plane stress 0) for von Mises.
-            const double s33 = material.plane_condition == fracture::PlaneCondition::strain ?
-                                 material.nu * (s[0] + s[3]) :
-                                 0.;
-            computed[q](0) = s[0];
-            computed[q](1) = s[1];
-            computed[q](2) = s[3];
-            computed[q](3) = std::sqrt(0.5 * ((s[0] - s[3]) * (s[0] - s[3]) +
-                                              (s[3] - s33) * (s[3] - s33) +
-                                              (s33 - s[0]) * (s33 - s[0])) +
-                                       3. * s[1] * s[1]);
-          }
-      }
-      std::vector<std::string> get_names() const override
-      {
-        return {"sigma_xx", "sigma_xy", "sigma_yy", "von_mises"};
-      }
-      dealii::UpdateFlags get_needed_update_flags() const override
-      {
-        return dealii::update_gradients;
-      }
-
-    private:
-      fracture::ElasticConstants material;
-    };
+    using internal::StressPostprocessor;
   } // namespace
 
   // ------------------------------------------------------------------ model
@@ -943,27 +911,7 @@ namespace peridsif::fem
 
   namespace
   {
-    /**
-     * Whether a cell (bounding circle: centre @p centre, radius @p radius, in
-     * the tip frame) may be cut by a kink of q (r = r1, r = r2, or a side line of
-     * a rectangle), or holds the tip. Conservative: the bounding circle is tested.
-     */
-    bool needs_fine_rule(const fracture::QDomain &domain, const Point2 &centre, const double radius)
-    {
-      const double distance = centre.norm();
-      if (distance <= radius)
-        return true;
-      const auto brackets = [](const double lo, const double hi, const double value) {
-        return lo <= value && value <= hi;
-      };
-      if (domain.shape == fracture::QDomain::Shape::circle)
-        return brackets(distance - radius, distance + radius, domain.inner) ||
-               brackets(distance - radius, distance + radius, domain.outer);
-      const double x0 = std::abs(centre.x) - radius, x1 = std::abs(centre.x) + radius;
-      const double y0 = std::abs(centre.y) - radius, y1 = std::abs(centre.y) + radius;
-      return brackets(x0, x1, 0.5 * domain.inner) || brackets(x0, x1, 0.5 * domain.outer) ||
-             brackets(y0, y1, 0.5 * domain.inner_height) || brackets(y0, y1, 0.5 * domain.outer_height);
-    }
+    using internal::needs_fine_rule;
   } // namespace
 
   template <int dim>
@@ -1293,128 +1241,150 @@ namespace peridsif::fem
                                                    fracture::PlaneCondition::stress;
     }
 
-    dealii::types::boundary_id
-    edge_id(const std::map<std::string, dealii::types::boundary_id> &ids, const std::string &name,
-            const std::string &what)
-    {
-      const auto found = ids.find(name);
-      if (found == ids.end())
-        {
-          std::string known;
-          for (const auto &[n, id] : ids)
-            known += (known.empty() ? "" : ", ") + n;
-          throw Error(what + ": no edge named '" + name + "' in the mesh (named curves: " + known + ")");
-        }
-      return found->second;
-    }
+    using internal::edge_id;
   } // namespace
+
+  namespace internal
+  {
+    PreparedCase prepare_case(const parameters::Case &case_parameters, const FemParameters &fem,
+                              const DsifOutputOptions &dsif, const growth::CrackGrowthParameters &growth)
+    {
+      fem.validate();
+      require(dsif.normalisation_length > 0. && dsif.reference_stress > 0.,
+              "FEM DSIF normalisation length and reference stress must be > 0");
+      require(dsif.output_interval >= 0., "FEM DSIF output interval must be >= 0");
+      require(dsif.significant_digits >= 1 && dsif.significant_digits <= 17,
+              "FEM DSIF significant digits must lie in [1, 17]");
+      const auto &material_parameters = case_parameters.material;
+      const fracture::ElasticConstants material(material_parameters.youngs_modulus,
+                                                material_parameters.poissons_ratio,
+                                                to_fracture(material_parameters.plane_condition));
+      const double density = material_parameters.density;
+      const bool   is_dynamic = case_parameters.time.analysis == "dynamic";
+
+      // Mesh.
+      double max_support = 0.;
+      for (const auto &d : dsif.domains)
+        {
+          d.validate();
+          max_support = std::max(max_support, d.support_radius());
+        }
+      FemMeshOptions mesh_options;
+      mesh_options.geometry.file         = case_parameters.geometry.mesh_file;
+      mesh_options.geometry.constants    = case_parameters.geometry.mesh_constants;
+      mesh_options.geometry.crack_groups = case_parameters.geometry.crack_groups;
+      mesh_options.element_size          = fem.element_size;
+      mesh_options.tip_element_size      = fem.tip_element_size;
+      mesh_options.refinement_radius =
+        fem.refinement_radius > 0. ? fem.refinement_radius :
+                                     std::max(1.25 * max_support, 4. * fem.tip_element_size);
+      const double end_time = case_parameters.time.end_time;
+      require(!growth.active() || is_dynamic,
+              "Crack growth/Mode = prescribed needs Time/Analysis = dynamic in the FEM model");
+      // The ties' Schur complement is formed from solves with the effective
+      // matrix: an iterative solver would hold the ties to its tolerance only.
+      require(!growth.active() || fem.solver != "cg-amg",
+              "Crack growth/Mode = prescribed needs FEM/Solver = direct or umfpack (the ties of "
+              "the running path are solved exactly)");
+      const fracture::WaveSpeeds speeds = fracture::wave_speeds(material, density);
+      if (growth.active())
+        growth::check_below_rayleigh_speed(growth.max_speed(), speeds.rayleigh);
+      // The q-domains are checked on a coarse read of the plate first, so that a
+      // bad domain fails before the fine meshing; a running tip's domains all
+      // the way to its position at the end time. The meshed part of each path
+      // ends four tip elements beyond that position (or at the path's end).
+      {
+        geometry::MeshOptions coarse = mesh_options.geometry;
+        const geometry::Domain plate = geometry::read_domain(coarse);
+        for (const auto &crack : plate.cracks)
+          for (std::size_t t = 0; t < crack.tips.size(); ++t)
+            for (const auto &d : dsif.domains)
+              validate_q_domain(plate, fracture::TipFrame(crack.tips[t], crack.tip_directions[t]), d);
+        const growth::PrescribedGrowth running(growth, plate);
+        for (const auto &path : running.paths())
+          {
+            const double s_end = path.advance(end_time);
+            if (s_end <= 0.)
+              continue;
+            const std::string where = "Crack growth/Path of tip " + std::to_string(path.tip() + 1);
+            const double      step  = std::max(fem.tip_element_size, 1e-3 * s_end);
+            for (double s = 0.;; s = std::min(s + step, s_end))
+              {
+                const double t = path.time_at(s);
+                try
+                  {
+                    const growth::TipState state = path.state(t);
+                    for (const auto &d : dsif.domains)
+                      validate_q_domain(plate, fracture::TipFrame(state.position, state.direction), d);
+                  }
+                catch (const Error &e)
+                  {
+                    std::ostringstream message;
+                    message << where << ": the running tip at t = " << t << " s: " << e.what();
+                    throw Error(message.str());
+                  }
+                if (s >= s_end)
+                  break;
+              }
+            const double s_mesh = std::min(path.length(), s_end + 4. * fem.tip_element_size);
+            std::vector<Point2> polyline = {path.vertices().front()};
+            double              length   = 0.;
+            for (std::size_t k = 1; k < path.vertices().size(); ++k)
+              {
+                length += (path.vertices()[k] - path.vertices()[k - 1]).norm();
+                if (length >= s_mesh)
+                  break;
+                polyline.push_back(path.vertices()[k]);
+              }
+            polyline.push_back(path.point_at(s_mesh));
+            std::ostringstream message;
+            message << where << ": the meshed path ends at (" << polyline.back().x << ", "
+                    << polyline.back().y
+                    << ") within a tip element of the plate's boundary (the tip would run out of it)";
+            require(plate.contains(polyline.back()) &&
+                      plate.distance_to_boundary(polyline.back()) > fem.tip_element_size,
+                    message.str());
+            mesh_options.paths.push_back(polyline);
+          }
+      }
+      return {material, density, is_dynamic, end_time, speeds, mesh_options};
+    }
+
+      dealii::types::boundary_id
+      edge_id(const std::map<std::string, dealii::types::boundary_id> &ids, const std::string &name,
+              const std::string &what)
+      {
+        const auto found = ids.find(name);
+        if (found == ids.end())
+          {
+            std::string known;
+            for (const auto &[n, id] : ids)
+              known += (known.empty() ? "" : ", ") + n;
+            throw Error(what + ": no edge named '" + name + "' in the mesh (named curves: " + known + ")");
+          }
+        return found->second;
+      }
+  } // namespace internal
 
   FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
                         const DsifOutputOptions &dsif, const std::string &output_directory,
                         const growth::CrackGrowthParameters &growth,
                         const FemCheckpointOptions &checkpoint)
   {
+    if (internal::distributed_run())
+      return run_fem_distributed(case_parameters, fem, dsif, output_directory, growth, checkpoint);
     using clock          = std::chrono::steady_clock;
     const auto start     = clock::now();
     const auto seconds   = [](clock::time_point a, clock::time_point b) {
       return std::chrono::duration<double>(b - a).count();
     };
-    fem.validate();
-    require(dsif.normalisation_length > 0. && dsif.reference_stress > 0.,
-            "FEM DSIF normalisation length and reference stress must be > 0");
-    require(dsif.output_interval >= 0., "FEM DSIF output interval must be >= 0");
-    const auto &material_parameters = case_parameters.material;
-    const fracture::ElasticConstants material(material_parameters.youngs_modulus,
-                                              material_parameters.poissons_ratio,
-                                              to_fracture(material_parameters.plane_condition));
-    const double density = material_parameters.density;
-    const bool   is_dynamic = case_parameters.time.analysis == "dynamic";
-
-    // Mesh.
-    double max_support = 0.;
-    for (const auto &d : dsif.domains)
-      {
-        d.validate();
-        max_support = std::max(max_support, d.support_radius());
-      }
-    FemMeshOptions mesh_options;
-    mesh_options.geometry.file         = case_parameters.geometry.mesh_file;
-    mesh_options.geometry.constants    = case_parameters.geometry.mesh_constants;
-    mesh_options.geometry.crack_groups = case_parameters.geometry.crack_groups;
-    mesh_options.element_size          = fem.element_size;
-    mesh_options.tip_element_size      = fem.tip_element_size;
-    mesh_options.refinement_radius =
-      fem.refinement_radius > 0. ? fem.refinement_radius :
-                                   std::max(1.25 * max_support, 4. * fem.tip_element_size);
-    const double end_time = case_parameters.time.end_time;
-    require(!growth.active() || is_dynamic,
-            "Crack growth/Mode = prescribed needs Time/Analysis = dynamic in the FEM model");
-    // The ties' Schur complement is formed from solves with the effective
-    // matrix: an iterative solver would hold the ties to its tolerance only.
-    require(!growth.active() || fem.solver != "cg-amg",
-            "Crack growth/Mode = prescribed needs FEM/Solver = direct or umfpack (the ties of "
-            "the running path are solved exactly)");
-    const fracture::WaveSpeeds speeds = fracture::wave_speeds(material, density);
-    if (growth.active())
-      growth::check_below_rayleigh_speed(growth.max_speed(), speeds.rayleigh);
-    // The q-domains are checked on a coarse read of the plate first, so that a
-    // bad domain fails before the fine meshing; a running tip's domains all
-    // the way to its position at the end time. The meshed part of each path
-    // ends four tip elements beyond that position (or at the path's end).
-    {
-      geometry::MeshOptions coarse = mesh_options.geometry;
-      const geometry::Domain plate = geometry::read_domain(coarse);
-      for (const auto &crack : plate.cracks)
-        for (std::size_t t = 0; t < crack.tips.size(); ++t)
-          for (const auto &d : dsif.domains)
-            validate_q_domain(plate, fracture::TipFrame(crack.tips[t], crack.tip_directions[t]), d);
-      const growth::PrescribedGrowth running(growth, plate);
-      for (const auto &path : running.paths())
-        {
-          const double s_end = path.advance(end_time);
-          if (s_end <= 0.)
-            continue;
-          const std::string where = "Crack growth/Path of tip " + std::to_string(path.tip() + 1);
-          const double      step  = std::max(fem.tip_element_size, 1e-3 * s_end);
-          for (double s = 0.;; s = std::min(s + step, s_end))
-            {
-              const double t = path.time_at(s);
-              try
-                {
-                  const growth::TipState state = path.state(t);
-                  for (const auto &d : dsif.domains)
-                    validate_q_domain(plate, fracture::TipFrame(state.position, state.direction), d);
-                }
-              catch (const Error &e)
-                {
-                  std::ostringstream message;
-                  message << where << ": the running tip at t = " << t << " s: " << e.what();
-                  throw Error(message.str());
-                }
-              if (s >= s_end)
-                break;
-            }
-          const double s_mesh = std::min(path.length(), s_end + 4. * fem.tip_element_size);
-          std::vector<Point2> polyline = {path.vertices().front()};
-          double              length   = 0.;
-          for (std::size_t k = 1; k < path.vertices().size(); ++k)
-            {
-              length += (path.vertices()[k] - path.vertices()[k - 1]).norm();
-              if (length >= s_mesh)
-                break;
-              polyline.push_back(path.vertices()[k]);
-            }
-          polyline.push_back(path.point_at(s_mesh));
-          std::ostringstream message;
-          message << where << ": the meshed path ends at (" << polyline.back().x << ", "
-                  << polyline.back().y
-                  << ") within a tip element of the plate's boundary (the tip would run out of it)";
-          require(plate.contains(polyline.back()) &&
-                    plate.distance_to_boundary(polyline.back()) > fem.tip_element_size,
-                  message.str());
-          mesh_options.paths.push_back(polyline);
-        }
-    }
+    const internal::PreparedCase     prepared = internal::prepare_case(case_parameters, fem, dsif, growth);
+    const fracture::ElasticConstants &material     = prepared.material;
+    const double                      density      = prepared.density;
+    const bool                        is_dynamic   = prepared.is_dynamic;
+    const double                      end_time     = prepared.end_time;
+    const fracture::WaveSpeeds       &speeds       = prepared.speeds;
+    const FemMeshOptions             &mesh_options = prepared.mesh_options;
     dealii::Triangulation<2>                          triangulation;
     std::map<std::string, dealii::types::boundary_id> ids;
     const geometry::Domain plate = create_cracked_mesh(mesh_options, triangulation, ids);
@@ -1522,7 +1492,7 @@ namespace peridsif::fem
     require(csv.good(), "cannot open '" + csv_name + "' for writing");
     if (!checkpoint.restart)
       csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
-    csv << std::setprecision(10);
+    csv << std::setprecision(static_cast<int>(dsif.significant_digits));
     csv.flush();
     const double norm = dsif.reference_stress * std::sqrt(M_PI * dsif.normalisation_length);
     // The rows of one output time are computed on a second thread from a
@@ -1550,7 +1520,7 @@ namespace peridsif::fem
       pending = std::async(std::launch::async, [&, t, with_inertia, now] {
         const auto         rows_start = clock::now();
         std::ostringstream text;
-        text << std::setprecision(10);
+        text << std::setprecision(static_cast<int>(dsif.significant_digits));
         for (std::size_t tip = 0; tip < now.size(); ++tip)
           for (const auto &d : dsif.domains)
             {
@@ -1709,7 +1679,7 @@ namespace peridsif::fem
         restart::cut_back(csv_name, length);
         csv.open(csv_name, std::ios::out | std::ios::app);
         require(csv.good(), "cannot open '" + csv_name + "' for writing");
-        csv << std::setprecision(10);
+        csv << std::setprecision(static_cast<int>(dsif.significant_digits));
         std::cout << "FEM: restarted from " << checkpoint_name << " at step " << step << " of "
                   << n_steps << " (t = " << model.time() << " s)" << std::endl;
       }

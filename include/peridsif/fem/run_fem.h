@@ -29,6 +29,10 @@ namespace peridsif::fem
     double reference_stress = 1e6;
     /// Time between two rows (s); 0 = every step.
     double output_interval = 0.;
+    /// Significant digits of the numbers in fem_dsif.csv, 1 to 17 (17: every
+    /// double exactly, e.g. to compare runs to round-off; 10: the file as it
+    /// always was).
+    unsigned int significant_digits = 10;
   };
 
   /// What a run did.
@@ -150,4 +154,29 @@ namespace peridsif::fem
                         const DsifOutputOptions &dsif, const std::string &output_directory,
                         const growth::CrackGrowthParameters &growth = growth::CrackGrowthParameters(),
                         const FemCheckpointOptions &checkpoint = FemCheckpointOptions());
+
+  /**
+   * run_fem() distributed over the processes of MPI_COMM_WORLD (MPI started;
+   * run_fem() calls it when there is more than one process; on one process it
+   * runs the distributed path too, for tests). Every process meshes the plate
+   * (the same gmsh mesh, checked) into a parallel::shared::Triangulation
+   * partitioned by METIS; the matrices and vectors are PETSc's, distributed by
+   * the locally owned DoFs; the Newmark effective matrix is factorised once by
+   * MUMPS (through PETSc, Cholesky) and each step is one distributed
+   * back-substitution. The interaction integral's samples are taken where
+   * their cells live, gathered to rank 0 and put in the order of the cells'
+   * global (active cell) index, which is the order of the one-process run, so
+   * K is summed in the same order on any number of processes: K differs
+   * between process counts by the round-off of the solves only. Rank 0 writes
+   * fem_dsif.csv and the fields (the whole mesh, gathered) and prints the
+   * progress lines. Same files as run_fem().
+   *
+   * Runs on one process for now (peridsif::Error, the same on every process):
+   * Time/Analysis = quasi-static, crack growth (running tips), checkpoints and
+   * --restart, FEM/Solver = cg-amg (direct and umfpack both mean MUMPS here).
+   */
+  FemRunSummary run_fem_distributed(const parameters::Case &case_parameters, const FemParameters &fem,
+                                    const DsifOutputOptions &dsif, const std::string &output_directory,
+                                    const growth::CrackGrowthParameters &growth = growth::CrackGrowthParameters(),
+                                    const FemCheckpointOptions &checkpoint = FemCheckpointOptions());
 } // namespace peridsif::fem

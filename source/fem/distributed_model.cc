@@ -1,0 +1,816 @@
+/**
+ * @file distributed_model.cc
+ * run_fem_distributed(): the dynamic FEM model of run_fem() over the
+ * processes of MPI_COMM_WORLD. A parallel::shared::Triangulation (every
+ * process holds the whole mesh, METIS partitions the cells), PETSc matrices
+ * and vectors distributed by the locally owned DoFs, the Newmark effective
+ * matrix factorised once by MUMPS, and the interaction integral's samples
+ * gathered to rank 0 in the order of the one-process run.
+ */
+#include <peridsif/base/exceptions.h>
+#include <peridsif/fem/elastic_model.h>
+#include <peridsif/fem/fem_mesh.h>
+#include <peridsif/fem/run_fem.h>
+#include <peridsif/fracture/interaction_integral.h>
+#include <peridsif/fracture/tip_frame.h>
+
+#include "fem_internal.h"
+
+#include <deal.II/base/index_set.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/distributed/shared_tria.h>
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/fe/fe_system.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/fe/mapping_q.h>
+#include <deal.II/lac/affine_constraints.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/lac/petsc_precondition.h>
+#include <deal.II/lac/petsc_solver.h>
+#include <deal.II/lac/petsc_sparse_matrix.h>
+#include <deal.II/lac/petsc_vector.h>
+#include <deal.II/lac/solver_cg.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/sparsity_tools.h>
+#include <deal.II/lac/vector.h>
+#include <deal.II/numerics/data_out.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+namespace peridsif::fem
+{
+  namespace
+  {
+    using dealii::types::global_dof_index;
+    using PetscVector = dealii::PETScWrappers::MPI::Vector;
+    using PetscMatrix = dealii::PETScWrappers::MPI::SparseMatrix;
+
+    Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
+
+    /// Throw peridsif::Error(@p message) on every process unless @p ok on rank 0 (collective).
+    void require_on_root(const bool ok, const std::string &message, const MPI_Comm comm)
+    {
+      int flag = ok ? 1 : 0;
+      MPI_Bcast(&flag, 1, MPI_INT, 0, comm);
+      require(flag == 1, message);
+    }
+
+    /**
+     * The elastodynamic model of ElasticModel (same weak form, mass,
+     * Newmark average acceleration, quadrature rules of the samples),
+     * distributed: each process assembles its locally owned cells, PETSc
+     * holds the matrices by the owned DoFs, MUMPS factorises M + dt^2/4 K once.
+     * Zero Dirichlet values only (the dynamic analysis).
+     */
+    class DistributedModel
+    {
+    public:
+      DistributedModel(const MPI_Comm comm, const dealii::parallel::shared::Triangulation<2> &triangulation,
+                       const fracture::ElasticConstants &material, const double density,
+                       const unsigned int degree)
+        : comm(comm)
+        , triangulation(triangulation)
+        , material(material)
+        , density(density)
+        , degree(degree)
+        , fe(dealii::FE_Q<2>(degree), 2)
+        , mapping(1)
+        , dof_handler(triangulation)
+      {
+        require(degree == 1 || degree == 2, "the FEM degree must be 1 or 2, got " + std::to_string(degree));
+        require(std::isfinite(density) && density > 0., "the FEM density must be > 0 (kg/m^3)");
+      }
+      ~DistributedModel()
+      {
+        direct_solver.reset();
+        dof_handler.clear();
+      }
+
+      void add_traction(const dealii::types::boundary_id id, const Point2 &value)
+      {
+        tractions.push_back({id, value});
+      }
+      void add_dirichlet(const dealii::types::boundary_id id, const bool x, const bool y)
+      {
+        dirichlet.push_back({id, x, y});
+      }
+
+      void setup_system()
+      {
+        dof_handler.distribute_dofs(fe);
+        owned = dof_handler.locally_owned_dofs();
+        dealii::DoFTools::extract_locally_active_dofs(dof_handler, active);
+        setup_constraints();
+        dealii::DynamicSparsityPattern dsp(active);
+        dealii::DoFTools::make_sparsity_pattern(dof_handler, dsp, constraints, false);
+        dealii::SparsityTools::distribute_sparsity_pattern(dsp, owned, comm, active);
+        for (PetscMatrix *m : {&stiffness_matrix, &mass_matrix, &effective_matrix})
+          m->reinit(owned, owned, dsp, comm);
+        for (PetscVector *v : {&unit_load, &solution, &velocity_vector, &acceleration_vector, &predictor, &rhs})
+          v->reinit(owned, comm);
+        ghosted_solution.reinit(owned, active, comm);
+        ghosted_acceleration.reinit(owned, active, comm);
+      }
+
+      /// K, M and the unit load f on the locally owned cells, as ElasticModel::assemble_system().
+      void assemble_system()
+      {
+        const dealii::QGauss<2>     quadrature(degree + 1);
+        const dealii::QGauss<1>     face_quadrature(degree + 1);
+        dealii::FEValues<2>         fe_values(mapping, fe, quadrature,
+                                      dealii::update_values | dealii::update_gradients |
+                                        dealii::update_JxW_values);
+        dealii::FEFaceValues<2>     fe_face_values(mapping, fe, face_quadrature,
+                                               dealii::update_values | dealii::update_JxW_values);
+        const unsigned int          n = fe.n_dofs_per_cell();
+        dealii::FullMatrix<double>  cell_stiffness(n, n), cell_mass(n, n);
+        dealii::Vector<double>      cell_load(n);
+        std::vector<global_dof_index> dofs(n);
+        const dealii::FEValuesExtractors::Vector displacement(0);
+        const double lambda = material.lambda_in_plane(), G = material.G();
+        std::vector<dealii::SymmetricTensor<2, 2>> eps(n);
+        std::vector<double>                        div(n);
+        std::vector<dealii::Tensor<1, 2>>          phi(n);
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          {
+            if (!cell->is_locally_owned())
+              continue;
+            fe_values.reinit(cell);
+            cell_stiffness = 0.;
+            cell_mass      = 0.;
+            cell_load      = 0.;
+            for (const unsigned int q : fe_values.quadrature_point_indices())
+              {
+                const double JxW = fe_values.JxW(q);
+                for (unsigned int i = 0; i < n; ++i)
+                  {
+                    eps[i] = fe_values[displacement].symmetric_gradient(i, q);
+                    div[i] = fe_values[displacement].divergence(i, q);
+                    phi[i] = fe_values[displacement].value(i, q);
+                  }
+                for (unsigned int i = 0; i < n; ++i)
+                  for (unsigned int j = 0; j <= i; ++j)
+                    {
+                      cell_stiffness(i, j) += (lambda * div[i] * div[j] + 2. * G * (eps[i] * eps[j])) * JxW;
+                      cell_mass(i, j) += density * (phi[i] * phi[j]) * JxW;
+                    }
+              }
+            for (unsigned int i = 0; i < n; ++i)
+              for (unsigned int j = 0; j < i; ++j)
+                {
+                  cell_stiffness(j, i) = cell_stiffness(i, j);
+                  cell_mass(j, i)      = cell_mass(i, j);
+                }
+            for (const unsigned int f : cell->face_indices())
+              if (cell->face(f)->at_boundary())
+                for (const Traction &t : tractions)
+                  if (t.id == cell->face(f)->boundary_id())
+                    {
+                      fe_face_values.reinit(cell, f);
+                      for (const unsigned int q : fe_face_values.quadrature_point_indices())
+                        for (unsigned int i = 0; i < n; ++i)
+                          {
+                            const unsigned int c = fe.system_to_component_index(i).first;
+                            cell_load(i) += (c == 0 ? t.value.x : t.value.y) *
+                                            fe_face_values.shape_value(i, q) * fe_face_values.JxW(q);
+                          }
+                    }
+            cell->get_dof_indices(dofs);
+            constraints.distribute_local_to_global(cell_stiffness, dofs, stiffness_matrix);
+            constraints.distribute_local_to_global(cell_mass, dofs, mass_matrix);
+            constraints.distribute_local_to_global(cell_load, dofs, unit_load);
+          }
+        stiffness_matrix.compress(dealii::VectorOperation::add);
+        mass_matrix.compress(dealii::VectorOperation::add);
+        unit_load.compress(dealii::VectorOperation::add);
+      }
+
+      /// As ElasticModel::initialise_dynamics(): a_0 = M^-1 g(0) f, then MUMPS factorises M + dt^2/4 K.
+      void initialise_dynamics(const double time_step, const double initial_load_factor)
+      {
+        require(std::isfinite(time_step) && time_step > 0., "the FEM time step must be > 0");
+        dt = time_step;
+        effective_matrix = 0.;
+        effective_matrix.add(1., mass_matrix);
+        effective_matrix.add(0.25 * dt * dt, stiffness_matrix);
+        solution        = 0.;
+        velocity_vector = 0.;
+        rhs             = unit_load;
+        rhs *= initial_load_factor;
+        acceleration_vector = 0.;
+        if (rhs.l2_norm() > 0.)
+          {
+            dealii::SolverControl               control(2000, 1e-13 * rhs.l2_norm(), false, false);
+            dealii::SolverCG<PetscVector>       cg(control);
+            dealii::PETScWrappers::PreconditionJacobi jacobi(mass_matrix);
+            cg.solve(mass_matrix, acceleration_vector, rhs, jacobi);
+            constraints.set_zero(acceleration_vector);
+          }
+        const auto start = std::chrono::steady_clock::now();
+        direct_solver    = std::make_unique<dealii::PETScWrappers::SparseDirectMUMPS>(direct_control, comm);
+        direct_solver->set_symmetric_mode(true);
+        // The factorisation happens in the first solve; done here (the result is not used).
+        direct_solver->solve(effective_matrix, predictor, unit_load);
+        factorisation_time =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        current_time     = 0.;
+        external_work    = 0.;
+        last_load_factor = initial_load_factor;
+      }
+
+      /// As ElasticModel::do_timestep() without ties.
+      void do_timestep(const double load_factor)
+      {
+        const double load_before = unit_load * solution;
+        const double beta_dt2    = 0.25 * dt * dt;
+        predictor                = solution;
+        predictor.add(dt, velocity_vector, beta_dt2, acceleration_vector);
+        velocity_vector.add(0.5 * dt, acceleration_vector);
+        stiffness_matrix.vmult(rhs, predictor);
+        rhs.sadd(-1., load_factor, unit_load);
+        constraints.set_zero(rhs);
+        const auto start = std::chrono::steady_clock::now();
+        direct_solver->solve(effective_matrix, acceleration_vector, rhs);
+        solve_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        constraints.set_zero(acceleration_vector);
+        solution = predictor;
+        solution.add(beta_dt2, acceleration_vector);
+        velocity_vector.add(0.5 * dt, acceleration_vector);
+        current_time += dt;
+        external_work += 0.5 * (last_load_factor + load_factor) * (unit_load * solution - load_before);
+        last_load_factor = load_factor;
+      }
+
+      ElasticModel<2>::Energy energy() const
+      {
+        ElasticModel<2>::Energy e;
+        e.kinetic       = 0.5 * mass_matrix.matrix_norm_square(velocity_vector);
+        e.strain        = 0.5 * stiffness_matrix.matrix_norm_square(solution);
+        e.external_work = external_work;
+        return e;
+      }
+
+      /// Whether every displacement, velocity and acceleration is finite (the same on every process).
+      bool finite() const
+      {
+        return std::isfinite(solution.mean_value()) && std::isfinite(velocity_vector.mean_value()) &&
+               std::isfinite(acceleration_vector.mean_value());
+      }
+
+      /// Bring the fields the samples read to the DoFs of the locally owned cells.
+      void update_ghosts()
+      {
+        ghosted_solution     = solution;
+        ghosted_acceleration = acceleration_vector;
+      }
+
+      /**
+       * ElasticModel::samples(frame, domain) of the current (dynamic) state,
+       * after update_ghosts(): each process takes the samples of its locally
+       * owned cells (the same cells, rules and fields as the one-process
+       * model), rank @p owner gathers them and orders them by the cells'
+       * active index, the order of ElasticModel::samples(). Empty on the
+       * other ranks. Collective; throws the same on every process.
+       */
+      fracture::Samples samples(const fracture::TipFrame &frame, const fracture::QDomain &domain,
+                                const unsigned int owner) const
+      {
+        domain.validate();
+        const double           support = domain.support_radius();
+        const dealii::Point<2> tip(frame.tip.x, frame.tip.y);
+        const dealii::QIterated<2> fine_rule(dealii::QGauss<1>(degree + 1), 4);
+        const dealii::QGauss<2>    plain_rule(degree + 2);
+        const dealii::UpdateFlags  flags = dealii::update_values | dealii::update_gradients |
+                                          dealii::update_quadrature_points | dealii::update_JxW_values;
+        dealii::FEValues<2> fine_values(mapping, fe, fine_rule, flags);
+        dealii::FEValues<2> plain_values(mapping, fe, plain_rule, flags);
+        const dealii::FEValuesExtractors::Vector displacement(0);
+        std::vector<dealii::Tensor<2, 2>>        gradients(fine_rule.size());
+        std::vector<dealii::Tensor<1, 2>>        accelerations(fine_rule.size());
+
+        // Per cell: its active index, its number of samples, then per sample
+        // x, y, JxW, the displacement gradient (4) and the acceleration (2).
+        constexpr unsigned int per_sample = 9;
+        std::vector<double>    local;
+        int                    tip_in_mesh = 0;
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          {
+            if (!cell->is_locally_owned())
+              continue;
+            double radius = 0.;
+            for (const unsigned int v : cell->vertex_indices())
+              radius = std::max(radius, cell->vertex(v).distance(cell->center()));
+            const double distance = cell->center().distance(tip);
+            if (distance - radius > support)
+              continue;
+            if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
+              tip_in_mesh = cell->point_inside(tip) ? 1 : 0;
+            const Point2 local_centre = frame.to_local(to_point2(cell->center()));
+            dealii::FEValues<2> &fe_values =
+              internal::needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
+            fe_values.reinit(cell);
+            const unsigned int n_q = fe_values.n_quadrature_points;
+            gradients.resize(n_q);
+            accelerations.resize(n_q);
+            fe_values[displacement].get_function_gradients(ghosted_solution, gradients);
+            fe_values[displacement].get_function_values(ghosted_acceleration, accelerations);
+            const std::size_t head = local.size();
+            local.push_back(static_cast<double>(cell->active_cell_index()));
+            local.push_back(0.);
+            for (unsigned int q = 0; q < n_q; ++q)
+              {
+                const Point2 x = to_point2(fe_values.quadrature_point(q));
+                if (!domain.in_support(frame.to_local(x)))
+                  continue;
+                const auto &g = gradients[q];
+                local.insert(local.end(), {x.x, x.y, fe_values.JxW(q), g[0][0], g[0][1], g[1][0],
+                                           g[1][1], accelerations[q][0], accelerations[q][1]});
+                local[head + 1] += 1.;
+              }
+            if (local[head + 1] == 0.)
+              local.resize(head);
+          }
+        int found = 0;
+        MPI_Allreduce(&tip_in_mesh, &found, 1, MPI_INT, MPI_MAX, comm);
+        if (!found)
+          {
+            std::ostringstream message;
+            message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
+                    << ") lies outside the FE mesh";
+            throw Error(message.str());
+          }
+
+        const unsigned int rank    = dealii::Utilities::MPI::this_mpi_process(comm);
+        const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+        const int          count   = static_cast<int>(local.size());
+        std::vector<int>   counts(rank == owner ? n_ranks : 0), offsets(rank == owner ? n_ranks + 1 : 0);
+        MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, static_cast<int>(owner), comm);
+        std::vector<double> all;
+        if (rank == owner)
+          {
+            offsets[0] = 0;
+            for (unsigned int r = 0; r < n_ranks; ++r)
+              offsets[r + 1] = offsets[r] + counts[r];
+            all.resize(offsets[n_ranks]);
+          }
+        MPI_Gatherv(local.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                    MPI_DOUBLE, static_cast<int>(owner), comm);
+        fracture::Samples result;
+        if (rank != owner)
+          return result;
+        // The cells in their global order (each cell lives on one process).
+        std::vector<std::pair<double, std::size_t>> cells; // active index, offset in all
+        for (std::size_t k = 0; k < all.size(); k += 2 + per_sample * static_cast<std::size_t>(all[k + 1]))
+          cells.emplace_back(all[k], k);
+        std::sort(cells.begin(), cells.end());
+        for (const auto &[index, k] : cells)
+          {
+            const auto n_samples = static_cast<std::size_t>(all[k + 1]);
+            for (std::size_t s = 0; s < n_samples; ++s)
+              {
+                const double *d = all.data() + k + 2 + per_sample * s;
+                const Tensor2 grad{{d[3], d[4], d[5], d[6]}};
+                result.position.push_back({d[0], d[1]});
+                result.weight.push_back(d[2]);
+                result.displacement_gradient.push_back(grad);
+                result.stress.push_back(material.stress(grad));
+                result.acceleration.push_back({d[7], d[8]});
+                result.density.push_back(density);
+              }
+          }
+        return result;
+      }
+
+      /**
+       * ElasticModel::output_results() by rank 0 on the whole mesh (collective):
+       * the fields gathered on every process (DataOut's set-up of a vector on
+       * a parallel mesh is collective), the patches of every cell built and
+       * written by rank 0 only.
+       */
+      void output_results(const std::string &file_name) const
+      {
+        const dealii::IndexSet all = dealii::complete_index_set(dof_handler.n_dofs());
+        PetscVector            u(owned, all, comm), v(owned, all, comm);
+        u = solution;
+        v = velocity_vector;
+        dealii::Vector<double> u_all(dof_handler.n_dofs()), v_all(dof_handler.n_dofs());
+        {
+          std::vector<global_dof_index> indices(dof_handler.n_dofs());
+          for (global_dof_index i = 0; i < dof_handler.n_dofs(); ++i)
+            indices[i] = i;
+          u.extract_subvector_to(indices.begin(), indices.end(), u_all.begin());
+          v.extract_subvector_to(indices.begin(), indices.end(), v_all.begin());
+        }
+        const bool                       root = dealii::Utilities::MPI::this_mpi_process(comm) == 0;
+        internal::StressPostprocessor<2> stress(material);
+        dealii::DataOut<2>               data_out;
+        using cell_iterator = dealii::DataOut<2>::cell_iterator;
+        // every cell of the shared mesh, not only rank 0's
+        data_out.set_cell_selection(
+          [](const dealii::Triangulation<2> &t) { return cell_iterator(t.begin_active()); },
+          [](const dealii::Triangulation<2> &, const cell_iterator &cell) {
+            dealii::Triangulation<2>::active_cell_iterator next(cell);
+            ++next;
+            return cell_iterator(next);
+          });
+        data_out.attach_dof_handler(dof_handler);
+        const std::vector<dealii::DataComponentInterpretation::DataComponentInterpretation>
+          vector_field(2, dealii::DataComponentInterpretation::component_is_part_of_vector);
+        data_out.add_data_vector(u_all, std::vector<std::string>(2, "displacement"),
+                                 dealii::DataOut<2>::type_dof_data, vector_field);
+        data_out.add_data_vector(v_all, std::vector<std::string>(2, "velocity"),
+                                 dealii::DataOut<2>::type_dof_data, vector_field);
+        data_out.add_data_vector(u_all, stress);
+        bool ok = true;
+        if (root)
+          {
+            data_out.build_patches(mapping, degree);
+            std::ofstream out(file_name);
+            data_out.write_vtu(out);
+            ok = out.good();
+          }
+        require_on_root(ok, "cannot write '" + file_name + "'", comm);
+      }
+
+      global_dof_index n_dofs() const { return dof_handler.n_dofs(); }
+      double           time() const { return current_time; }
+      double           factorisation_seconds() const { return factorisation_time; }
+      double           solve_seconds() const { return solve_time; }
+
+    private:
+      struct Traction
+      {
+        dealii::types::boundary_id id;
+        Point2                     value;
+      };
+      struct Dirichlet
+      {
+        dealii::types::boundary_id id;
+        bool                       x, y;
+      };
+
+      /// ElasticModel::setup_constraints() with zero values: every process sees every cell.
+      void setup_constraints()
+      {
+        constraints.clear();
+        std::vector<global_dof_index> dofs(fe.n_dofs_per_cell());
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          for (const unsigned int f : cell->face_indices())
+            {
+              if (!cell->face(f)->at_boundary())
+                continue;
+              const auto id = cell->face(f)->boundary_id();
+              for (const Dirichlet &d : dirichlet)
+                {
+                  if (d.id != id)
+                    continue;
+                  cell->get_dof_indices(dofs);
+                  for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+                    {
+                      if (!fe.has_support_on_face(i, f))
+                        continue;
+                      const unsigned int component = fe.system_to_component_index(i).first;
+                      if ((component == 0 && !d.x) || (component == 1 && !d.y))
+                        continue;
+                      if (!constraints.is_constrained(dofs[i]))
+                        constraints.add_line(dofs[i]);
+                    }
+                }
+            }
+        constraints.close();
+      }
+
+      MPI_Comm                                          comm;
+      const dealii::parallel::shared::Triangulation<2> &triangulation;
+      fracture::ElasticConstants                        material;
+      double                                            density;
+      unsigned int                                      degree;
+      dealii::FESystem<2>                               fe;
+      dealii::MappingQ<2>                               mapping;
+      dealii::DoFHandler<2>                             dof_handler;
+      dealii::IndexSet                                  owned, active;
+      dealii::AffineConstraints<double>                 constraints;
+      std::vector<Traction>                             tractions;
+      std::vector<Dirichlet>                            dirichlet;
+
+      PetscMatrix stiffness_matrix, mass_matrix, effective_matrix;
+      PetscVector unit_load, solution, velocity_vector, acceleration_vector, predictor, rhs;
+      PetscVector ghosted_solution, ghosted_acceleration;
+      dealii::SolverControl                                     direct_control;
+      std::unique_ptr<dealii::PETScWrappers::SparseDirectMUMPS> direct_solver;
+      double current_time = 0., dt = 0., external_work = 0., last_load_factor = 0.;
+      double factorisation_time = 0., solve_time = 0.;
+    };
+
+    /// A hash of the mesh (cells, vertices, boundary ids), to check that every process has the same.
+    std::uint64_t mesh_hash(const dealii::Triangulation<2> &triangulation)
+    {
+      std::uint64_t h   = 1469598103934665603ull;
+      const auto    mix = [&h](const std::uint64_t value) {
+        h ^= value;
+        h *= 1099511628211ull;
+      };
+      for (const auto &cell : triangulation.active_cell_iterators())
+        {
+          for (const unsigned int v : cell->vertex_indices())
+            for (unsigned int d = 0; d < 2; ++d)
+              {
+                std::uint64_t bits;
+                const double  x = cell->vertex(v)[d];
+                std::memcpy(&bits, &x, sizeof bits);
+                mix(bits);
+              }
+          for (const unsigned int f : cell->face_indices())
+            mix(cell->face(f)->at_boundary() ? cell->face(f)->boundary_id() : 0xffffu);
+        }
+      return h;
+    }
+  } // namespace
+
+  FemRunSummary run_fem_distributed(const parameters::Case &case_parameters, const FemParameters &fem,
+                                    const DsifOutputOptions &dsif, const std::string &output_directory,
+                                    const growth::CrackGrowthParameters &growth,
+                                    const FemCheckpointOptions &checkpoint)
+  {
+    using clock        = std::chrono::steady_clock;
+    const auto start   = clock::now();
+    const auto seconds = [](clock::time_point a, clock::time_point b) {
+      return std::chrono::duration<double>(b - a).count();
+    };
+    internal::ensure_mpi();
+    const MPI_Comm     comm    = MPI_COMM_WORLD;
+    const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+    const bool         root    = dealii::Utilities::MPI::this_mpi_process(comm) == 0;
+
+    // Every check below reads the same inputs on every process, so a refusal
+    // or a bad input throws the same error everywhere (no process waits).
+    const internal::PreparedCase prepared = internal::prepare_case(case_parameters, fem, dsif, growth);
+    const std::string            one = " runs on one process for now (run it without mpirun)";
+    require(prepared.is_dynamic, "the static FEM analysis (Time/Analysis = quasi-static)" + one);
+    require(!growth.active(), "FEM crack growth (Crack growth/Mode = prescribed)" + one);
+    require(std::isfinite(checkpoint.interval) && checkpoint.interval >= 0.,
+            "Output/Checkpoint interval must be >= 0 (s)");
+    require(checkpoint.interval == 0. && !checkpoint.restart,
+            "FEM checkpoints (Output/Checkpoint interval > 0) and --restart" + one);
+    require(fem.solver != "cg-amg", "FEM/Solver = cg-amg" + one +
+                                      "; under MPI the FEM solves with MUMPS (FEM/Solver = direct)");
+    const fracture::ElasticConstants &material = prepared.material;
+    const double                      end_time = prepared.end_time;
+
+    dealii::parallel::shared::Triangulation<2> triangulation(
+      comm, dealii::Triangulation<2>::none, false,
+      dealii::parallel::shared::Triangulation<2>::partition_metis);
+    std::map<std::string, dealii::types::boundary_id> ids;
+    const geometry::Domain plate = create_cracked_mesh(prepared.mesh_options, triangulation, ids);
+    {
+      const unsigned long long h = mesh_hash(triangulation);
+      unsigned long long       lo = 0, hi = 0;
+      MPI_Allreduce(&h, &lo, 1, MPI_UNSIGNED_LONG_LONG, MPI_MIN, comm);
+      MPI_Allreduce(&h, &hi, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, comm);
+      require(lo == hi, "the MPI processes meshed the plate differently (gmsh): the FEM cannot "
+                        "run distributed on this mesh");
+    }
+
+    std::vector<fracture::TipFrame> frames;
+    for (const auto &crack : plate.cracks)
+      for (std::size_t t = 0; t < crack.tips.size(); ++t)
+        frames.emplace_back(crack.tips[t], crack.tip_directions[t]);
+    for (const auto &frame : frames)
+      for (const auto &d : dsif.domains)
+        validate_q_domain(plate, frame, d);
+
+    DistributedModel model(comm, triangulation, material, prepared.density, fem.degree);
+    const auto &loads = case_parameters.loads;
+    for (const auto &t : loads.tractions)
+      model.add_traction(internal::edge_id(ids, t.edge, "Loads/Tractions"), {t.tx, t.ty});
+    for (const auto &e : loads.clamped_edges)
+      model.add_dirichlet(internal::edge_id(ids, e, "Loads/Clamped edges"), true, true);
+    for (const auto &e : loads.fixed_x_edges)
+      model.add_dirichlet(internal::edge_id(ids, e, "Loads/Fixed x edges"), true, false);
+    for (const auto &e : loads.fixed_y_edges)
+      model.add_dirichlet(internal::edge_id(ids, e, "Loads/Fixed y edges"), false, true);
+    model.setup_system();
+    model.assemble_system();
+
+    namespace fs = std::filesystem;
+    const std::string csv_name = (fs::path(output_directory) / "fem_dsif.csv").string();
+    std::ofstream     csv;
+    {
+      bool made = true;
+      if (root)
+        {
+          std::error_code error;
+          fs::create_directories(output_directory, error);
+          made = fs::is_directory(output_directory);
+        }
+      require_on_root(made, "cannot create the output directory '" + output_directory + "'", comm);
+      bool opened = true;
+      if (root)
+        {
+          csv.open(csv_name, std::ios::out | std::ios::trunc);
+          csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
+          csv << std::setprecision(static_cast<int>(dsif.significant_digits));
+          csv.flush();
+          opened = csv.good();
+        }
+      require_on_root(opened, "cannot open '" + csv_name + "' for writing", comm);
+    }
+    const double norm = dsif.reference_stress * std::sqrt(M_PI * dsif.normalisation_length);
+    double       dsif_seconds = 0.;
+    // The rows of one output time: the samples of each (tip, domain) pair
+    // gathered to one process (pair p to rank p mod N), which sums its
+    // integral in the one-process order; rank 0 gathers the K and writes; a
+    // non-finite K or a failed write stops every process.
+    const unsigned int rank    = dealii::Utilities::MPI::this_mpi_process(comm);
+    const std::size_t  n_pairs = frames.size() * dsif.domains.size();
+    std::vector<double> K_local(2 * n_pairs), K_all(root ? 2 * n_pairs * n_ranks : 0);
+    const auto write_rows = [&](const double t) {
+      const auto rows_start = clock::now();
+      model.update_ghosts();
+      std::fill(K_local.begin(), K_local.end(), 0.);
+      for (std::size_t p = 0; p < n_pairs; ++p)
+        {
+          const std::size_t        tip = p / dsif.domains.size();
+          const auto              &d   = dsif.domains[p % dsif.domains.size()];
+          const unsigned int       owner = static_cast<unsigned int>(p % n_ranks);
+          const fracture::Samples  s     = model.samples(frames[tip], d, owner);
+          if (rank != owner)
+            continue;
+          const fracture::SifPair K = fracture::interaction_integral(s, frames[tip], d, material);
+          K_local[2 * p]     = K.K_I;
+          K_local[2 * p + 1] = K.K_II;
+        }
+      MPI_Gather(K_local.data(), static_cast<int>(2 * n_pairs), MPI_DOUBLE, K_all.data(),
+                 static_cast<int>(2 * n_pairs), MPI_DOUBLE, 0, comm);
+      std::ostringstream text;
+      text << std::setprecision(static_cast<int>(dsif.significant_digits));
+      int status[3] = {0, 0, 0}; // 1: K not finite (tip, domain); 2: write failed
+      for (std::size_t p = 0; root && p < n_pairs && status[0] == 0; ++p)
+        {
+          const std::size_t tip = p / dsif.domains.size(), k = p % dsif.domains.size();
+          const double     *K   = K_all.data() + 2 * n_pairs * (p % n_ranks) + 2 * p;
+          if (!std::isfinite(K[0]) || !std::isfinite(K[1]))
+            {
+              status[0] = 1;
+              status[1] = static_cast<int>(tip);
+              status[2] = static_cast<int>(k);
+              break;
+            }
+          text << t << ',' << tip << ',' << dsif.domains[k].name << ',' << K[0] << ',' << K[1] << ','
+               << K[0] / norm << ',' << K[1] / norm << ',' << frames[tip].tip.x << ','
+               << frames[tip].tip.y << ',' << 0. << '\n';
+        }
+      if (root && status[0] == 0)
+        {
+          csv << text.str();
+          csv.flush();
+          if (!csv.good())
+            status[0] = 2;
+        }
+      MPI_Bcast(status, 3, MPI_INT, 0, comm);
+      if (status[0] == 1)
+        {
+          std::ostringstream message;
+          message << "the FEM DSIF of tip " << status[1] << ", q-domain "
+                  << dsif.domains[static_cast<std::size_t>(status[2])].name
+                  << ", is not finite at t = " << t << " s; fem_dsif.csv keeps the rows before it";
+          throw InstabilityError(message.str());
+        }
+      require(status[0] == 0, "cannot write to '" + csv_name + "'");
+      dsif_seconds += seconds(rows_start, clock::now());
+    };
+
+    const auto &output = case_parameters.output;
+    std::vector<std::pair<double, std::string>> pvd;
+    unsigned int                                n_fields = 0;
+    const auto write_fields = [&](const double t) {
+      if (!output.write_fields)
+        return;
+      std::ostringstream name;
+      name << "fem_fields_" << std::setw(4) << std::setfill('0') << n_fields++ << ".vtu";
+      model.output_results((fs::path(output_directory) / name.str()).string());
+      pvd.emplace_back(t, name.str());
+      if (root)
+        {
+          std::ofstream index((fs::path(output_directory) / "fem_fields.pvd").string());
+          dealii::DataOutBase::write_pvd_record(index, pvd);
+        }
+    };
+
+    FemRunSummary summary;
+    summary.n_cells = triangulation.n_global_active_cells();
+    summary.n_dofs  = model.n_dofs();
+    if (root)
+      std::cout << "FEM: " << summary.n_cells << " cells, degree " << fem.degree << ", "
+                << summary.n_dofs << " DoFs, " << frames.size() << " tips, solver MUMPS (PETSc) on "
+                << n_ranks << " MPI processes" << std::endl;
+
+    const double c_d = prepared.speeds.dilatational;
+    double dt = fem.time_step > 0. ? fem.time_step :
+                                     default_time_step(fem.courant_number, fem.element_size,
+                                                       fem.degree, c_d);
+    const unsigned int n_steps =
+      end_time > 0. ?
+        static_cast<unsigned int>(parameters::step_count(
+          end_time, dt, fem.time_step > 0. ? "FEM/Time step" : "FEM/Courant number")) :
+        0;
+    if (n_steps > 0)
+      dt = end_time / n_steps;
+    summary.time_step = dt;
+    if (root)
+      std::cout << "FEM: Newmark average acceleration, dt = " << dt << " s ("
+                << (fem.time_step > 0. ? "given" : "Courant rule") << "), " << n_steps
+                << " steps to " << end_time << " s" << std::endl;
+    const auto   loop_start = clock::now();
+    double       next_row   = 0.;
+    double       next_field = output.field_interval > 0. ? 0. : end_time;
+    const double eps_time   = 1e-3 * dt;
+    const auto   observer   = [&](const unsigned int step, const double t) {
+      if (step == 0)
+        summary.setup_seconds = seconds(start, clock::now());
+      if (t >= next_row - eps_time || step == n_steps)
+        {
+          write_rows(t);
+          next_row = dsif.output_interval > 0. ? next_row + dsif.output_interval : t;
+          while (dsif.output_interval > 0. && next_row <= t + eps_time)
+            next_row += dsif.output_interval;
+        }
+      if (t >= next_field - eps_time || (step == n_steps && output.field_interval > 0.))
+        {
+          write_fields(t);
+          next_field = output.field_interval > 0. ? next_field + output.field_interval :
+                                                    std::numeric_limits<double>::max();
+          while (next_field <= t + eps_time)
+            next_field += output.field_interval;
+        }
+    };
+    model.initialise_dynamics(dt, loads.time_factor(0.));
+    observer(0, 0.);
+    unsigned int step           = 0;
+    double       worst_balance  = 0.;
+    bool         balance_warned = false;
+    const auto   check_energy   = [&] {
+      const auto   e     = model.energy();
+      const double error = e.balance_error();
+      if (std::abs(error) > std::abs(worst_balance))
+        worst_balance = error;
+      if (std::abs(error) > case_parameters.output.energy_tolerance && !balance_warned)
+        {
+          balance_warned = true;
+          if (root)
+            std::cout << "warning: the FEM energy balance drifts by " << std::setprecision(3)
+                      << 100. * error << " % of the work of the loads at step " << step
+                      << " (t = " << model.time() << " s), beyond Output/Energy tolerance = "
+                      << 100. * case_parameters.output.energy_tolerance << " %: kinetic "
+                      << e.kinetic << ", strain " << e.strain << ", work " << e.external_work
+                      << " J/m" << std::setprecision(6) << std::endl;
+        }
+    };
+    while (step < n_steps && model.time() < end_time - 1e-3 * dt)
+      {
+        model.do_timestep(loads.time_factor(model.time() + dt));
+        ++step;
+        if (!model.finite())
+          {
+            std::ostringstream message;
+            message << "the FEM run went unstable at step " << step << " (t = " << model.time()
+                    << " s): a displacement, velocity or acceleration is not finite";
+            throw InstabilityError(message.str());
+          }
+        if (step % 10 == 0 || step == n_steps)
+          check_energy();
+        observer(step, model.time());
+      }
+    summary.n_steps          = n_steps;
+    summary.energy_balance   = worst_balance;
+    summary.energy_warning   = balance_warned;
+    summary.total_seconds    = seconds(start, clock::now());
+    summary.seconds_per_step = n_steps > 0 ? seconds(loop_start, clock::now()) / n_steps : 0.;
+    summary.solve_seconds    = model.solve_seconds();
+    summary.dsif_seconds     = dsif_seconds;
+    if (root)
+      std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
+                << summary.total_seconds << " s (setup " << summary.setup_seconds
+                << " s, of which MUMPS factorisation " << model.factorisation_seconds()
+                << " s; back-substitutions " << summary.solve_seconds << " s, DSIF "
+                << summary.dsif_seconds << " s) on " << n_ranks << " MPI processes; energy balance within "
+                << std::setprecision(3) << 100. * std::abs(worst_balance)
+                << " % of the work of the loads" << (balance_warned ? " (ABOVE Output/Energy tolerance)" : "")
+                << std::setprecision(6) << std::endl;
+    return summary;
+  }
+} // namespace peridsif::fem
