@@ -60,6 +60,21 @@ if(TARGET peridsif-cli AND PERIDSIF_PYTHON)
   set_tests_properties(fuzz_cli PROPERTIES TIMEOUT 1200 LABELS fuzz)
 endif()
 peridsif_test(test_fem peridsif_fem peridsif_restart peridsif_growth peridsif_ospd peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
+# The distributed FEM model (issue 11): coarse case 1 under mpirun -np 1, 2,
+# 3 against the one-process model; its own main (the runs are children of the
+# test started through mpirun). `ctest -L mpi` runs it alone.
+find_program(PERIDSIF_MPIRUN NAMES mpirun mpiexec)
+if(PERIDSIF_MPIRUN AND TARGET peridsif_fem AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_fem_mpi.cc)
+  add_executable(test_fem_mpi test_fem_mpi.cc)
+  deal_ii_setup_target(test_fem_mpi)
+  target_link_libraries(test_fem_mpi peridsif_fem peridsif_restart peridsif_growth peridsif_ospd
+    peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base ${GMSH_LIBRARY}
+    GTest::gtest)
+  target_compile_definitions(test_fem_mpi PRIVATE
+    PERIDSIF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PERIDSIF_MPIRUN="${PERIDSIF_MPIRUN}")
+  add_test(NAME test_fem_mpi COMMAND test_fem_mpi)
+  set_tests_properties(test_fem_mpi PROPERTIES TIMEOUT 1500 LABELS mpi)
+endif()
 
 # The installed package works from another deal.II project.
 add_test(NAME install_and_find_package

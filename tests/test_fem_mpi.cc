@@ -1,0 +1,309 @@
+/**
+ * @file test_fem_mpi.cc
+ * The distributed FEM model (issue 11, part 4): coarse case 1 (dynamic,
+ * stationary crack) with 1, 2 and 3 MPI processes gives the same K, and the
+ * distributed run on one process agrees with the one-process model; the
+ * refusals and bad inputs under MPI stop every process with one line.
+ *
+ * One executable, two roles: `test_fem_mpi --run MODE DIR [ANALYSIS] [EDGE]`
+ * is one run of coarse case 1 into DIR (MODE serial: run_fem() without MPI,
+ * as the program without mpirun; distributed: MPI started, run_fem_distributed();
+ * dispatch: MPI started, run_fem(), which goes distributed on more than one
+ * process); without --run it is the GoogleTest suite, which starts those runs
+ * with mpirun (PERIDSIF_MPIRUN) and compares their fem_dsif.csv. ctest label: mpi.
+ */
+#include <peridsif/base/exceptions.h>
+#include <peridsif/base/parameters.h>
+#include <peridsif/fem/fem_parameters.h>
+#include <peridsif/fem/run_fem.h>
+#include <peridsif/fracture/q_domain.h>
+
+#include <deal.II/base/mpi.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>
+
+using namespace peridsif;
+namespace fs = std::filesystem;
+
+namespace
+{
+  const std::string meshes = std::string(PERIDSIF_SOURCE_DIR) + "/meshes/";
+  std::string       self; // this executable
+
+  /// Case 1 of CASES.md (as in test_fem), 16 us, fields at 8 us.
+  parameters::Case case_1(const std::string &analysis, const std::string &top_edge)
+  {
+    parameters::Case c;
+    c.geometry.mesh_file       = meshes + "inclined_crack.geo";
+    c.geometry.crack_groups    = {"crack"};
+    c.material.youngs_modulus  = 199.992e9;
+    c.material.poissons_ratio  = 0.3;
+    c.material.density         = 5000.;
+    c.material.plane_condition = PlaneCondition::strain;
+    c.loads.tractions          = {{top_edge, 0., 1e6}, {"bottom", 0., -1e6}};
+    c.loads.time_function      = "heaviside";
+    c.time.analysis            = analysis;
+    c.time.end_time            = 16e-6;
+    c.output.write_fields      = true;
+    c.output.field_interval    = 8e-6;
+    return c;
+  }
+
+  /// Coarse: Q2, 2 mm elements, 0.2 mm at the tips (a few seconds).
+  fem::FemParameters coarse_fem()
+  {
+    fem::FemParameters f;
+    f.element_size     = 2e-3;
+    f.tip_element_size = 2e-4;
+    return f;
+  }
+
+  /// Domains A, B, C of case 1, a row every 0.1 us, every double exactly (17 digits).
+  fem::DsifOutputOptions dsif_options()
+  {
+    fem::DsifOutputOptions d;
+    d.domains = {fracture::QDomain::make_circle("B", 1.2e-3, 1.4e-3),
+                 fracture::QDomain::make_circle("A", 0.8e-3, 1.0e-3),
+                 fracture::QDomain::make_square("C", 1.5e-3, 1.7e-3)};
+    d.normalisation_length = 7.07e-3;
+    d.reference_stress     = 1e6;
+    d.output_interval      = 1e-7;
+    d.significant_digits   = 17;
+    return d;
+  }
+
+  /// One run (the child role); exit status 1 on an Error (one line from rank 0), 3 on an instability.
+  int child(int argc, char **argv)
+  {
+    const std::string mode     = argv[2];
+    const std::string dir      = argv[3];
+    const std::string analysis = argc > 4 ? argv[4] : "dynamic";
+    const std::string top      = argc > 5 ? argv[5] : "top";
+    std::optional<dealii::Utilities::MPI::MPI_InitFinalize> mpi;
+    if (mode != "serial")
+      mpi.emplace(argc, argv, 1);
+    const bool root = !mpi || dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+    try
+      {
+        const auto c = case_1(analysis, top);
+        if (mode == "distributed")
+          fem::run_fem_distributed(c, coarse_fem(), dsif_options(), dir);
+        else
+          fem::run_fem(c, coarse_fem(), dsif_options(), dir);
+      }
+    catch (const InstabilityError &e)
+      {
+        if (root)
+          std::cerr << "error: " << e.what() << std::endl;
+        return 3;
+      }
+    catch (const Error &e)
+      {
+        if (root)
+          std::cerr << "error: " << e.what() << std::endl;
+        return 1;
+      }
+    return 0;
+  }
+
+  fs::path scratch(const std::string &name)
+  {
+    const fs::path path = fs::temp_directory_path() / ("peridsif-test-fem-mpi-" + name);
+    fs::remove_all(path);
+    fs::create_directories(path);
+    return path;
+  }
+
+  /// Run `self --run ARGS` under mpirun -np @p n (0: without mpirun); output into @p log.
+  int run(const unsigned int n, const std::string &arguments, const fs::path &log)
+  {
+    std::string command = "timeout 600 ";
+    if (n > 0)
+      command += std::string(PERIDSIF_MPIRUN) + " --allow-run-as-root --oversubscribe -np " +
+                 std::to_string(n) + " ";
+    command += "'" + self + "' --run " + arguments + " > '" + log.string() + "' 2>&1";
+    const int status = std::system(command.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  std::string read_file(const fs::path &file)
+  {
+    std::ifstream     in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+
+  std::size_t count_of(const std::string &text, const std::string &what)
+  {
+    std::size_t count = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
+      ++count;
+    return count;
+  }
+
+  struct Row
+  {
+    std::string         key;    ///< time, tip, domain as written
+    std::vector<double> values; ///< K_I, K_II, K_I_norm, K_II_norm
+    std::string         tip;    ///< tip_x, tip_y, speed as written
+  };
+
+  std::vector<Row> read_csv(const fs::path &file, std::string &header)
+  {
+    std::ifstream in(file);
+    std::getline(in, header);
+    std::vector<Row> rows;
+    std::string      line;
+    while (std::getline(in, line))
+      {
+        std::vector<std::string> fields;
+        std::stringstream        s(line);
+        std::string              field;
+        while (std::getline(s, field, ','))
+          fields.push_back(field);
+        if (fields.size() != 10)
+          continue;
+        Row r;
+        r.key = fields[0] + "," + fields[1] + "," + fields[2];
+        for (int k = 3; k < 7; ++k)
+          r.values.push_back(std::stod(fields[k]));
+        r.tip = fields[7] + "," + fields[8] + "," + fields[9];
+        rows.push_back(r);
+      }
+    return rows;
+  }
+
+  /// The largest |K| (K_I and K_II, Pa m^0.5) of @p rows.
+  double peak(const std::vector<Row> &rows)
+  {
+    double p = 0.;
+    for (const Row &r : rows)
+      p = std::max({p, std::abs(r.values[0]), std::abs(r.values[1])});
+    return p;
+  }
+
+  /// The largest difference of K_I, K_II (and the normalised ones times their
+  /// scale) between @p a and @p b, as a fraction of @p scale; the rows must match.
+  double max_difference(const std::vector<Row> &a, const std::vector<Row> &b, const double scale)
+  {
+    EXPECT_EQ(a.size(), b.size());
+    double worst = 0.;
+    const double norm = 1e6 * std::sqrt(M_PI * 7.07e-3);
+    for (std::size_t k = 0; k < std::min(a.size(), b.size()); ++k)
+      {
+        EXPECT_EQ(a[k].key, b[k].key) << "row " << k;
+        EXPECT_EQ(a[k].tip, b[k].tip) << "row " << k;
+        for (int c = 0; c < 4; ++c)
+          worst = std::max(worst, std::abs(a[k].values[c] - b[k].values[c]) * (c < 2 ? 1. : norm) / scale);
+      }
+    return worst;
+  }
+} // namespace
+
+TEST(FemMpi, Case1SameKOnOneTwoAndThreeProcesses)
+{
+  // Coarse case 1 (dynamic, stationary crack, Q2, 2 mm / 0.2 mm elements,
+  // 16 us, domains B, A, C, a row every 0.1 us, 17 digits): the one-process
+  // model (no MPI), the distributed model on 1 process, and run_fem() under
+  // mpirun -np 2 and 3 (distributed). The distributed K are summed in the
+  // one-process order of the samples (gathered to rank 0, sorted by the cells'
+  // active index), so K differs between process counts only by the round-off
+  // of the MUMPS solves (another partition numbers the DoFs, and so orders
+  // the factorisation, differently): the issue's bound, 1e-10 of the peak
+  // |K|. The distributed model on 1 process against the one-process model
+  // (CHOLMOD's Cholesky factor against MUMPS's, the initial a_0 by CG to
+  // 1e-13 in both): round-off of two direct solvers, the same bound.
+  const fs::path dir = scratch("case1");
+  ASSERT_EQ(run(0, "serial '" + (dir / "serial").string() + "'", dir / "serial.log"), 0)
+    << read_file(dir / "serial.log");
+  ASSERT_EQ(run(1, "distributed '" + (dir / "np1").string() + "'", dir / "np1.log"), 0)
+    << read_file(dir / "np1.log");
+  ASSERT_EQ(run(2, "dispatch '" + (dir / "np2").string() + "'", dir / "np2.log"), 0)
+    << read_file(dir / "np2.log");
+  ASSERT_EQ(run(3, "dispatch '" + (dir / "np3").string() + "'", dir / "np3.log"), 0)
+    << read_file(dir / "np3.log");
+  std::cout << read_file(dir / "np2.log");
+
+  std::string header_serial, header;
+  const auto  serial = read_csv(dir / "serial" / "fem_dsif.csv", header_serial);
+  const auto  np1    = read_csv(dir / "np1" / "fem_dsif.csv", header);
+  EXPECT_EQ(header, header_serial);
+  const auto np2 = read_csv(dir / "np2" / "fem_dsif.csv", header);
+  EXPECT_EQ(header, header_serial);
+  const auto np3 = read_csv(dir / "np3" / "fem_dsif.csv", header);
+  EXPECT_EQ(header, header_serial);
+  // 161 output times x 2 tips x 3 domains
+  EXPECT_EQ(serial.size(), 161u * 6u);
+  const double p = peak(serial);
+  EXPECT_GT(p, 1e5);
+  const double d1s = max_difference(np1, serial, p), d21 = max_difference(np2, np1, p),
+               d31 = max_difference(np3, np1, p), d32 = max_difference(np3, np2, p);
+  std::cout << "peak |K| " << p << " Pa m^0.5; largest difference / peak: np1 vs serial " << d1s
+            << ", np2 vs np1 " << d21 << ", np3 vs np1 " << d31 << ", np3 vs np2 " << d32 << "\n";
+  EXPECT_LT(d1s, 1e-10);
+  EXPECT_LT(d21, 1e-10);
+  EXPECT_LT(d31, 1e-10);
+  EXPECT_LT(d32, 1e-10);
+  // The log of each run has one set of progress lines (rank 0's).
+  const std::string log2 = read_file(dir / "np2.log");
+  EXPECT_NE(log2.find("on 2 MPI processes"), std::string::npos) << log2;
+  EXPECT_EQ(count_of(log2, "FEM: Newmark"), 1u) << log2;
+  // The same field files as the one-process run.
+  for (const char *name : {"fem_fields.pvd", "fem_fields_0000.vtu", "fem_fields_0001.vtu", "fem_fields_0002.vtu"})
+    for (const char *run_dir : {"serial", "np2", "np3"})
+      EXPECT_TRUE(fs::is_regular_file(dir / run_dir / name)) << run_dir << "/" << name;
+  EXPECT_FALSE(fs::exists(dir / "np2" / "fem_fields_0003.vtu"));
+  // the same index, but for the line with the time it was written
+  const auto index = [](const fs::path &file) {
+    std::string text = read_file(file);
+    const auto  at   = text.find("#This file was generated");
+    if (at != std::string::npos)
+      text.erase(at, text.find('\n', at) - at);
+    return text;
+  };
+  EXPECT_EQ(index(dir / "np2" / "fem_fields.pvd"), index(dir / "serial" / "fem_fields.pvd"));
+}
+
+TEST(FemMpi, RefusalsAndBadInputStopEveryProcess)
+{
+  // Under mpirun -np 2: what runs on one process for now (here the static
+  // analysis) and a bad input found after meshing (an edge the mesh lacks)
+  // are one line from rank 0 and exit status 1 on every process (mpirun
+  // returns it), never a hang (the runs are under `timeout 600`).
+  const fs::path dir = scratch("refusals");
+  EXPECT_EQ(run(2, "dispatch '" + (dir / "static").string() + "' quasi-static", dir / "static.log"), 1);
+  const std::string log = read_file(dir / "static.log");
+  EXPECT_NE(log.find("error: the static FEM analysis (Time/Analysis = quasi-static) runs on one "
+                     "process for now"),
+            std::string::npos)
+    << log;
+  EXPECT_EQ(count_of(log, "error:"), 1u) << log;
+
+  EXPECT_EQ(run(2, "dispatch '" + (dir / "edge").string() + "' dynamic nowhere", dir / "edge.log"), 1);
+  const std::string edge = read_file(dir / "edge.log");
+  EXPECT_NE(edge.find("error: Loads/Tractions: no edge named 'nowhere'"), std::string::npos) << edge;
+  EXPECT_EQ(count_of(edge, "error:"), 1u) << edge;
+}
+
+int main(int argc, char **argv)
+{
+  self = fs::absolute(argv[0]).string();
+  if (argc >= 4 && std::string(argv[1]) == "--run")
+    return child(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
