@@ -5,8 +5,9 @@
  * distributed run on one process agrees with the one-process model; the
  * refusals and bad inputs under MPI stop every process with one line.
  *
- * One executable, two roles: `test_fem_mpi --run MODE DIR [ANALYSIS] [EDGE]`
- * is one run of coarse case 1 into DIR (MODE serial: run_fem() without MPI,
+ * One executable, two roles: `test_fem_mpi --run MODE DIR [ANALYSIS [EDGE
+ * [ELEMENT_SIZE FIELD_INTERVAL THREADS]]]` is one run of case 1 into DIR
+ * (coarse unless ELEMENT_SIZE is given; MODE serial: run_fem() without MPI,
  * as the program without mpirun; distributed: MPI started, run_fem_distributed();
  * dispatch: MPI started, run_fem(), which goes distributed on more than one
  * process); without --run it is the GoogleTest suite, which starts those runs
@@ -19,6 +20,7 @@
 #include <peridsif/fracture/q_domain.h>
 
 #include <deal.II/base/mpi.h>
+#include <deal.II/base/multithread_info.h>
 
 #include <gtest/gtest.h>
 
@@ -92,17 +94,30 @@ namespace
     const std::string dir      = argv[3];
     const std::string analysis = argc > 4 ? argv[4] : "dynamic";
     const std::string top      = argc > 5 ? argv[5] : "top";
+    // for timings: the element size, the field interval and the threads per process
+    const double       element_size   = argc > 6 ? std::stod(argv[6]) : coarse_fem().element_size;
+    const double       field_interval = argc > 7 ? std::stod(argv[7]) : 8e-6;
+    const unsigned int threads        = argc > 8 ? std::stoul(argv[8]) : 1;
     std::optional<dealii::Utilities::MPI::MPI_InitFinalize> mpi;
     if (mode != "serial")
-      mpi.emplace(argc, argv, 1);
+      mpi.emplace(argc, argv, threads);
+    else if (argc > 8)
+      dealii::MultithreadInfo::set_thread_limit(threads);
     const bool root = !mpi || dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
     try
       {
-        const auto c = case_1(analysis, top);
+        auto c                  = case_1(analysis, top);
+        c.output.field_interval = field_interval;
+        auto f                  = coarse_fem();
+        if (argc > 6)
+          {
+            f.element_size     = element_size;
+            f.tip_element_size = 1e-4;
+          }
         if (mode == "distributed")
-          fem::run_fem_distributed(c, coarse_fem(), dsif_options(), dir);
+          fem::run_fem_distributed(c, f, dsif_options(), dir);
         else
-          fem::run_fem(c, coarse_fem(), dsif_options(), dir);
+          fem::run_fem(c, f, dsif_options(), dir);
       }
     catch (const InstabilityError &e)
       {

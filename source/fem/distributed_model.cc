@@ -59,8 +59,6 @@ namespace peridsif::fem
     using PetscVector = dealii::PETScWrappers::MPI::Vector;
     using PetscMatrix = dealii::PETScWrappers::MPI::SparseMatrix;
 
-    Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
-
     /// Throw peridsif::Error(@p message) on every process unless @p ok on rank 0 (collective).
     void require_on_root(const bool ok, const std::string &message, const MPI_Comm comm)
     {
@@ -129,70 +127,17 @@ namespace peridsif::fem
       /// K, M and the unit load f on the locally owned cells, as ElasticModel::assemble_system().
       void assemble_system()
       {
-        const dealii::QGauss<2>     quadrature(degree + 1);
-        const dealii::QGauss<1>     face_quadrature(degree + 1);
-        dealii::FEValues<2>         fe_values(mapping, fe, quadrature,
-                                      dealii::update_values | dealii::update_gradients |
-                                        dealii::update_JxW_values);
-        dealii::FEFaceValues<2>     fe_face_values(mapping, fe, face_quadrature,
-                                               dealii::update_values | dealii::update_JxW_values);
-        const unsigned int          n = fe.n_dofs_per_cell();
-        dealii::FullMatrix<double>  cell_stiffness(n, n), cell_mass(n, n);
-        dealii::Vector<double>      cell_load(n);
-        std::vector<global_dof_index> dofs(n);
-        const dealii::FEValuesExtractors::Vector displacement(0);
-        const double lambda = material.lambda_in_plane(), G = material.G();
-        std::vector<dealii::SymmetricTensor<2, 2>> eps(n);
-        std::vector<double>                        div(n);
-        std::vector<dealii::Tensor<1, 2>>          phi(n);
+        internal::CellAssembler<2>    assembler(mapping, fe, degree, material, density);
+        std::vector<global_dof_index> dofs(fe.n_dofs_per_cell());
         for (const auto &cell : dof_handler.active_cell_iterators())
           {
             if (!cell->is_locally_owned())
               continue;
-            fe_values.reinit(cell);
-            cell_stiffness = 0.;
-            cell_mass      = 0.;
-            cell_load      = 0.;
-            for (const unsigned int q : fe_values.quadrature_point_indices())
-              {
-                const double JxW = fe_values.JxW(q);
-                for (unsigned int i = 0; i < n; ++i)
-                  {
-                    eps[i] = fe_values[displacement].symmetric_gradient(i, q);
-                    div[i] = fe_values[displacement].divergence(i, q);
-                    phi[i] = fe_values[displacement].value(i, q);
-                  }
-                for (unsigned int i = 0; i < n; ++i)
-                  for (unsigned int j = 0; j <= i; ++j)
-                    {
-                      cell_stiffness(i, j) += (lambda * div[i] * div[j] + 2. * G * (eps[i] * eps[j])) * JxW;
-                      cell_mass(i, j) += density * (phi[i] * phi[j]) * JxW;
-                    }
-              }
-            for (unsigned int i = 0; i < n; ++i)
-              for (unsigned int j = 0; j < i; ++j)
-                {
-                  cell_stiffness(j, i) = cell_stiffness(i, j);
-                  cell_mass(j, i)      = cell_mass(i, j);
-                }
-            for (const unsigned int f : cell->face_indices())
-              if (cell->face(f)->at_boundary())
-                for (const Traction &t : tractions)
-                  if (t.id == cell->face(f)->boundary_id())
-                    {
-                      fe_face_values.reinit(cell, f);
-                      for (const unsigned int q : fe_face_values.quadrature_point_indices())
-                        for (unsigned int i = 0; i < n; ++i)
-                          {
-                            const unsigned int c = fe.system_to_component_index(i).first;
-                            cell_load(i) += (c == 0 ? t.value.x : t.value.y) *
-                                            fe_face_values.shape_value(i, q) * fe_face_values.JxW(q);
-                          }
-                    }
+            assembler.compute(cell, tractions);
             cell->get_dof_indices(dofs);
-            constraints.distribute_local_to_global(cell_stiffness, dofs, stiffness_matrix);
-            constraints.distribute_local_to_global(cell_mass, dofs, mass_matrix);
-            constraints.distribute_local_to_global(cell_load, dofs, unit_load);
+            constraints.distribute_local_to_global(assembler.stiffness, dofs, stiffness_matrix);
+            constraints.distribute_local_to_global(assembler.mass, dofs, mass_matrix);
+            constraints.distribute_local_to_global(assembler.load, dofs, unit_load);
           }
         stiffness_matrix.compress(dealii::VectorOperation::add);
         mass_matrix.compress(dealii::VectorOperation::add);
@@ -290,62 +235,34 @@ namespace peridsif::fem
                                 const unsigned int owner) const
       {
         domain.validate();
-        const double           support = domain.support_radius();
-        const dealii::Point<2> tip(frame.tip.x, frame.tip.y);
-        const dealii::QIterated<2> fine_rule(dealii::QGauss<1>(degree + 1), 4);
-        const dealii::QGauss<2>    plain_rule(degree + 2);
-        const dealii::UpdateFlags  flags = dealii::update_values | dealii::update_gradients |
-                                          dealii::update_quadrature_points | dealii::update_JxW_values;
-        dealii::FEValues<2> fine_values(mapping, fe, fine_rule, flags);
-        dealii::FEValues<2> plain_values(mapping, fe, plain_rule, flags);
-        const dealii::FEValuesExtractors::Vector displacement(0);
-        std::vector<dealii::Tensor<2, 2>>        gradients(fine_rule.size());
-        std::vector<dealii::Tensor<1, 2>>        accelerations(fine_rule.size());
-
+        internal::CellSampler<2> sampler(mapping, fe, degree, frame, domain);
         // Per cell: its active index, its number of samples, then per sample
         // x, y, JxW, the displacement gradient (4) and the acceleration (2).
         constexpr unsigned int per_sample = 9;
         std::vector<double>    local;
-        int                    tip_in_mesh = 0;
+        bool                   tip_in_mesh = false;
         for (const auto &cell : dof_handler.active_cell_iterators())
           {
             if (!cell->is_locally_owned())
               continue;
-            double radius = 0.;
-            for (const unsigned int v : cell->vertex_indices())
-              radius = std::max(radius, cell->vertex(v).distance(cell->center()));
-            const double distance = cell->center().distance(tip);
-            if (distance - radius > support)
-              continue;
-            if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
-              tip_in_mesh = cell->point_inside(tip) ? 1 : 0;
-            const Point2 local_centre = frame.to_local(to_point2(cell->center()));
-            dealii::FEValues<2> &fe_values =
-              internal::needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
-            fe_values.reinit(cell);
-            const unsigned int n_q = fe_values.n_quadrature_points;
-            gradients.resize(n_q);
-            accelerations.resize(n_q);
-            fe_values[displacement].get_function_gradients(ghosted_solution, gradients);
-            fe_values[displacement].get_function_values(ghosted_acceleration, accelerations);
             const std::size_t head = local.size();
             local.push_back(static_cast<double>(cell->active_cell_index()));
             local.push_back(0.);
-            for (unsigned int q = 0; q < n_q; ++q)
-              {
-                const Point2 x = to_point2(fe_values.quadrature_point(q));
-                if (!domain.in_support(frame.to_local(x)))
-                  continue;
-                const auto &g = gradients[q];
-                local.insert(local.end(), {x.x, x.y, fe_values.JxW(q), g[0][0], g[0][1], g[1][0],
-                                           g[1][1], accelerations[q][0], accelerations[q][1]});
-                local[head + 1] += 1.;
-              }
+            sampler.sample(cell, ghosted_solution, &ghosted_acceleration,
+                           static_cast<const PetscVector *>(nullptr), tip_in_mesh,
+                           [&](const Point2 &x, const double JxW, const unsigned int q) {
+                             const auto &g = sampler.gradients[q];
+                             const auto &a = sampler.accelerations[q];
+                             local.insert(local.end(), {x.x, x.y, JxW, g[0][0], g[0][1], g[1][0],
+                                                        g[1][1], a[0], a[1]});
+                             local[head + 1] += 1.;
+                           });
             if (local[head + 1] == 0.)
               local.resize(head);
           }
-        int found = 0;
-        MPI_Allreduce(&tip_in_mesh, &found, 1, MPI_INT, MPI_MAX, comm);
+        const int in_mesh = tip_in_mesh ? 1 : 0;
+        int       found   = 0;
+        MPI_Allreduce(&in_mesh, &found, 1, MPI_INT, MPI_MAX, comm);
         if (!found)
           {
             std::ostringstream message;

@@ -363,22 +363,10 @@ namespace peridsif::fem
     unit_load        = 0.;
     lifting          = 0.;
 
-    const dealii::QGauss<dim>     quadrature(degree + 1);
-    const dealii::QGauss<dim - 1> face_quadrature(degree + 1);
-    dealii::FEValues<dim>         fe_values(mapping, fe, quadrature,
-                                    dealii::update_values | dealii::update_gradients |
-                                      dealii::update_JxW_values);
-    dealii::FEFaceValues<dim>     fe_face_values(mapping, fe, face_quadrature,
-                                             dealii::update_values | dealii::update_JxW_values);
+    internal::CellAssembler<dim>  assembler(mapping, fe, degree, material, density);
     const unsigned int            n = fe.n_dofs_per_cell();
-    dealii::FullMatrix<double>    cell_stiffness(n, n), cell_mass(n, n);
-    dealii::Vector<double>        cell_load(n), zero(n);
+    dealii::Vector<double>        zero(n);
     std::vector<global_dof_index> dofs(n);
-    const dealii::FEValuesExtractors::Vector displacement(0);
-    const double lambda = material.lambda_in_plane(), G = material.G();
-    std::vector<dealii::SymmetricTensor<2, dim>> eps(n);
-    std::vector<double>                          div(n);
-    std::vector<dealii::Tensor<1, dim>>          phi(n);
 
     dealii::AffineConstraints<double> homogeneous;
     homogeneous.copy_from(constraints);
@@ -387,51 +375,12 @@ namespace peridsif::fem
 
     for (const auto &cell : dof_handler.active_cell_iterators())
       {
-        fe_values.reinit(cell);
-        cell_stiffness = 0.;
-        cell_mass      = 0.;
-        cell_load      = 0.;
-        for (const unsigned int q : fe_values.quadrature_point_indices())
-          {
-            const double JxW = fe_values.JxW(q);
-            for (unsigned int i = 0; i < n; ++i)
-              {
-                eps[i] = fe_values[displacement].symmetric_gradient(i, q);
-                div[i] = fe_values[displacement].divergence(i, q);
-                phi[i] = fe_values[displacement].value(i, q);
-              }
-            for (unsigned int i = 0; i < n; ++i)
-              for (unsigned int j = 0; j <= i; ++j)
-                {
-                  cell_stiffness(i, j) += (lambda * div[i] * div[j] + 2. * G * (eps[i] * eps[j])) * JxW;
-                  cell_mass(i, j) += density * (phi[i] * phi[j]) * JxW;
-                }
-          }
-        for (unsigned int i = 0; i < n; ++i)
-          for (unsigned int j = 0; j < i; ++j)
-            {
-              cell_stiffness(j, i) = cell_stiffness(i, j);
-              cell_mass(j, i)      = cell_mass(i, j);
-            }
-        for (const unsigned int f : cell->face_indices())
-          if (cell->face(f)->at_boundary())
-            for (const Traction &t : tractions)
-              if (t.id == cell->face(f)->boundary_id())
-                {
-                  fe_face_values.reinit(cell, f);
-                  for (const unsigned int q : fe_face_values.quadrature_point_indices())
-                    for (unsigned int i = 0; i < n; ++i)
-                      {
-                        const unsigned int c = fe.system_to_component_index(i).first;
-                        cell_load(i) += (c == 0 ? t.value.x : t.value.y) *
-                                        fe_face_values.shape_value(i, q) * fe_face_values.JxW(q);
-                      }
-                }
+        assembler.compute(cell, tractions);
         cell->get_dof_indices(dofs);
         // K with the inhomogeneities moved to `lifting`; M and f homogeneous.
-        constraints.distribute_local_to_global(cell_stiffness, zero, dofs, stiffness_matrix, lifting);
-        homogeneous.distribute_local_to_global(cell_mass, dofs, mass_matrix);
-        homogeneous.distribute_local_to_global(cell_load, dofs, unit_load);
+        constraints.distribute_local_to_global(assembler.stiffness, zero, dofs, stiffness_matrix, lifting);
+        homogeneous.distribute_local_to_global(assembler.mass, dofs, mass_matrix);
+        homogeneous.distribute_local_to_global(assembler.load, dofs, unit_load);
       }
     assembled  = true;
     factorised = nullptr;
@@ -935,75 +884,33 @@ namespace peridsif::fem
     const bool with_inertia = acceleration_field != nullptr;
     const bool with_velocity = velocity_field != nullptr;
     domain.validate();
-    const double             support = domain.support_radius();
-    const dealii::Point<dim> tip(frame.tip.x, frame.tip.y);
-    // Cells cut by a kink of q, or holding the tip: 4 x 4 sub-cells of
-    // QGauss(degree + 1); the others (q smooth there): QGauss(degree + 2).
-    const dealii::QIterated<dim> fine_rule(dealii::QGauss<1>(degree + 1), 4);
-    const dealii::QGauss<dim>    plain_rule(degree + 2);
-    const dealii::UpdateFlags    flags = dealii::update_values | dealii::update_gradients |
-                                      dealii::update_quadrature_points | dealii::update_JxW_values;
-    dealii::FEValues<dim> fine_values(mapping, fe, fine_rule, flags);
-    dealii::FEValues<dim> plain_values(mapping, fe, plain_rule, flags);
-    const dealii::FEValuesExtractors::Vector displacement(0);
-    std::vector<dealii::Tensor<2, dim>>      gradients(fine_rule.size());
-    std::vector<dealii::Tensor<1, dim>>      accelerations(fine_rule.size());
-    std::vector<dealii::Tensor<1, dim>>      velocities(fine_rule.size());
-    std::vector<dealii::Tensor<2, dim>>      velocity_gradients(fine_rule.size());
-
-    fracture::Samples result;
-    bool              tip_in_mesh = false;
+    internal::CellSampler<dim> sampler(mapping, fe, degree, frame, domain);
+    fracture::Samples          result;
+    bool                       tip_in_mesh = false;
     for (const auto &cell : dof_handler.active_cell_iterators())
-      {
-        double radius = 0.;
-        for (const unsigned int v : cell->vertex_indices())
-          radius = std::max(radius, cell->vertex(v).distance(cell->center()));
-        const double distance = cell->center().distance(tip);
-        if (distance - radius > support)
-          continue;
-        if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
-          tip_in_mesh = cell->point_inside(tip);
-        const Point2 local_centre = frame.to_local(to_point2(cell->center()));
-        dealii::FEValues<dim> &fe_values =
-          needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
-        fe_values.reinit(cell);
-        const unsigned int n_q = fe_values.n_quadrature_points;
-        gradients.resize(n_q);
-        accelerations.resize(n_q);
-        fe_values[displacement].get_function_gradients(displacement_field, gradients);
-        if (with_inertia)
-          fe_values[displacement].get_function_values(*acceleration_field, accelerations);
-        if (with_velocity)
-          {
-            velocities.resize(n_q);
-            velocity_gradients.resize(n_q);
-            fe_values[displacement].get_function_values(*velocity_field, velocities);
-            fe_values[displacement].get_function_gradients(*velocity_field, velocity_gradients);
-          }
-        for (unsigned int q = 0; q < n_q; ++q)
-          {
-            const Point2 x = to_point2(fe_values.quadrature_point(q));
-            if (!domain.in_support(frame.to_local(x)))
-              continue;
-            const auto   &g = gradients[q];
-            const Tensor2 grad{{g[0][0], g[0][1], g[1][0], g[1][1]}};
-            result.position.push_back(x);
-            result.weight.push_back(fe_values.JxW(q));
-            result.displacement_gradient.push_back(grad);
-            result.stress.push_back(material.stress(grad));
-            if (with_inertia)
-              {
-                result.acceleration.push_back({accelerations[q][0], accelerations[q][1]});
-                result.density.push_back(density);
-              }
-            if (with_velocity)
-              {
-                const auto &vg = velocity_gradients[q];
-                result.velocity.push_back({velocities[q][0], velocities[q][1]});
-                result.velocity_gradient.push_back(Tensor2{{vg[0][0], vg[0][1], vg[1][0], vg[1][1]}});
-              }
-          }
-      }
+      sampler.sample(cell, displacement_field, acceleration_field, velocity_field, tip_in_mesh,
+                     [&](const Point2 &x, const double JxW, const unsigned int q) {
+                       const auto   &g = sampler.gradients[q];
+                       const Tensor2 grad{{g[0][0], g[0][1], g[1][0], g[1][1]}};
+                       result.position.push_back(x);
+                       result.weight.push_back(JxW);
+                       result.displacement_gradient.push_back(grad);
+                       result.stress.push_back(material.stress(grad));
+                       if (with_inertia)
+                         {
+                           const auto &a = sampler.accelerations[q];
+                           result.acceleration.push_back({a[0], a[1]});
+                           result.density.push_back(density);
+                         }
+                       if (with_velocity)
+                         {
+                           const auto &v  = sampler.velocities[q];
+                           const auto &vg = sampler.velocity_gradients[q];
+                           result.velocity.push_back({v[0], v[1]});
+                           result.velocity_gradient.push_back(
+                             Tensor2{{vg[0][0], vg[0][1], vg[1][0], vg[1][1]}});
+                         }
+                     });
     if (!tip_in_mesh)
       {
         std::ostringstream message;

@@ -9,8 +9,17 @@
 #include <peridsif/fracture/analytic.h>
 #include <peridsif/fracture/elastic_constants.h>
 #include <peridsif/fracture/q_domain.h>
+#include <peridsif/fracture/tip_frame.h>
 
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/fe/fe_system.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/fe/mapping.h>
+#include <deal.II/lac/full_matrix.h>
+#include <deal.II/lac/vector.h>
 #include <deal.II/numerics/data_postprocessor.h>
+
+#include <algorithm>
 
 #include <cmath>
 #include <map>
@@ -111,4 +120,181 @@ namespace peridsif::fem::internal
     private:
       fracture::ElasticConstants material;
     };
+  inline Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
+
+  /**
+   * The cell terms of ElasticModel::assemble_system(), for the one-process and
+   * the distributed model alike: the stiffness (plane Hooke law), the
+   * consistent mass and the load of the unit tractions on the cell's
+   * boundary faces, by QGauss(degree + 1).
+   */
+  template <int dim>
+  class CellAssembler
+  {
+  public:
+    CellAssembler(const dealii::Mapping<dim> &mapping, const dealii::FESystem<dim> &fe,
+                  const unsigned int degree, const fracture::ElasticConstants &material,
+                  const double density)
+      : stiffness(fe.n_dofs_per_cell(), fe.n_dofs_per_cell())
+      , mass(fe.n_dofs_per_cell(), fe.n_dofs_per_cell())
+      , load(fe.n_dofs_per_cell())
+      , fe(fe)
+      , fe_values(mapping, fe, dealii::QGauss<dim>(degree + 1),
+                  dealii::update_values | dealii::update_gradients | dealii::update_JxW_values)
+      , fe_face_values(mapping, fe, dealii::QGauss<dim - 1>(degree + 1),
+                       dealii::update_values | dealii::update_JxW_values)
+      , lambda(material.lambda_in_plane())
+      , G(material.G())
+      , density(density)
+      , eps(fe.n_dofs_per_cell())
+      , div(fe.n_dofs_per_cell())
+      , phi(fe.n_dofs_per_cell())
+    {}
+
+    /// stiffness, mass and load of @p cell; @p tractions: items with .id (boundary id) and .value (Point2).
+    template <class Cell, class Tractions>
+    void compute(const Cell &cell, const Tractions &tractions)
+    {
+      const unsigned int                       n = fe.n_dofs_per_cell();
+      const dealii::FEValuesExtractors::Vector displacement(0);
+      fe_values.reinit(cell);
+      stiffness = 0.;
+      mass      = 0.;
+      load      = 0.;
+      for (const unsigned int q : fe_values.quadrature_point_indices())
+        {
+          const double JxW = fe_values.JxW(q);
+          for (unsigned int i = 0; i < n; ++i)
+            {
+              eps[i] = fe_values[displacement].symmetric_gradient(i, q);
+              div[i] = fe_values[displacement].divergence(i, q);
+              phi[i] = fe_values[displacement].value(i, q);
+            }
+          for (unsigned int i = 0; i < n; ++i)
+            for (unsigned int j = 0; j <= i; ++j)
+              {
+                stiffness(i, j) += (lambda * div[i] * div[j] + 2. * G * (eps[i] * eps[j])) * JxW;
+                mass(i, j) += density * (phi[i] * phi[j]) * JxW;
+              }
+        }
+      for (unsigned int i = 0; i < n; ++i)
+        for (unsigned int j = 0; j < i; ++j)
+          {
+            stiffness(j, i) = stiffness(i, j);
+            mass(j, i)      = mass(i, j);
+          }
+      for (const unsigned int f : cell->face_indices())
+        if (cell->face(f)->at_boundary())
+          for (const auto &t : tractions)
+            if (t.id == cell->face(f)->boundary_id())
+              {
+                fe_face_values.reinit(cell, f);
+                for (const unsigned int q : fe_face_values.quadrature_point_indices())
+                  for (unsigned int i = 0; i < n; ++i)
+                    {
+                      const unsigned int c = fe.system_to_component_index(i).first;
+                      load(i) += (c == 0 ? t.value.x : t.value.y) * fe_face_values.shape_value(i, q) *
+                                 fe_face_values.JxW(q);
+                    }
+              }
+    }
+
+    dealii::FullMatrix<double> stiffness, mass;
+    dealii::Vector<double>     load;
+
+  private:
+    const dealii::FESystem<dim>                  &fe;
+    dealii::FEValues<dim>                         fe_values;
+    dealii::FEFaceValues<dim>                     fe_face_values;
+    const double                                  lambda, G, density;
+    std::vector<dealii::SymmetricTensor<2, dim>> eps;
+    std::vector<double>                           div;
+    std::vector<dealii::Tensor<1, dim>>           phi;
+  };
+
+  /**
+   * The quadrature points of ElasticModel::samples() cell by cell, for the
+   * one-process and the distributed model alike: a cell that meets the
+   * support of the q-domain about the tip gets the iterated rule (4 x 4
+   * sub-cells of QGauss(degree + 1)) if a kink of q may cut it or it holds the
+   * tip, QGauss(degree + 2) otherwise; the fields are evaluated at its points
+   * and the points inside the support are handed on, in the rule's order.
+   * The domain must be validated.
+   */
+  template <int dim>
+  class CellSampler
+  {
+  public:
+    CellSampler(const dealii::Mapping<dim> &mapping, const dealii::FESystem<dim> &fe,
+                const unsigned int degree, const fracture::TipFrame &frame,
+                const fracture::QDomain &domain)
+      : frame(frame)
+      , domain(domain)
+      , support(domain.support_radius())
+      , tip(frame.tip.x, frame.tip.y)
+      , fine_values(mapping, fe, dealii::QIterated<dim>(dealii::QGauss<1>(degree + 1), 4), flags())
+      , plain_values(mapping, fe, dealii::QGauss<dim>(degree + 2), flags())
+    {}
+
+    /**
+     * Sample @p cell: unless it is beyond the support, set @p tip_in_mesh if
+     * it holds the tip (while not yet set), evaluate grad u (and a, v, grad v
+     * where given) at its points into gradients, accelerations, velocities,
+     * velocity_gradients, and call @p emit(x, JxW, q) for each point q in the support.
+     */
+    template <class Cell, class VectorType, class Emit>
+    void sample(const Cell &cell, const VectorType &displacement_field,
+                const VectorType *acceleration_field, const VectorType *velocity_field,
+                bool &tip_in_mesh, Emit &&emit)
+    {
+      double radius = 0.;
+      for (const unsigned int v : cell->vertex_indices())
+        radius = std::max(radius, cell->vertex(v).distance(cell->center()));
+      const double distance = cell->center().distance(tip);
+      if (distance - radius > support)
+        return;
+      if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
+        tip_in_mesh = cell->point_inside(tip);
+      const Point2 local_centre = frame.to_local(to_point2(cell->center()));
+      dealii::FEValues<dim> &fe_values =
+        needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
+      fe_values.reinit(cell);
+      const dealii::FEValuesExtractors::Vector displacement(0);
+      const unsigned int                       n_q = fe_values.n_quadrature_points;
+      gradients.resize(n_q);
+      accelerations.resize(n_q);
+      fe_values[displacement].get_function_gradients(displacement_field, gradients);
+      if (acceleration_field)
+        fe_values[displacement].get_function_values(*acceleration_field, accelerations);
+      if (velocity_field)
+        {
+          velocities.resize(n_q);
+          velocity_gradients.resize(n_q);
+          fe_values[displacement].get_function_values(*velocity_field, velocities);
+          fe_values[displacement].get_function_gradients(*velocity_field, velocity_gradients);
+        }
+      for (unsigned int q = 0; q < n_q; ++q)
+        {
+          const Point2 x = to_point2(fe_values.quadrature_point(q));
+          if (!domain.in_support(frame.to_local(x)))
+            continue;
+          emit(x, fe_values.JxW(q), q);
+        }
+    }
+
+    std::vector<dealii::Tensor<2, dim>> gradients, velocity_gradients;
+    std::vector<dealii::Tensor<1, dim>> accelerations, velocities;
+
+  private:
+    static dealii::UpdateFlags flags()
+    {
+      return dealii::update_values | dealii::update_gradients | dealii::update_quadrature_points |
+             dealii::update_JxW_values;
+    }
+    const fracture::TipFrame &frame;
+    const fracture::QDomain  &domain;
+    const double              support;
+    const dealii::Point<dim>  tip;
+    dealii::FEValues<dim>     fine_values, plain_values;
+  };
 } // namespace peridsif::fem::internal
