@@ -120,8 +120,10 @@ namespace peridsif::fem
           m->reinit(owned, owned, dsp, comm);
         for (PetscVector *v : {&unit_load, &solution, &velocity_vector, &acceleration_vector, &predictor, &rhs})
           v->reinit(owned, comm);
-        ghosted_solution.reinit(owned, active, comm);
-        ghosted_acceleration.reinit(owned, active, comm);
+        // the samples of a cell may be taken on any process (see local_samples())
+        const dealii::IndexSet all = dealii::complete_index_set(dof_handler.n_dofs());
+        ghosted_solution.reinit(owned, all, comm);
+        ghosted_acceleration.reinit(owned, all, comm);
       }
 
       /// K, M and the unit load f on the locally owned cells, as ElasticModel::assemble_system().
@@ -223,27 +225,33 @@ namespace peridsif::fem
         ghosted_acceleration = acceleration_vector;
       }
 
+      /// Per cell of local_samples(): its active index, its number of samples, then per
+      /// sample x, y, JxW, the displacement gradient (4) and the acceleration (2).
+      static constexpr unsigned int per_sample = 9;
+
       /**
-       * ElasticModel::samples(frame, domain) of the current (dynamic) state,
-       * after update_ghosts(): each process takes the samples of its locally
-       * owned cells (the same cells, rules and fields as the one-process
-       * model), rank @p owner gathers them and orders them by the cells'
-       * active index, the order of ElasticModel::samples(). Empty on the
-       * other ranks. Collective; throws the same on every process.
+       * The samples of ElasticModel::samples(frame, domain) (the same cells,
+       * rules and fields as the one-process model) in this process's share
+       * of the cells that meet the support: the k-th of them, in the order of
+       * the active cells, on rank k mod N, whoever owns it (every process has
+       * the whole mesh and, after update_ghosts(), every DoF of the fields),
+       * so that the work is spread evenly however the partition falls about
+       * the tips. Packed cell by cell; @p tip_in_mesh: whether one of these
+       * cells holds the tip. Not collective.
        */
-      fracture::Samples samples(const fracture::TipFrame &frame, const fracture::QDomain &domain,
-                                const unsigned int owner) const
+      std::vector<double> local_samples(const fracture::TipFrame &frame, const fracture::QDomain &domain,
+                                        bool &tip_in_mesh) const
       {
         domain.validate();
         internal::CellSampler<2> sampler(mapping, fe, degree, frame, domain);
-        // Per cell: its active index, its number of samples, then per sample
-        // x, y, JxW, the displacement gradient (4) and the acceleration (2).
-        constexpr unsigned int per_sample = 9;
-        std::vector<double>    local;
-        bool                   tip_in_mesh = false;
+        std::vector<double>      local;
+        tip_in_mesh                = false;
+        const unsigned int rank    = dealii::Utilities::MPI::this_mpi_process(comm);
+        const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+        unsigned int       k       = 0;
         for (const auto &cell : dof_handler.active_cell_iterators())
           {
-            if (!cell->is_locally_owned())
+            if (!sampler.meets_support(cell) || k++ % n_ranks != rank)
               continue;
             const std::size_t head = local.size();
             local.push_back(static_cast<double>(cell->active_cell_index()));
@@ -260,17 +268,17 @@ namespace peridsif::fem
             if (local[head + 1] == 0.)
               local.resize(head);
           }
-        const int in_mesh = tip_in_mesh ? 1 : 0;
-        int       found   = 0;
-        MPI_Allreduce(&in_mesh, &found, 1, MPI_INT, MPI_MAX, comm);
-        if (!found)
-          {
-            std::ostringstream message;
-            message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
-                    << ") lies outside the FE mesh";
-            throw Error(message.str());
-          }
+        return local;
+      }
 
+      /**
+       * The local_samples() of every process gathered on rank @p owner, in
+       * the order of the cells' active index, the order of
+       * ElasticModel::samples() (each cell is sampled on one process). Empty
+       * on the other ranks. Collective.
+       */
+      fracture::Samples gather_samples(const std::vector<double> &local, const unsigned int owner) const
+      {
         const unsigned int rank    = dealii::Utilities::MPI::this_mpi_process(comm);
         const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
         const int          count   = static_cast<int>(local.size());
@@ -289,7 +297,7 @@ namespace peridsif::fem
         fracture::Samples result;
         if (rank != owner)
           return result;
-        // The cells in their global order (each cell lives on one process).
+        // The cells in their global order.
         std::vector<std::pair<double, std::size_t>> cells; // active index, offset in all
         for (std::size_t k = 0; k < all.size(); k += 2 + per_sample * static_cast<std::size_t>(all[k + 1]))
           cells.emplace_back(all[k], k);
@@ -559,15 +567,35 @@ namespace peridsif::fem
       const auto rows_start = clock::now();
       model.update_ghosts();
       std::fill(K_local.begin(), K_local.end(), 0.);
+      // Every process samples its cells for every pair first (the tips'
+      // cells may live on different processes), then each pair is gathered
+      // to its rank, then each rank sums its pairs.
+      std::vector<std::vector<double>> local(n_pairs);
+      std::vector<int>                 in_mesh(n_pairs), found(n_pairs);
       for (std::size_t p = 0; p < n_pairs; ++p)
         {
-          const std::size_t        tip = p / dsif.domains.size();
-          const auto              &d   = dsif.domains[p % dsif.domains.size()];
-          const unsigned int       owner = static_cast<unsigned int>(p % n_ranks);
-          const fracture::Samples  s     = model.samples(frames[tip], d, owner);
-          if (rank != owner)
-            continue;
-          const fracture::SifPair K = fracture::interaction_integral(s, frames[tip], d, material);
+          bool here = false;
+          local[p]  = model.local_samples(frames[p / dsif.domains.size()],
+                                          dsif.domains[p % dsif.domains.size()], here);
+          in_mesh[p] = here ? 1 : 0;
+        }
+      MPI_Allreduce(in_mesh.data(), found.data(), static_cast<int>(n_pairs), MPI_INT, MPI_MAX, comm);
+      for (std::size_t p = 0; p < n_pairs; ++p)
+        if (!found[p])
+          {
+            const fracture::TipFrame &frame = frames[p / dsif.domains.size()];
+            std::ostringstream        message;
+            message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
+                    << ") lies outside the FE mesh";
+            throw Error(message.str());
+          }
+      std::vector<fracture::Samples> gathered(n_pairs);
+      for (std::size_t p = 0; p < n_pairs; ++p)
+        gathered[p] = model.gather_samples(local[p], static_cast<unsigned int>(p % n_ranks));
+      for (std::size_t p = rank; p < n_pairs; p += n_ranks)
+        {
+          const fracture::SifPair K = fracture::interaction_integral(
+            gathered[p], frames[p / dsif.domains.size()], dsif.domains[p % dsif.domains.size()], material);
           K_local[2 * p]     = K.K_I;
           K_local[2 * p + 1] = K.K_II;
         }

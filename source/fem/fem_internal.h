@@ -247,9 +247,7 @@ namespace peridsif::fem::internal
                 const VectorType *acceleration_field, const VectorType *velocity_field,
                 bool &tip_in_mesh, Emit &&emit)
     {
-      double radius = 0.;
-      for (const unsigned int v : cell->vertex_indices())
-        radius = std::max(radius, cell->vertex(v).distance(cell->center()));
+      const double radius   = bounding_radius(cell);
       const double distance = cell->center().distance(tip);
       if (distance - radius > support)
         return;
@@ -282,10 +280,26 @@ namespace peridsif::fem::internal
         }
     }
 
+    /// Whether sample() looks at @p cell (its bounding circle meets the support).
+    template <class Cell>
+    bool meets_support(const Cell &cell) const
+    {
+      return cell->center().distance(tip) - bounding_radius(cell) <= support;
+    }
+
     std::vector<dealii::Tensor<2, dim>> gradients, velocity_gradients;
     std::vector<dealii::Tensor<1, dim>> accelerations, velocities;
 
   private:
+    template <class Cell>
+    static double bounding_radius(const Cell &cell)
+    {
+      double radius = 0.;
+      for (const unsigned int v : cell->vertex_indices())
+        radius = std::max(radius, cell->vertex(v).distance(cell->center()));
+      return radius;
+    }
+
     static dealii::UpdateFlags flags()
     {
       return dealii::update_values | dealii::update_gradients | dealii::update_quadrature_points |
