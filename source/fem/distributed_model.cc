@@ -602,7 +602,7 @@ namespace peridsif::fem
       MPI_Gather(K_local.data(), static_cast<int>(2 * n_pairs), MPI_DOUBLE, K_all.data(),
                  static_cast<int>(2 * n_pairs), MPI_DOUBLE, 0, comm);
       std::ostringstream text;
-      text << std::setprecision(static_cast<int>(dsif.significant_digits));
+      const int          digits = static_cast<int>(dsif.significant_digits);
       int status[3] = {0, 0, 0}; // 1: K not finite (tip, domain); 2: write failed
       for (std::size_t p = 0; root && p < n_pairs && status[0] == 0; ++p)
         {
@@ -615,7 +615,8 @@ namespace peridsif::fem
               status[2] = static_cast<int>(k);
               break;
             }
-          text << t << ',' << tip << ',' << dsif.domains[k].name << ',' << K[0] << ',' << K[1] << ','
+          text << std::setprecision(10) << t << std::setprecision(digits) << ',' << tip
+               << ',' << dsif.domains[k].name << ',' << K[0] << ',' << K[1] << ','
                << K[0] / norm << ',' << K[1] / norm << ',' << frames[tip].tip.x << ','
                << frames[tip].tip.y << ',' << 0. << '\n';
         }

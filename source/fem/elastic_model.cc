@@ -1427,7 +1427,7 @@ namespace peridsif::fem
       pending = std::async(std::launch::async, [&, t, with_inertia, now] {
         const auto         rows_start = clock::now();
         std::ostringstream text;
-        text << std::setprecision(static_cast<int>(dsif.significant_digits));
+        const int          digits = static_cast<int>(dsif.significant_digits);
         for (std::size_t tip = 0; tip < now.size(); ++tip)
           for (const auto &d : dsif.domains)
             {
@@ -1443,7 +1443,8 @@ namespace peridsif::fem
                           << " s; fem_dsif.csv keeps the rows before it";
                   throw InstabilityError(message.str());
                 }
-              text << t << ',' << tip << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
+              text << std::setprecision(10) << t << std::setprecision(digits) << ',' << tip
+                   << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
                    << K.K_I / norm << ',' << K.K_II / norm << ',' << now[tip].frame.tip.x << ','
                    << now[tip].frame.tip.y << ',' << now[tip].speed << '\n';
             }

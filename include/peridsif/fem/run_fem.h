@@ -29,9 +29,9 @@ namespace peridsif::fem
     double reference_stress = 1e6;
     /// Time between two rows (s); 0 = every step.
     double output_interval = 0.;
-    /// Significant digits of the numbers in fem_dsif.csv, 1 to 17 (17: every
-    /// double exactly, e.g. to compare runs to round-off; 10: the file as it
-    /// always was).
+    /// Significant digits of K, the tip position and speed in fem_dsif.csv, 1
+    /// to 17 (17: every double exactly, as pd_dsif.csv, e.g. to compare runs to
+    /// round-off; 10: the file as it always was); times always have 10.
     unsigned int significant_digits = 10;
   };
 
