@@ -176,14 +176,14 @@ namespace peridsif::fem
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         current_time     = 0.;
         external_work    = 0.;
+        load_work        = 0.;
         last_load_factor = initial_load_factor;
       }
 
       /// As ElasticModel::do_timestep() without ties.
       void do_timestep(const double load_factor)
       {
-        const double load_before = unit_load * solution;
-        const double beta_dt2    = 0.25 * dt * dt;
+        const double beta_dt2 = 0.25 * dt * dt;
         predictor                = solution;
         predictor.add(dt, velocity_vector, beta_dt2, acceleration_vector);
         velocity_vector.add(0.5 * dt, acceleration_vector);
@@ -198,7 +198,30 @@ namespace peridsif::fem
         solution.add(beta_dt2, acceleration_vector);
         velocity_vector.add(0.5 * dt, acceleration_vector);
         current_time += dt;
-        external_work += 0.5 * (last_load_factor + load_factor) * (unit_load * solution - load_before);
+        // One reduction for the step's checks: f . u (the work of the loads)
+        // and the sum of u, v and a (NaN or inf if any entry is).
+        double local[2] = {0., 0.}, global[2] = {0., 0.};
+        {
+          const PetscInt     n = static_cast<PetscInt>(solution.locally_owned_size());
+          const PetscScalar *u, *v, *a, *f;
+          VecGetArrayRead(solution, &u);
+          VecGetArrayRead(velocity_vector, &v);
+          VecGetArrayRead(acceleration_vector, &a);
+          VecGetArrayRead(unit_load, &f);
+          for (PetscInt i = 0; i < n; ++i)
+            {
+              local[0] += f[i] * u[i];
+              local[1] += u[i] + v[i] + a[i];
+            }
+          VecRestoreArrayRead(unit_load, &f);
+          VecRestoreArrayRead(acceleration_vector, &a);
+          VecRestoreArrayRead(velocity_vector, &v);
+          VecRestoreArrayRead(solution, &u);
+        }
+        MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, comm);
+        external_work += 0.5 * (last_load_factor + load_factor) * (global[0] - load_work);
+        load_work        = global[0];
+        fields_finite    = std::isfinite(global[1]);
         last_load_factor = load_factor;
       }
 
@@ -211,12 +234,8 @@ namespace peridsif::fem
         return e;
       }
 
-      /// Whether every displacement, velocity and acceleration is finite (the same on every process).
-      bool finite() const
-      {
-        return std::isfinite(solution.mean_value()) && std::isfinite(velocity_vector.mean_value()) &&
-               std::isfinite(acceleration_vector.mean_value());
-      }
+      /// Whether every displacement, velocity and acceleration is finite after the last step (the same on every process).
+      bool finite() const { return fields_finite; }
 
       /// Bring the fields the samples read to the DoFs of the locally owned cells.
       void update_ghosts()
@@ -438,6 +457,8 @@ namespace peridsif::fem
       dealii::SolverControl                                     direct_control;
       std::unique_ptr<dealii::PETScWrappers::SparseDirectMUMPS> direct_solver;
       double current_time = 0., dt = 0., external_work = 0., last_load_factor = 0.;
+      double load_work     = 0.;   ///< f . u after the last step
+      bool   fields_finite = true; ///< of the last step
       double factorisation_time = 0., solve_time = 0.;
     };
 
