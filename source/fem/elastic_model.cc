@@ -9,6 +9,8 @@
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/fracture/analytic.h>
 
+#include "fem_internal.h"
+
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/base/timer.h>
@@ -151,6 +153,12 @@ namespace peridsif::fem
       static char                                  **argv = arguments;
       static dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv);
     }
+
+    bool distributed_run()
+    {
+      return dealii::Utilities::MPI::job_supports_mpi() &&
+             dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD) > 1;
+    }
   } // namespace internal
 
   namespace
@@ -159,47 +167,7 @@ namespace peridsif::fem
 
     Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
 
-    /// Stress and von Mises stress from the displacement gradient.
-    template <int dim>
-    class StressPostprocessor : public dealii::DataPostprocessor<dim>
-    {
-    public:
-      explicit StressPostprocessor(const fracture::ElasticConstants &material)
-        : material(material)
-      {}
-
-      void evaluate_vector_field(const dealii::DataPostprocessorInputs::Vector<dim> &inputs,
-                                 std::vector<dealii::Vector<double>> &computed) const override
-      {
-        for (unsigned int q = 0; q < inputs.solution_gradients.size(); ++q)
-          {
-            const auto   &g = inputs.solution_gradients[q];
-            const Tensor2 s = material.stress({{g[0][0], g[0][1], g[1][0], g[1][1]}});
-            // sigma_33 (plane strain nu (s11 + s22), plane stress 0) for von Mises.
-            const double s33 = material.plane_condition == fracture::PlaneCondition::strain ?
-                                 material.nu * (s[0] + s[3]) :
-                                 0.;
-            computed[q](0) = s[0];
-            computed[q](1) = s[1];
-            computed[q](2) = s[3];
-            computed[q](3) = std::sqrt(0.5 * ((s[0] - s[3]) * (s[0] - s[3]) +
-                                              (s[3] - s33) * (s[3] - s33) +
-                                              (s33 - s[0]) * (s33 - s[0])) +
-                                       3. * s[1] * s[1]);
-          }
-      }
-      std::vector<std::string> get_names() const override
-      {
-        return {"sigma_xx", "sigma_xy", "sigma_yy", "von_mises"};
-      }
-      dealii::UpdateFlags get_needed_update_flags() const override
-      {
-        return dealii::update_gradients;
-      }
-
-    private:
-      fracture::ElasticConstants material;
-    };
+    using internal::StressPostprocessor;
   } // namespace
 
   // ------------------------------------------------------------------ model
@@ -395,22 +363,10 @@ namespace peridsif::fem
     unit_load        = 0.;
     lifting          = 0.;
 
-    const dealii::QGauss<dim>     quadrature(degree + 1);
-    const dealii::QGauss<dim - 1> face_quadrature(degree + 1);
-    dealii::FEValues<dim>         fe_values(mapping, fe, quadrature,
-                                    dealii::update_values | dealii::update_gradients |
-                                      dealii::update_JxW_values);
-    dealii::FEFaceValues<dim>     fe_face_values(mapping, fe, face_quadrature,
-                                             dealii::update_values | dealii::update_JxW_values);
+    internal::CellAssembler<dim>  assembler(mapping, fe, degree, material, density);
     const unsigned int            n = fe.n_dofs_per_cell();
-    dealii::FullMatrix<double>    cell_stiffness(n, n), cell_mass(n, n);
-    dealii::Vector<double>        cell_load(n), zero(n);
+    dealii::Vector<double>        zero(n);
     std::vector<global_dof_index> dofs(n);
-    const dealii::FEValuesExtractors::Vector displacement(0);
-    const double lambda = material.lambda_in_plane(), G = material.G();
-    std::vector<dealii::SymmetricTensor<2, dim>> eps(n);
-    std::vector<double>                          div(n);
-    std::vector<dealii::Tensor<1, dim>>          phi(n);
 
     dealii::AffineConstraints<double> homogeneous;
     homogeneous.copy_from(constraints);
@@ -419,51 +375,12 @@ namespace peridsif::fem
 
     for (const auto &cell : dof_handler.active_cell_iterators())
       {
-        fe_values.reinit(cell);
-        cell_stiffness = 0.;
-        cell_mass      = 0.;
-        cell_load      = 0.;
-        for (const unsigned int q : fe_values.quadrature_point_indices())
-          {
-            const double JxW = fe_values.JxW(q);
-            for (unsigned int i = 0; i < n; ++i)
-              {
-                eps[i] = fe_values[displacement].symmetric_gradient(i, q);
-                div[i] = fe_values[displacement].divergence(i, q);
-                phi[i] = fe_values[displacement].value(i, q);
-              }
-            for (unsigned int i = 0; i < n; ++i)
-              for (unsigned int j = 0; j <= i; ++j)
-                {
-                  cell_stiffness(i, j) += (lambda * div[i] * div[j] + 2. * G * (eps[i] * eps[j])) * JxW;
-                  cell_mass(i, j) += density * (phi[i] * phi[j]) * JxW;
-                }
-          }
-        for (unsigned int i = 0; i < n; ++i)
-          for (unsigned int j = 0; j < i; ++j)
-            {
-              cell_stiffness(j, i) = cell_stiffness(i, j);
-              cell_mass(j, i)      = cell_mass(i, j);
-            }
-        for (const unsigned int f : cell->face_indices())
-          if (cell->face(f)->at_boundary())
-            for (const Traction &t : tractions)
-              if (t.id == cell->face(f)->boundary_id())
-                {
-                  fe_face_values.reinit(cell, f);
-                  for (const unsigned int q : fe_face_values.quadrature_point_indices())
-                    for (unsigned int i = 0; i < n; ++i)
-                      {
-                        const unsigned int c = fe.system_to_component_index(i).first;
-                        cell_load(i) += (c == 0 ? t.value.x : t.value.y) *
-                                        fe_face_values.shape_value(i, q) * fe_face_values.JxW(q);
-                      }
-                }
+        assembler.compute(cell, tractions);
         cell->get_dof_indices(dofs);
         // K with the inhomogeneities moved to `lifting`; M and f homogeneous.
-        constraints.distribute_local_to_global(cell_stiffness, zero, dofs, stiffness_matrix, lifting);
-        homogeneous.distribute_local_to_global(cell_mass, dofs, mass_matrix);
-        homogeneous.distribute_local_to_global(cell_load, dofs, unit_load);
+        constraints.distribute_local_to_global(assembler.stiffness, zero, dofs, stiffness_matrix, lifting);
+        homogeneous.distribute_local_to_global(assembler.mass, dofs, mass_matrix);
+        homogeneous.distribute_local_to_global(assembler.load, dofs, unit_load);
       }
     assembled  = true;
     factorised = nullptr;
@@ -943,27 +860,7 @@ namespace peridsif::fem
 
   namespace
   {
-    /**
-     * Whether a cell (bounding circle: centre @p centre, radius @p radius, in
-     * the tip frame) may be cut by a kink of q (r = r1, r = r2, or a side line of
-     * a rectangle), or holds the tip. Conservative: the bounding circle is tested.
-     */
-    bool needs_fine_rule(const fracture::QDomain &domain, const Point2 &centre, const double radius)
-    {
-      const double distance = centre.norm();
-      if (distance <= radius)
-        return true;
-      const auto brackets = [](const double lo, const double hi, const double value) {
-        return lo <= value && value <= hi;
-      };
-      if (domain.shape == fracture::QDomain::Shape::circle)
-        return brackets(distance - radius, distance + radius, domain.inner) ||
-               brackets(distance - radius, distance + radius, domain.outer);
-      const double x0 = std::abs(centre.x) - radius, x1 = std::abs(centre.x) + radius;
-      const double y0 = std::abs(centre.y) - radius, y1 = std::abs(centre.y) + radius;
-      return brackets(x0, x1, 0.5 * domain.inner) || brackets(x0, x1, 0.5 * domain.outer) ||
-             brackets(y0, y1, 0.5 * domain.inner_height) || brackets(y0, y1, 0.5 * domain.outer_height);
-    }
+    using internal::needs_fine_rule;
   } // namespace
 
   template <int dim>
@@ -987,75 +884,33 @@ namespace peridsif::fem
     const bool with_inertia = acceleration_field != nullptr;
     const bool with_velocity = velocity_field != nullptr;
     domain.validate();
-    const double             support = domain.support_radius();
-    const dealii::Point<dim> tip(frame.tip.x, frame.tip.y);
-    // Cells cut by a kink of q, or holding the tip: 4 x 4 sub-cells of
-    // QGauss(degree + 1); the others (q smooth there): QGauss(degree + 2).
-    const dealii::QIterated<dim> fine_rule(dealii::QGauss<1>(degree + 1), 4);
-    const dealii::QGauss<dim>    plain_rule(degree + 2);
-    const dealii::UpdateFlags    flags = dealii::update_values | dealii::update_gradients |
-                                      dealii::update_quadrature_points | dealii::update_JxW_values;
-    dealii::FEValues<dim> fine_values(mapping, fe, fine_rule, flags);
-    dealii::FEValues<dim> plain_values(mapping, fe, plain_rule, flags);
-    const dealii::FEValuesExtractors::Vector displacement(0);
-    std::vector<dealii::Tensor<2, dim>>      gradients(fine_rule.size());
-    std::vector<dealii::Tensor<1, dim>>      accelerations(fine_rule.size());
-    std::vector<dealii::Tensor<1, dim>>      velocities(fine_rule.size());
-    std::vector<dealii::Tensor<2, dim>>      velocity_gradients(fine_rule.size());
-
-    fracture::Samples result;
-    bool              tip_in_mesh = false;
+    internal::CellSampler<dim> sampler(mapping, fe, degree, frame, domain);
+    fracture::Samples          result;
+    bool                       tip_in_mesh = false;
     for (const auto &cell : dof_handler.active_cell_iterators())
-      {
-        double radius = 0.;
-        for (const unsigned int v : cell->vertex_indices())
-          radius = std::max(radius, cell->vertex(v).distance(cell->center()));
-        const double distance = cell->center().distance(tip);
-        if (distance - radius > support)
-          continue;
-        if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
-          tip_in_mesh = cell->point_inside(tip);
-        const Point2 local_centre = frame.to_local(to_point2(cell->center()));
-        dealii::FEValues<dim> &fe_values =
-          needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
-        fe_values.reinit(cell);
-        const unsigned int n_q = fe_values.n_quadrature_points;
-        gradients.resize(n_q);
-        accelerations.resize(n_q);
-        fe_values[displacement].get_function_gradients(displacement_field, gradients);
-        if (with_inertia)
-          fe_values[displacement].get_function_values(*acceleration_field, accelerations);
-        if (with_velocity)
-          {
-            velocities.resize(n_q);
-            velocity_gradients.resize(n_q);
-            fe_values[displacement].get_function_values(*velocity_field, velocities);
-            fe_values[displacement].get_function_gradients(*velocity_field, velocity_gradients);
-          }
-        for (unsigned int q = 0; q < n_q; ++q)
-          {
-            const Point2 x = to_point2(fe_values.quadrature_point(q));
-            if (!domain.in_support(frame.to_local(x)))
-              continue;
-            const auto   &g = gradients[q];
-            const Tensor2 grad{{g[0][0], g[0][1], g[1][0], g[1][1]}};
-            result.position.push_back(x);
-            result.weight.push_back(fe_values.JxW(q));
-            result.displacement_gradient.push_back(grad);
-            result.stress.push_back(material.stress(grad));
-            if (with_inertia)
-              {
-                result.acceleration.push_back({accelerations[q][0], accelerations[q][1]});
-                result.density.push_back(density);
-              }
-            if (with_velocity)
-              {
-                const auto &vg = velocity_gradients[q];
-                result.velocity.push_back({velocities[q][0], velocities[q][1]});
-                result.velocity_gradient.push_back(Tensor2{{vg[0][0], vg[0][1], vg[1][0], vg[1][1]}});
-              }
-          }
-      }
+      sampler.sample(cell, displacement_field, acceleration_field, velocity_field, tip_in_mesh,
+                     [&](const Point2 &x, const double JxW, const unsigned int q) {
+                       const auto   &g = sampler.gradients[q];
+                       const Tensor2 grad{{g[0][0], g[0][1], g[1][0], g[1][1]}};
+                       result.position.push_back(x);
+                       result.weight.push_back(JxW);
+                       result.displacement_gradient.push_back(grad);
+                       result.stress.push_back(material.stress(grad));
+                       if (with_inertia)
+                         {
+                           const auto &a = sampler.accelerations[q];
+                           result.acceleration.push_back({a[0], a[1]});
+                           result.density.push_back(density);
+                         }
+                       if (with_velocity)
+                         {
+                           const auto &v  = sampler.velocities[q];
+                           const auto &vg = sampler.velocity_gradients[q];
+                           result.velocity.push_back({v[0], v[1]});
+                           result.velocity_gradient.push_back(
+                             Tensor2{{vg[0][0], vg[0][1], vg[1][0], vg[1][1]}});
+                         }
+                     });
     if (!tip_in_mesh)
       {
         std::ostringstream message;
@@ -1293,128 +1148,150 @@ namespace peridsif::fem
                                                    fracture::PlaneCondition::stress;
     }
 
-    dealii::types::boundary_id
-    edge_id(const std::map<std::string, dealii::types::boundary_id> &ids, const std::string &name,
-            const std::string &what)
-    {
-      const auto found = ids.find(name);
-      if (found == ids.end())
-        {
-          std::string known;
-          for (const auto &[n, id] : ids)
-            known += (known.empty() ? "" : ", ") + n;
-          throw Error(what + ": no edge named '" + name + "' in the mesh (named curves: " + known + ")");
-        }
-      return found->second;
-    }
+    using internal::edge_id;
   } // namespace
+
+  namespace internal
+  {
+    PreparedCase prepare_case(const parameters::Case &case_parameters, const FemParameters &fem,
+                              const DsifOutputOptions &dsif, const growth::CrackGrowthParameters &growth)
+    {
+      fem.validate();
+      require(dsif.normalisation_length > 0. && dsif.reference_stress > 0.,
+              "FEM DSIF normalisation length and reference stress must be > 0");
+      require(dsif.output_interval >= 0., "FEM DSIF output interval must be >= 0");
+      require(dsif.significant_digits >= 1 && dsif.significant_digits <= 17,
+              "FEM DSIF significant digits must lie in [1, 17]");
+      const auto &material_parameters = case_parameters.material;
+      const fracture::ElasticConstants material(material_parameters.youngs_modulus,
+                                                material_parameters.poissons_ratio,
+                                                to_fracture(material_parameters.plane_condition));
+      const double density = material_parameters.density;
+      const bool   is_dynamic = case_parameters.time.analysis == "dynamic";
+
+      // Mesh.
+      double max_support = 0.;
+      for (const auto &d : dsif.domains)
+        {
+          d.validate();
+          max_support = std::max(max_support, d.support_radius());
+        }
+      FemMeshOptions mesh_options;
+      mesh_options.geometry.file         = case_parameters.geometry.mesh_file;
+      mesh_options.geometry.constants    = case_parameters.geometry.mesh_constants;
+      mesh_options.geometry.crack_groups = case_parameters.geometry.crack_groups;
+      mesh_options.element_size          = fem.element_size;
+      mesh_options.tip_element_size      = fem.tip_element_size;
+      mesh_options.refinement_radius =
+        fem.refinement_radius > 0. ? fem.refinement_radius :
+                                     std::max(1.25 * max_support, 4. * fem.tip_element_size);
+      const double end_time = case_parameters.time.end_time;
+      require(!growth.active() || is_dynamic,
+              "Crack growth/Mode = prescribed needs Time/Analysis = dynamic in the FEM model");
+      // The ties' Schur complement is formed from solves with the effective
+      // matrix: an iterative solver would hold the ties to its tolerance only.
+      require(!growth.active() || fem.solver != "cg-amg",
+              "Crack growth/Mode = prescribed needs FEM/Solver = direct or umfpack (the ties of "
+              "the running path are solved exactly)");
+      const fracture::WaveSpeeds speeds = fracture::wave_speeds(material, density);
+      if (growth.active())
+        growth::check_below_rayleigh_speed(growth.max_speed(), speeds.rayleigh);
+      // The q-domains are checked on a coarse read of the plate first, so that a
+      // bad domain fails before the fine meshing; a running tip's domains all
+      // the way to its position at the end time. The meshed part of each path
+      // ends four tip elements beyond that position (or at the path's end).
+      {
+        geometry::MeshOptions coarse = mesh_options.geometry;
+        const geometry::Domain plate = geometry::read_domain(coarse);
+        for (const auto &crack : plate.cracks)
+          for (std::size_t t = 0; t < crack.tips.size(); ++t)
+            for (const auto &d : dsif.domains)
+              validate_q_domain(plate, fracture::TipFrame(crack.tips[t], crack.tip_directions[t]), d);
+        const growth::PrescribedGrowth running(growth, plate);
+        for (const auto &path : running.paths())
+          {
+            const double s_end = path.advance(end_time);
+            if (s_end <= 0.)
+              continue;
+            const std::string where = "Crack growth/Path of tip " + std::to_string(path.tip() + 1);
+            const double      step  = std::max(fem.tip_element_size, 1e-3 * s_end);
+            for (double s = 0.;; s = std::min(s + step, s_end))
+              {
+                const double t = path.time_at(s);
+                try
+                  {
+                    const growth::TipState state = path.state(t);
+                    for (const auto &d : dsif.domains)
+                      validate_q_domain(plate, fracture::TipFrame(state.position, state.direction), d);
+                  }
+                catch (const Error &e)
+                  {
+                    std::ostringstream message;
+                    message << where << ": the running tip at t = " << t << " s: " << e.what();
+                    throw Error(message.str());
+                  }
+                if (s >= s_end)
+                  break;
+              }
+            const double s_mesh = std::min(path.length(), s_end + 4. * fem.tip_element_size);
+            std::vector<Point2> polyline = {path.vertices().front()};
+            double              length   = 0.;
+            for (std::size_t k = 1; k < path.vertices().size(); ++k)
+              {
+                length += (path.vertices()[k] - path.vertices()[k - 1]).norm();
+                if (length >= s_mesh)
+                  break;
+                polyline.push_back(path.vertices()[k]);
+              }
+            polyline.push_back(path.point_at(s_mesh));
+            std::ostringstream message;
+            message << where << ": the meshed path ends at (" << polyline.back().x << ", "
+                    << polyline.back().y
+                    << ") within a tip element of the plate's boundary (the tip would run out of it)";
+            require(plate.contains(polyline.back()) &&
+                      plate.distance_to_boundary(polyline.back()) > fem.tip_element_size,
+                    message.str());
+            mesh_options.paths.push_back(polyline);
+          }
+      }
+      return {material, density, is_dynamic, end_time, speeds, mesh_options};
+    }
+
+      dealii::types::boundary_id
+      edge_id(const std::map<std::string, dealii::types::boundary_id> &ids, const std::string &name,
+              const std::string &what)
+      {
+        const auto found = ids.find(name);
+        if (found == ids.end())
+          {
+            std::string known;
+            for (const auto &[n, id] : ids)
+              known += (known.empty() ? "" : ", ") + n;
+            throw Error(what + ": no edge named '" + name + "' in the mesh (named curves: " + known + ")");
+          }
+        return found->second;
+      }
+  } // namespace internal
 
   FemRunSummary run_fem(const parameters::Case &case_parameters, const FemParameters &fem,
                         const DsifOutputOptions &dsif, const std::string &output_directory,
                         const growth::CrackGrowthParameters &growth,
                         const FemCheckpointOptions &checkpoint)
   {
+    if (internal::distributed_run())
+      return run_fem_distributed(case_parameters, fem, dsif, output_directory, growth, checkpoint);
     using clock          = std::chrono::steady_clock;
     const auto start     = clock::now();
     const auto seconds   = [](clock::time_point a, clock::time_point b) {
       return std::chrono::duration<double>(b - a).count();
     };
-    fem.validate();
-    require(dsif.normalisation_length > 0. && dsif.reference_stress > 0.,
-            "FEM DSIF normalisation length and reference stress must be > 0");
-    require(dsif.output_interval >= 0., "FEM DSIF output interval must be >= 0");
-    const auto &material_parameters = case_parameters.material;
-    const fracture::ElasticConstants material(material_parameters.youngs_modulus,
-                                              material_parameters.poissons_ratio,
-                                              to_fracture(material_parameters.plane_condition));
-    const double density = material_parameters.density;
-    const bool   is_dynamic = case_parameters.time.analysis == "dynamic";
-
-    // Mesh.
-    double max_support = 0.;
-    for (const auto &d : dsif.domains)
-      {
-        d.validate();
-        max_support = std::max(max_support, d.support_radius());
-      }
-    FemMeshOptions mesh_options;
-    mesh_options.geometry.file         = case_parameters.geometry.mesh_file;
-    mesh_options.geometry.constants    = case_parameters.geometry.mesh_constants;
-    mesh_options.geometry.crack_groups = case_parameters.geometry.crack_groups;
-    mesh_options.element_size          = fem.element_size;
-    mesh_options.tip_element_size      = fem.tip_element_size;
-    mesh_options.refinement_radius =
-      fem.refinement_radius > 0. ? fem.refinement_radius :
-                                   std::max(1.25 * max_support, 4. * fem.tip_element_size);
-    const double end_time = case_parameters.time.end_time;
-    require(!growth.active() || is_dynamic,
-            "Crack growth/Mode = prescribed needs Time/Analysis = dynamic in the FEM model");
-    // The ties' Schur complement is formed from solves with the effective
-    // matrix: an iterative solver would hold the ties to its tolerance only.
-    require(!growth.active() || fem.solver != "cg-amg",
-            "Crack growth/Mode = prescribed needs FEM/Solver = direct or umfpack (the ties of "
-            "the running path are solved exactly)");
-    const fracture::WaveSpeeds speeds = fracture::wave_speeds(material, density);
-    if (growth.active())
-      growth::check_below_rayleigh_speed(growth.max_speed(), speeds.rayleigh);
-    // The q-domains are checked on a coarse read of the plate first, so that a
-    // bad domain fails before the fine meshing; a running tip's domains all
-    // the way to its position at the end time. The meshed part of each path
-    // ends four tip elements beyond that position (or at the path's end).
-    {
-      geometry::MeshOptions coarse = mesh_options.geometry;
-      const geometry::Domain plate = geometry::read_domain(coarse);
-      for (const auto &crack : plate.cracks)
-        for (std::size_t t = 0; t < crack.tips.size(); ++t)
-          for (const auto &d : dsif.domains)
-            validate_q_domain(plate, fracture::TipFrame(crack.tips[t], crack.tip_directions[t]), d);
-      const growth::PrescribedGrowth running(growth, plate);
-      for (const auto &path : running.paths())
-        {
-          const double s_end = path.advance(end_time);
-          if (s_end <= 0.)
-            continue;
-          const std::string where = "Crack growth/Path of tip " + std::to_string(path.tip() + 1);
-          const double      step  = std::max(fem.tip_element_size, 1e-3 * s_end);
-          for (double s = 0.;; s = std::min(s + step, s_end))
-            {
-              const double t = path.time_at(s);
-              try
-                {
-                  const growth::TipState state = path.state(t);
-                  for (const auto &d : dsif.domains)
-                    validate_q_domain(plate, fracture::TipFrame(state.position, state.direction), d);
-                }
-              catch (const Error &e)
-                {
-                  std::ostringstream message;
-                  message << where << ": the running tip at t = " << t << " s: " << e.what();
-                  throw Error(message.str());
-                }
-              if (s >= s_end)
-                break;
-            }
-          const double s_mesh = std::min(path.length(), s_end + 4. * fem.tip_element_size);
-          std::vector<Point2> polyline = {path.vertices().front()};
-          double              length   = 0.;
-          for (std::size_t k = 1; k < path.vertices().size(); ++k)
-            {
-              length += (path.vertices()[k] - path.vertices()[k - 1]).norm();
-              if (length >= s_mesh)
-                break;
-              polyline.push_back(path.vertices()[k]);
-            }
-          polyline.push_back(path.point_at(s_mesh));
-          std::ostringstream message;
-          message << where << ": the meshed path ends at (" << polyline.back().x << ", "
-                  << polyline.back().y
-                  << ") within a tip element of the plate's boundary (the tip would run out of it)";
-          require(plate.contains(polyline.back()) &&
-                    plate.distance_to_boundary(polyline.back()) > fem.tip_element_size,
-                  message.str());
-          mesh_options.paths.push_back(polyline);
-        }
-    }
+    const internal::PreparedCase     prepared = internal::prepare_case(case_parameters, fem, dsif, growth);
+    const fracture::ElasticConstants &material     = prepared.material;
+    const double                      density      = prepared.density;
+    const bool                        is_dynamic   = prepared.is_dynamic;
+    const double                      end_time     = prepared.end_time;
+    const fracture::WaveSpeeds       &speeds       = prepared.speeds;
+    const FemMeshOptions             &mesh_options = prepared.mesh_options;
     dealii::Triangulation<2>                          triangulation;
     std::map<std::string, dealii::types::boundary_id> ids;
     const geometry::Domain plate = create_cracked_mesh(mesh_options, triangulation, ids);
@@ -1522,7 +1399,7 @@ namespace peridsif::fem
     require(csv.good(), "cannot open '" + csv_name + "' for writing");
     if (!checkpoint.restart)
       csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
-    csv << std::setprecision(10);
+    csv << std::setprecision(static_cast<int>(dsif.significant_digits));
     csv.flush();
     const double norm = dsif.reference_stress * std::sqrt(M_PI * dsif.normalisation_length);
     // The rows of one output time are computed on a second thread from a
@@ -1550,7 +1427,7 @@ namespace peridsif::fem
       pending = std::async(std::launch::async, [&, t, with_inertia, now] {
         const auto         rows_start = clock::now();
         std::ostringstream text;
-        text << std::setprecision(10);
+        const int          digits = static_cast<int>(dsif.significant_digits);
         for (std::size_t tip = 0; tip < now.size(); ++tip)
           for (const auto &d : dsif.domains)
             {
@@ -1566,7 +1443,8 @@ namespace peridsif::fem
                           << " s; fem_dsif.csv keeps the rows before it";
                   throw InstabilityError(message.str());
                 }
-              text << t << ',' << tip << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
+              text << std::setprecision(10) << t << std::setprecision(digits) << ',' << tip
+                   << ',' << d.name << ',' << K.K_I << ',' << K.K_II << ','
                    << K.K_I / norm << ',' << K.K_II / norm << ',' << now[tip].frame.tip.x << ','
                    << now[tip].frame.tip.y << ',' << now[tip].speed << '\n';
             }
@@ -1709,7 +1587,7 @@ namespace peridsif::fem
         restart::cut_back(csv_name, length);
         csv.open(csv_name, std::ios::out | std::ios::app);
         require(csv.good(), "cannot open '" + csv_name + "' for writing");
-        csv << std::setprecision(10);
+        csv << std::setprecision(static_cast<int>(dsif.significant_digits));
         std::cout << "FEM: restarted from " << checkpoint_name << " at step " << step << " of "
                   << n_steps << " (t = " << model.time() << " s)" << std::endl;
       }

@@ -1,0 +1,314 @@
+#pragma once
+/**
+ * @file fem_internal.h
+ * Pieces of the FEM module shared by the one-process model (elastic_model.cc)
+ * and the distributed one (distributed_model.cc); not installed.
+ */
+#include <peridsif/fem/fem_mesh.h>
+#include <peridsif/fem/run_fem.h>
+#include <peridsif/fracture/analytic.h>
+#include <peridsif/fracture/elastic_constants.h>
+#include <peridsif/fracture/q_domain.h>
+#include <peridsif/fracture/tip_frame.h>
+
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/fe/fe_system.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/fe/mapping.h>
+#include <deal.II/lac/full_matrix.h>
+#include <deal.II/lac/vector.h>
+#include <deal.II/numerics/data_postprocessor.h>
+
+#include <algorithm>
+
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace peridsif::fem::internal
+{
+  /// Trilinos and PETSc need MPI; start it once if the program did not.
+  void ensure_mpi();
+
+  /// Whether run_fem() runs distributed: under MPI with more than one process in MPI_COMM_WORLD.
+  bool distributed_run();
+
+  /// What run_fem() derives from the case before meshing (validated).
+  struct PreparedCase
+  {
+    fracture::ElasticConstants material;
+    double                     density    = 0.;
+    bool                       is_dynamic = true;
+    double                     end_time   = 0.;
+    fracture::WaveSpeeds       speeds;
+    FemMeshOptions             mesh_options;
+  };
+
+  /**
+   * run_fem()'s checks and mesh options before meshing: the FEM and DSIF
+   * parameters, the material, the mesh sizes, the q-domains on a coarse read
+   * of the plate, and (crack growth) the running paths to be meshed.
+   */
+  PreparedCase prepare_case(const parameters::Case &case_parameters, const FemParameters &fem,
+                            const DsifOutputOptions &dsif, const growth::CrackGrowthParameters &growth);
+
+  /// The boundary id of the edge @p name, or peridsif::Error naming @p what and the known edges.
+  dealii::types::boundary_id edge_id(const std::map<std::string, dealii::types::boundary_id> &ids,
+                                     const std::string &name, const std::string &what);
+
+    /**
+     * Whether a cell (bounding circle: centre @p centre, radius @p radius, in
+     * the tip frame) may be cut by a kink of q (r = r1, r = r2, or a side line of
+     * a rectangle), or holds the tip. Conservative: the bounding circle is tested.
+     */
+    inline bool needs_fine_rule(const fracture::QDomain &domain, const Point2 &centre, const double radius)
+    {
+      const double distance = centre.norm();
+      if (distance <= radius)
+        return true;
+      const auto brackets = [](const double lo, const double hi, const double value) {
+        return lo <= value && value <= hi;
+      };
+      if (domain.shape == fracture::QDomain::Shape::circle)
+        return brackets(distance - radius, distance + radius, domain.inner) ||
+               brackets(distance - radius, distance + radius, domain.outer);
+      const double x0 = std::abs(centre.x) - radius, x1 = std::abs(centre.x) + radius;
+      const double y0 = std::abs(centre.y) - radius, y1 = std::abs(centre.y) + radius;
+      return brackets(x0, x1, 0.5 * domain.inner) || brackets(x0, x1, 0.5 * domain.outer) ||
+             brackets(y0, y1, 0.5 * domain.inner_height) || brackets(y0, y1, 0.5 * domain.outer_height);
+    }
+
+    /// Stress and von Mises stress from the displacement gradient.
+    template <int dim>
+    class StressPostprocessor : public dealii::DataPostprocessor<dim>
+    {
+    public:
+      explicit StressPostprocessor(const fracture::ElasticConstants &material)
+        : material(material)
+      {}
+
+      void evaluate_vector_field(const dealii::DataPostprocessorInputs::Vector<dim> &inputs,
+                                 std::vector<dealii::Vector<double>> &computed) const override
+      {
+        for (unsigned int q = 0; q < inputs.solution_gradients.size(); ++q)
+          {
+            const auto   &g = inputs.solution_gradients[q];
+            const Tensor2 s = material.stress({{g[0][0], g[0][1], g[1][0], g[1][1]}});
+            // sigma_33 (plane strain nu (s11 + s22), plane stress 0) for von Mises.
+            const double s33 = material.plane_condition == fracture::PlaneCondition::strain ?
+                                 material.nu * (s[0] + s[3]) :
+                                 0.;
+            computed[q](0) = s[0];
+            computed[q](1) = s[1];
+            computed[q](2) = s[3];
+            computed[q](3) = std::sqrt(0.5 * ((s[0] - s[3]) * (s[0] - s[3]) +
+                                              (s[3] - s33) * (s[3] - s33) +
+                                              (s33 - s[0]) * (s33 - s[0])) +
+                                       3. * s[1] * s[1]);
+          }
+      }
+      std::vector<std::string> get_names() const override
+      {
+        return {"sigma_xx", "sigma_xy", "sigma_yy", "von_mises"};
+      }
+      dealii::UpdateFlags get_needed_update_flags() const override
+      {
+        return dealii::update_gradients;
+      }
+
+    private:
+      fracture::ElasticConstants material;
+    };
+  inline Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
+
+  /**
+   * The cell terms of ElasticModel::assemble_system(), for the one-process and
+   * the distributed model alike: the stiffness (plane Hooke law), the
+   * consistent mass and the load of the unit tractions on the cell's
+   * boundary faces, by QGauss(degree + 1).
+   */
+  template <int dim>
+  class CellAssembler
+  {
+  public:
+    CellAssembler(const dealii::Mapping<dim> &mapping, const dealii::FESystem<dim> &fe,
+                  const unsigned int degree, const fracture::ElasticConstants &material,
+                  const double density)
+      : stiffness(fe.n_dofs_per_cell(), fe.n_dofs_per_cell())
+      , mass(fe.n_dofs_per_cell(), fe.n_dofs_per_cell())
+      , load(fe.n_dofs_per_cell())
+      , fe(fe)
+      , fe_values(mapping, fe, dealii::QGauss<dim>(degree + 1),
+                  dealii::update_values | dealii::update_gradients | dealii::update_JxW_values)
+      , fe_face_values(mapping, fe, dealii::QGauss<dim - 1>(degree + 1),
+                       dealii::update_values | dealii::update_JxW_values)
+      , lambda(material.lambda_in_plane())
+      , G(material.G())
+      , density(density)
+      , eps(fe.n_dofs_per_cell())
+      , div(fe.n_dofs_per_cell())
+      , phi(fe.n_dofs_per_cell())
+    {}
+
+    /// stiffness, mass and load of @p cell; @p tractions: items with .id (boundary id) and .value (Point2).
+    template <class Cell, class Tractions>
+    void compute(const Cell &cell, const Tractions &tractions)
+    {
+      const unsigned int                       n = fe.n_dofs_per_cell();
+      const dealii::FEValuesExtractors::Vector displacement(0);
+      fe_values.reinit(cell);
+      stiffness = 0.;
+      mass      = 0.;
+      load      = 0.;
+      for (const unsigned int q : fe_values.quadrature_point_indices())
+        {
+          const double JxW = fe_values.JxW(q);
+          for (unsigned int i = 0; i < n; ++i)
+            {
+              eps[i] = fe_values[displacement].symmetric_gradient(i, q);
+              div[i] = fe_values[displacement].divergence(i, q);
+              phi[i] = fe_values[displacement].value(i, q);
+            }
+          for (unsigned int i = 0; i < n; ++i)
+            for (unsigned int j = 0; j <= i; ++j)
+              {
+                stiffness(i, j) += (lambda * div[i] * div[j] + 2. * G * (eps[i] * eps[j])) * JxW;
+                mass(i, j) += density * (phi[i] * phi[j]) * JxW;
+              }
+        }
+      for (unsigned int i = 0; i < n; ++i)
+        for (unsigned int j = 0; j < i; ++j)
+          {
+            stiffness(j, i) = stiffness(i, j);
+            mass(j, i)      = mass(i, j);
+          }
+      for (const unsigned int f : cell->face_indices())
+        if (cell->face(f)->at_boundary())
+          for (const auto &t : tractions)
+            if (t.id == cell->face(f)->boundary_id())
+              {
+                fe_face_values.reinit(cell, f);
+                for (const unsigned int q : fe_face_values.quadrature_point_indices())
+                  for (unsigned int i = 0; i < n; ++i)
+                    {
+                      const unsigned int c = fe.system_to_component_index(i).first;
+                      load(i) += (c == 0 ? t.value.x : t.value.y) * fe_face_values.shape_value(i, q) *
+                                 fe_face_values.JxW(q);
+                    }
+              }
+    }
+
+    dealii::FullMatrix<double> stiffness, mass;
+    dealii::Vector<double>     load;
+
+  private:
+    const dealii::FESystem<dim>                  &fe;
+    dealii::FEValues<dim>                         fe_values;
+    dealii::FEFaceValues<dim>                     fe_face_values;
+    const double                                  lambda, G, density;
+    std::vector<dealii::SymmetricTensor<2, dim>> eps;
+    std::vector<double>                           div;
+    std::vector<dealii::Tensor<1, dim>>           phi;
+  };
+
+  /**
+   * The quadrature points of ElasticModel::samples() cell by cell, for the
+   * one-process and the distributed model alike: a cell that meets the
+   * support of the q-domain about the tip gets the iterated rule (4 x 4
+   * sub-cells of QGauss(degree + 1)) if a kink of q may cut it or it holds the
+   * tip, QGauss(degree + 2) otherwise; the fields are evaluated at its points
+   * and the points inside the support are handed on, in the rule's order.
+   * The domain must be validated.
+   */
+  template <int dim>
+  class CellSampler
+  {
+  public:
+    CellSampler(const dealii::Mapping<dim> &mapping, const dealii::FESystem<dim> &fe,
+                const unsigned int degree, const fracture::TipFrame &frame,
+                const fracture::QDomain &domain)
+      : frame(frame)
+      , domain(domain)
+      , support(domain.support_radius())
+      , tip(frame.tip.x, frame.tip.y)
+      , fine_values(mapping, fe, dealii::QIterated<dim>(dealii::QGauss<1>(degree + 1), 4), flags())
+      , plain_values(mapping, fe, dealii::QGauss<dim>(degree + 2), flags())
+    {}
+
+    /**
+     * Sample @p cell: unless it is beyond the support, set @p tip_in_mesh if
+     * it holds the tip (while not yet set), evaluate grad u (and a, v, grad v
+     * where given) at its points into gradients, accelerations, velocities,
+     * velocity_gradients, and call @p emit(x, JxW, q) for each point q in the support.
+     */
+    template <class Cell, class VectorType, class Emit>
+    void sample(const Cell &cell, const VectorType &displacement_field,
+                const VectorType *acceleration_field, const VectorType *velocity_field,
+                bool &tip_in_mesh, Emit &&emit)
+    {
+      const double radius   = bounding_radius(cell);
+      const double distance = cell->center().distance(tip);
+      if (distance - radius > support)
+        return;
+      if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
+        tip_in_mesh = cell->point_inside(tip);
+      const Point2 local_centre = frame.to_local(to_point2(cell->center()));
+      dealii::FEValues<dim> &fe_values =
+        needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
+      fe_values.reinit(cell);
+      const dealii::FEValuesExtractors::Vector displacement(0);
+      const unsigned int                       n_q = fe_values.n_quadrature_points;
+      gradients.resize(n_q);
+      accelerations.resize(n_q);
+      fe_values[displacement].get_function_gradients(displacement_field, gradients);
+      if (acceleration_field)
+        fe_values[displacement].get_function_values(*acceleration_field, accelerations);
+      if (velocity_field)
+        {
+          velocities.resize(n_q);
+          velocity_gradients.resize(n_q);
+          fe_values[displacement].get_function_values(*velocity_field, velocities);
+          fe_values[displacement].get_function_gradients(*velocity_field, velocity_gradients);
+        }
+      for (unsigned int q = 0; q < n_q; ++q)
+        {
+          const Point2 x = to_point2(fe_values.quadrature_point(q));
+          if (!domain.in_support(frame.to_local(x)))
+            continue;
+          emit(x, fe_values.JxW(q), q);
+        }
+    }
+
+    /// Whether sample() looks at @p cell (its bounding circle meets the support).
+    template <class Cell>
+    bool meets_support(const Cell &cell) const
+    {
+      return cell->center().distance(tip) - bounding_radius(cell) <= support;
+    }
+
+    std::vector<dealii::Tensor<2, dim>> gradients, velocity_gradients;
+    std::vector<dealii::Tensor<1, dim>> accelerations, velocities;
+
+  private:
+    template <class Cell>
+    static double bounding_radius(const Cell &cell)
+    {
+      double radius = 0.;
+      for (const unsigned int v : cell->vertex_indices())
+        radius = std::max(radius, cell->vertex(v).distance(cell->center()));
+      return radius;
+    }
+
+    static dealii::UpdateFlags flags()
+    {
+      return dealii::update_values | dealii::update_gradients | dealii::update_quadrature_points |
+             dealii::update_JxW_values;
+    }
+    const fracture::TipFrame &frame;
+    const fracture::QDomain  &domain;
+    const double              support;
+    const dealii::Point<dim>  tip;
+    dealii::FEValues<dim>     fine_values, plain_values;
+  };
+} // namespace peridsif::fem::internal
