@@ -60,7 +60,8 @@ namespace
     "  peridsif benchmark [CASE.prm] [--set ...]... [--threads N]\n"
     "  peridsif --print-parameters\n"
     "  peridsif --help\n"
-    "  (pd also runs distributed: mpirun -np N peridsif pd CASE.prm ...; --threads per process)\n";
+    "  (pd, fem and cross-check also run distributed: mpirun -np N peridsif pd|fem|cross-check\n"
+    "   CASE.prm ...; --threads per process)\n";
 
   struct Arguments
   {
@@ -498,15 +499,12 @@ int run(int argc, char **argv)
       std::optional<tbb::global_control> threads;
       if (args.threads > 0 && args.command != "benchmark")
         threads.emplace(tbb::global_control::max_allowed_parallelism, args.threads);
+      if (args.command == "benchmark" && parallel::n_ranks() > 1)
+        throw Error("peridsif benchmark runs on one process (run it without mpirun)");
       if (args.command == "pd")
         return run_pd(args);
       if (args.command == "benchmark")
         return run_benchmark(args);
-      if ((args.command == "fem" || args.command == "cross-check" ||
-           args.command == "benchmark") &&
-          parallel::n_ranks() > 1)
-        throw Error("peridsif " + args.command + " runs on one process for now (run it without "
-                    "mpirun, or with mpirun -np 1); peridsif pd runs on several");
       if (args.command == "fem")
         return run_fem(args);
       if (args.command == "cross-check")

@@ -214,11 +214,53 @@ def main():
     if p.returncode == 0 or len(lines) != 1:
         failures.append(f"error on one rank: exit {p.returncode}, error lines {lines}")
 
-    # fem and cross-check run on one process for now: a clear refusal on 2.
-    p = run(mpirun + ["-np", "2", args.cli, "fem", case, "-o", os.path.join(args.work, "fem")])
+    # The cross-check on 2 processes: its PD runs and its FEM run on both,
+    # the comparison, report and plots from rank 0; the same report as one
+    # process (the scored numbers to the digits it prints).
+    cc_sets = ["--set", "Peridynamics/Particle spacing=4e-4", "--set", "Time/End time=6e-6",
+               "--set", "FEM/Element size=4e-3", "--set", "FEM/Tip element size=8e-4",
+               "--set", "Cross check/Plots=false"]
+    reports = {}
+    for label, prefix in [("serial", []), ("np2", mpirun + ["-np", "2"])]:
+        out = os.path.join(args.work, "cross_check_" + label)
+        p = run(prefix + [args.cli, "cross-check", case] + cc_sets + ["-o", out])
+        if p.returncode != 0:
+            failures.append(f"cross-check {label}: exit {p.returncode}: {p.stderr.strip()[-300:]}")
+            continue
+        if p.stdout.count("== inclined_crack ==") != 1:
+            failures.append(f"cross-check {label}: {p.stdout.count('== inclined_crack ==')} summaries")
+        with open(os.path.join(out, "comparison.csv")) as f:
+            reports[label] = f.read()
+    if len(reports) == 2:
+        # every number to 1e-9 of its column's largest (the K of both models
+        # differ by round-off between 1 and 2 processes; the file has 10 digits)
+        a_rows = [r.split(",") for r in reports["serial"].splitlines()]
+        b_rows = [r.split(",") for r in reports["np2"].splitlines()]
+        same = len(a_rows) == len(b_rows) and all(len(x) == len(y) for x, y in zip(a_rows, b_rows))
+        if same:
+            scale = {}
+            for row in a_rows[1:]:
+                for k, cell in enumerate(row):
+                    try:
+                        scale[k] = max(scale.get(k, 0.), abs(float(cell)))
+                    except ValueError:
+                        pass
+            for x, y in zip(a_rows[1:], b_rows[1:]):
+                for k, (u, v) in enumerate(zip(x, y)):
+                    if u == v:
+                        continue
+                    if k in scale:
+                        same = same and abs(float(u) - float(v)) <= 1e-9 * scale[k]
+                    else:
+                        same = same and u == v
+        if not same:
+            failures.append("cross-check np2: comparison.csv differs from the one-process file")
+
+    # The benchmark runs on one process: a clear refusal on 2.
+    p = run(mpirun + ["-np", "2", args.cli, "benchmark"])
     lines = [l for l in p.stderr.splitlines() if l.startswith("peridsif: error:")]
     if p.returncode == 0 or len(lines) != 1 or "one process" not in lines[0]:
-        failures.append(f"fem on 2 processes: exit {p.returncode}, error lines {lines}")
+        failures.append(f"benchmark on 2 processes: exit {p.returncode}, error lines {lines}")
 
     for f in failures:
         print("FAIL:", f)

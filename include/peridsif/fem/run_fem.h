@@ -32,7 +32,7 @@ namespace peridsif::fem
     /// Significant digits of K, the tip position and speed in fem_dsif.csv, 1
     /// to 17 (17: every double exactly, as pd_dsif.csv, e.g. to compare runs to
     /// round-off; 10: the file as it always was); times always have 10.
-    unsigned int significant_digits = 10;
+    unsigned int significant_digits = 17;
   };
 
   /// What a run did.
