@@ -229,6 +229,8 @@ namespace
     const auto summary           = fem::run_fem(
       c, f, options, directory, growth,
       {c.output.checkpoint_interval, parameters::case_fingerprint(prm), !args.restart_directory.empty()});
+    if (parallel::rank() != 0) // one summary from a distributed run
+      return 0;
     std::cout << "peridsif fem: " << summary.n_dofs << " DoFs, " << summary.n_steps
               << " steps of " << summary.time_step << " s, " << summary.seconds_per_step
               << " s per step, " << summary.total_seconds << " s in all; fem_dsif.csv"
