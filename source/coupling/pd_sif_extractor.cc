@@ -699,26 +699,35 @@ namespace peridsif::coupling
         const auto v = gather->gather(state.velocity, 2);
         const auto a = gather->gather(state.acceleration, 2);
         const auto sigma = collapsed ? gather->gather(stress, 4) : std::vector<double>();
+        // rank 0's outcome goes to every process, which all stop alike:
+        // "I" + message for an instability, "E" + message for an error
         std::string failure;
         if (extractor)
-          {
-            extractor->move_tips(state.time);
-            const auto rows = extractor->extract(state.time, u, v, a, sigma);
-            for (const auto &r : rows)
-              if (failure.empty() && (!std::isfinite(r.K_I) || !std::isfinite(r.K_II)))
-                {
-                  std::ostringstream message;
-                  message << "the DSIF of tip " << r.tip << ", q-domain " << r.domain
-                          << ", is not finite at step " << state.step << " (t = " << state.time
-                          << " s); pd_dsif.csv keeps the rows before it";
-                  failure = message.str();
-                }
-            if (failure.empty())
-              writer->write(rows);
-          }
+          try
+            {
+              extractor->move_tips(state.time);
+              const auto rows = extractor->extract(state.time, u, v, a, sigma);
+              for (const auto &r : rows)
+                if (failure.empty() && (!std::isfinite(r.K_I) || !std::isfinite(r.K_II)))
+                  {
+                    std::ostringstream message;
+                    message << "Ithe DSIF of tip " << r.tip << ", q-domain " << r.domain
+                            << ", is not finite at step " << state.step << " (t = " << state.time
+                            << " s); pd_dsif.csv keeps the rows before it";
+                    failure = message.str();
+                  }
+              if (failure.empty())
+                writer->write(rows);
+            }
+          catch (const std::exception &e)
+            {
+              failure = std::string("E") + e.what();
+            }
         failure = parallel::broadcast(failure);
+        if (!failure.empty() && failure[0] == 'I')
+          throw InstabilityError(failure.substr(1));
         if (!failure.empty())
-          throw InstabilityError(failure);
+          throw Error(failure.substr(1));
         if (interval > 0.)
           {
             if (*next_time < 0.)

@@ -16,28 +16,30 @@ namespace peridsif::dynamics
     const std::size_t      n = fixed.size();
     std::vector<double>    v(n), f(n);
     const Distribution    *distribution = forces.distribution();
+    // The start vector: seeded random components over the free ones, in
+    // global order. A distributed run draws it on rank 0 for the whole
+    // plate, exactly as one process does, and hands each process its part:
+    // the estimate, and so the time step, do not depend on how the plate is
+    // distributed (nor on whether it is).
+    const auto draw = [](const std::vector<double> &is_fixed) {
+      std::mt19937_64                        generator(12345);
+      std::uniform_real_distribution<double> uniform(-1., 1.);
+      std::vector<double>                    start(is_fixed.size());
+      for (std::size_t k = 0; k < start.size(); ++k)
+        start[k] = is_fixed[k] != 0. ? 0. : uniform(generator);
+      return start;
+    };
     if (distribution && distribution->distributed())
       {
-        // The start vector from each particle's global id, so that it does
-        // not depend on how the particles are distributed (SplitMix64 of the
-        // component's global index: 53 bits to [-1, 1)).
-        require(distribution->global_id, "estimate_max_eigenvalue: no global ids");
-        for (std::size_t k = 0; k < n; ++k)
-          {
-            std::uint64_t z = 2 * (*distribution->global_id)[k / 2] + k % 2 + 0x9e3779b97f4a7c15ull;
-            z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-            z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-            z ^= z >> 31;
-            v[k] = fixed[k] ? 0. : 2. * (static_cast<double>(z >> 11) * 0x1.0p-53) - 1.;
-          }
+        require(distribution->gather_to_root && distribution->scatter_from_root,
+                "estimate_max_eigenvalue: the distribution cannot gather to rank 0");
+        const std::vector<double> flags(fixed.begin(), fixed.end());
+        const auto                all = distribution->gather_to_root(flags, 2);
+        v = distribution->scatter_from_root(distribution->root ? draw(all) : std::vector<double>(),
+                                            2);
       }
     else
-      {
-        std::mt19937_64                        generator(12345);
-        std::uniform_real_distribution<double> uniform(-1., 1.);
-        for (std::size_t k = 0; k < n; ++k)
-          v[k] = fixed[k] ? 0. : uniform(generator);
-      }
+      v = draw(std::vector<double>(fixed.begin(), fixed.end()));
     // sums over the owned components (all of them on one process)
     const std::size_t n_owned = 2 * (distribution ? distribution->owned(n / 2) : n / 2);
     const auto        sum     = [distribution](std::vector<double> values) {

@@ -170,22 +170,30 @@ namespace peridsif::io
     const std::string path = (std::filesystem::path(m_directory) / name).string();
     const hid_t       file = m_collective ? create_file_collective(path) : create_file(path);
     Entry             entry{time, name, {}};
-    for (const auto &f : fields)
+    try
       {
-        if (m_collective)
+        for (const auto &f : fields)
           {
-            require(f.values && f.values->size() >= m_n_local * f.n_components,
-                    "field '" + f.name + "' has the wrong size");
-            write_dataset_collective(file, "/" + f.name, *f.values, m_n_local, m_n_particles,
-                                     m_runs, f.n_components);
+            if (m_collective)
+              {
+                require(f.values && f.values->size() >= m_n_local * f.n_components,
+                        "field '" + f.name + "' has the wrong size");
+                write_dataset_collective(file, "/" + f.name, *f.values, m_n_local, m_n_particles,
+                                         m_runs, f.n_components);
+              }
+            else
+              {
+                require(f.values && f.values->size() == m_n_particles * f.n_components,
+                        "field '" + f.name + "' has the wrong size");
+                write_dataset(file, "/" + f.name, *f.values, m_n_particles, f.n_components);
+              }
+            entry.fields.emplace_back(f.name, f.n_components);
           }
-        else
-          {
-            require(f.values && f.values->size() == m_n_particles * f.n_components,
-                    "field '" + f.name + "' has the wrong size");
-            write_dataset(file, "/" + f.name, *f.values, m_n_particles, f.n_components);
-          }
-        entry.fields.emplace_back(f.name, f.n_components);
+      }
+    catch (...)
+      {
+        H5Fclose(file); // (collective in a distributed run: every process is here)
+        throw;
       }
     H5Fclose(file);
     m_entries.push_back(entry);

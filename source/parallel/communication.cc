@@ -100,6 +100,16 @@ namespace peridsif::parallel
     return global == 1;
   }
 
+  bool same_everywhere(const std::uint64_t value)
+  {
+    if (!mpi_active())
+      return true;
+    std::uint64_t low = value, high = value;
+    MPI_Allreduce(MPI_IN_PLACE, &low, 1, MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, &high, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
+    return low == high;
+  }
+
   void barrier()
   {
     if (mpi_active())
@@ -468,6 +478,21 @@ namespace peridsif::parallel
         MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE,
                       MPI_MAX, MPI_COMM_WORLD);
     };
+    {
+      std::vector<std::uint32_t> owned_index(local->n_owned);
+      std::iota(owned_index.begin(), owned_index.end(), 0u);
+      local->owned = std::make_unique<Gather>(owned_index, local->global_id);
+    }
+    const Gather     *owned_gather = local->owned.get();
+    const std::size_t n_local_all  = n_local;
+    d.root                         = me == 0;
+    d.gather_to_root = [owned_gather](const std::vector<double> &values, const unsigned int c) {
+      return owned_gather->gather(values, c);
+    };
+    d.scatter_from_root = [owned_gather, n_local_all](const std::vector<double> &values,
+                                                      const unsigned int         c) {
+      return owned_gather->scatter(values, c, n_local_all);
+    };
     const Halo *halo = &local->halo;
     d.update_ghosts  = [halo](const std::vector<std::vector<double> *> &arrays) {
       halo->exchange(arrays);
@@ -520,6 +545,45 @@ namespace peridsif::parallel
               [&](const std::size_t a, const std::size_t b) { return received[a] < received[b]; });
     for (const auto k : m_order)
       m_ids.push_back(received[k]);
+  }
+
+  std::vector<double> Gather::scatter(const std::vector<double> &values,
+                                      const unsigned int         components,
+                                      const std::size_t          n_local) const
+  {
+    std::vector<double> mine(components * m_selection.size());
+    if (mpi_active())
+      {
+        const unsigned int n_parts = n_ranks();
+        std::vector<int>    counts(n_parts, 0), displs(n_parts, 0);
+        std::vector<double> send;
+        if (rank() == 0)
+          {
+            require(values.size() == components * m_order.size(),
+                    "Gather::scatter: rank 0 needs one value per gathered particle");
+            for (unsigned int r = 0; r < n_parts; ++r)
+              {
+                counts[r] = static_cast<int>(components) * m_counts[r];
+                displs[r] = r == 0 ? 0 : displs[r - 1] + counts[r - 1];
+              }
+            send.resize(values.size());
+            for (std::size_t k = 0; k < m_order.size(); ++k)
+              for (unsigned int c = 0; c < components; ++c)
+                send[components * m_order[k] + c] = values[components * k + c];
+          }
+        check(MPI_Scatterv(send.data(), counts.data(), displs.data(), MPI_DOUBLE, mine.data(),
+                           static_cast<int>(mine.size()), MPI_DOUBLE, 0, MPI_COMM_WORLD),
+              "a scatter from rank 0");
+      }
+    else
+      for (std::size_t k = 0; k < m_order.size(); ++k)
+        for (unsigned int c = 0; c < components; ++c)
+          mine[components * m_order[k] + c] = values[components * k + c];
+    std::vector<double> result(components * n_local, 0.);
+    for (std::size_t j = 0; j < m_selection.size(); ++j)
+      for (unsigned int c = 0; c < components; ++c)
+        result[components * m_selection[j] + c] = mine[components * j + c];
+    return result;
   }
 
   std::vector<double> Gather::gather(const std::vector<double> &values,

@@ -115,6 +115,16 @@ namespace peridsif::solver
                 "Time/Analysis = quasi-static runs on one process for now (run it without mpirun)");
         const std::vector<Point2> all = particles::seed_positions(m_domain, options);
         {
+          // every process meshed the plate itself: the particles must agree
+          restart::Hash hash;
+          for (const auto &q : all)
+            hash.add(q.x).add(q.y);
+          parallel::require_everywhere(
+            parallel::same_everywhere(hash.value()),
+            "the MPI processes seeded different particles (gmsh meshed the plate differently "
+            "on some of them); run on one process, or check that every node has the same gmsh");
+        }
+        {
           double x0 = all[0].x, x1 = x0, y0 = all[0].y, y1 = y0;
           for (const auto &q : all)
             x0 = std::min(x0, q.x), x1 = std::max(x1, q.x), y0 = std::min(y0, q.y),
@@ -393,8 +403,36 @@ namespace peridsif::solver
     const auto force        = whole(m_state.force);
     const auto n_cut        = cut_bonds_global();
     const auto m_sums       = weighted_volume_sums();
-    if (parallel::rank() != 0)
-      return;
+    if (m_local)
+      {
+        // rank 0 writes; whether it could goes to every process
+        std::string failure;
+        if (parallel::rank() == 0)
+          try
+            {
+              commit_checkpoint(integrator, start, displacement, velocity, acceleration, force,
+                                n_cut, m_sums);
+            }
+          catch (const std::exception &e)
+            {
+              failure = e.what();
+            }
+        parallel::require_everywhere(failure.empty(), failure);
+        return;
+      }
+    commit_checkpoint(integrator, start, displacement, velocity, acceleration, force, n_cut,
+                      m_sums);
+  }
+
+  void PdSolver::commit_checkpoint(const dynamics::CentralDifference          &integrator,
+                                   const std::chrono::steady_clock::time_point start,
+                                   const std::vector<double>                  &displacement,
+                                   const std::vector<double>                  &velocity,
+                                   const std::vector<double>                  &acceleration,
+                                   const std::vector<double>                  &force,
+                                   const std::uint64_t                         n_cut,
+                                   const std::vector<double>                  &m_sums) const
+  {
     restart::Writer w("pd");
     fingerprint(&w, nullptr);
     w.put("step", std::uint64_t(m_state.step));

@@ -40,6 +40,17 @@ namespace peridsif
     std::function<void(const std::vector<std::vector<double> *> &arrays)> start_ghost_update;
     std::function<void()>                                                  finish_ghost_update;
 
+    /// The owned particles' @p values (components per local particle) of
+    /// every process, on rank 0 in global-id order (empty elsewhere).
+    std::function<std::vector<double>(const std::vector<double> &values, unsigned int components)>
+      gather_to_root;
+    /// The inverse: rank 0's @p values of the whole plate (global-id order)
+    /// to every process's owned particles (ghost entries 0).
+    std::function<std::vector<double>(const std::vector<double> &values, unsigned int components)>
+      scatter_from_root;
+    /// Whether this is rank 0 (the one that holds gathered data).
+    bool root = true;
+
     bool distributed() const { return static_cast<bool>(sum); }
     /// The number of owned particles among @p n local ones.
     std::size_t owned(const std::size_t n) const { return n < n_owned ? n : n_owned; }

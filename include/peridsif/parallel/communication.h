@@ -45,6 +45,8 @@ namespace peridsif::parallel
   void sum(std::vector<double> &values);
   /// Whether @p condition holds on every process (collective).
   bool all(bool condition);
+  /// Whether every process passes the same @p value (collective).
+  bool same_everywhere(std::uint64_t value);
   /**
    * Collective check: throws peridsif::Error with @p message on every
    * process unless @p condition holds on all of them (the message of the
@@ -125,6 +127,8 @@ namespace peridsif::parallel
     std::size_t                n_owned  = 0;
     std::size_t                n_global = 0; ///< particles over all processes
     Halo                       halo;
+    /// Every owned particle, to rank 0 in global-id order (and back).
+    std::unique_ptr<class Gather> owned;
     /// The Distribution the particle modules use (hooks on this halo and
     /// MPI sums); valid while this object lives and is not moved.
     Distribution distribution;
@@ -164,6 +168,11 @@ namespace peridsif::parallel
     /// @p values (components per local particle) of the selection, on
     /// rank 0 in global-id order (components per particle); empty elsewhere.
     std::vector<double> gather(const std::vector<double> &values, unsigned int components) const;
+    /// The inverse of gather(): rank 0's @p values (components per gathered
+    /// particle, global-id order) to each process's selection, in an array
+    /// of @p n_local particles (the others 0).
+    std::vector<double> scatter(const std::vector<double> &values, unsigned int components,
+                                std::size_t n_local) const;
 
   private:
     std::vector<std::uint32_t> m_selection;
@@ -181,11 +190,12 @@ namespace peridsif::parallel
    * The end of a run that failed with @p line (one line for the user) and
    * exit status @p code. On one process: print it, return @p code. In a
    * distributed run the processes wait for each other on a channel of their
-   * own for up to @p wait_seconds: when every process failed (an input
+   * own for up to @p wait_seconds (30 s: an error every process meets may reach
+   * them at different times, e.g. while rank 0 draws plots): when every process failed (an input
    * error each sees, or a collective check), rank 0 alone prints the line
    * and each returns @p code; when some process is still busy (an error only
    * this one hit), this one prints the line with its rank and aborts the
    * run (MPI_Abort, status @p code on every process), so nothing hangs.
    */
-  int report_error(const std::string &line, int code, double wait_seconds = 10.);
+  int report_error(const std::string &line, int code, double wait_seconds = 30.);
 } // namespace peridsif::parallel

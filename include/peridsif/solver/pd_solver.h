@@ -17,6 +17,7 @@
 #include <peridsif/parallel/communication.h>
 #include <peridsif/restart/checkpoint.h>
 
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -126,6 +127,15 @@ namespace peridsif::solver
     /// compared with @p reader's).
     void fingerprint(restart::Writer *writer, restart::Reader *reader) const;
     void write_checkpoint(const dynamics::CentralDifference &integrator) const;
+    /// The file of write_checkpoint(), from the whole plate's state (rank 0).
+    void commit_checkpoint(const dynamics::CentralDifference          &integrator,
+                           std::chrono::steady_clock::time_point       start,
+                           const std::vector<double>                  &displacement,
+                           const std::vector<double>                  &velocity,
+                           const std::vector<double>                  &acceleration,
+                           const std::vector<double>                  &force,
+                           std::uint64_t                               n_cut,
+                           const std::vector<double>                  &m_sums) const;
     void read_checkpoint(dynamics::CentralDifference &integrator);
     /// Distributed: the hash of @p values (components per owned particle)
     /// over the whole plate in global-id order, the same on every process.
