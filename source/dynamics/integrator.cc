@@ -163,7 +163,8 @@ namespace peridsif::dynamics
         if (k < n_owned)
           work += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
       }
-    m_external_work += distribution ? distribution->sum_of(work) : work;
+    if (!distribution || !distribution->sum)
+      m_external_work += work; // (distributed: summed with the probe below)
     if (before_forces)
       before_forces(state.time + dt);
     m_forces.evaluate(state.displacement, state.force);
@@ -178,9 +179,14 @@ namespace peridsif::dynamics
         state.velocity[k] = m_bc.fixed[k] ? 0. : state.velocity[k] + 0.5 * dt * state.acceleration[k];
         probe += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
       }
-    // every process stops at the same step
-    if (distribution)
-      probe = distribution->sum_of(probe);
+    // every process stops at the same step: one sum of the work and the probe
+    if (distribution && distribution->sum)
+      {
+        std::vector<double> sums{work, probe};
+        distribution->sum(sums);
+        m_external_work += sums[0];
+        probe = sums[1];
+      }
     state.time += dt;
     ++state.step;
     if (!std::isfinite(probe))
