@@ -5,8 +5,8 @@ figures measured on this machine (README, "Distributed runs").
 Per step, each process computes the bond passes of its n = N / P particles
 (measured: seconds per particle-step on one core) and exchanges its halo twice
 (displacements, then the force factors: 2 doubles per ghost each time, one
-message to and from each neighbouring piece), plus one 8-byte sum over all
-processes (the NaN probe). Recursive bisection gives near-square pieces of
+message to and from each neighbouring piece), plus one sum of two doubles over all
+processes (the work of the loads and the NaN probe). Recursive bisection gives near-square pieces of
 side s = sqrt(n) spacings; with a bond reach of r spacings a piece has
 (s + 2 r)^2 - s^2 ghosts. Without overlap of the exchange and the interior
 work, the efficiency is t_compute / (t_compute + t_halo + t_sum).
