@@ -578,30 +578,6 @@ namespace peridsif::coupling
       return extractor;
     }
 
-    /// The DSIF output's records in every checkpoint (its next output time
-    /// and the length of pd_dsif.csv) and back on a restart; @p writer may
-    /// be null (the ranks other than 0 of a distributed run).
-    void attach_checkpoint_records(solver::PdSolver                    &solver,
-                                   const std::shared_ptr<SifCsvWriter> &writer,
-                                   const std::shared_ptr<double>       &next_time)
-    {
-      solver.on_checkpoint = [writer, next_time, previous = solver.on_checkpoint](
-                               restart::Writer &checkpoint) {
-        if (previous)
-          previous(checkpoint);
-        checkpoint.put("DSIF next output time", *next_time);
-        checkpoint.put("DSIF file length", writer ? writer->size() : 0);
-      };
-      solver.on_restart = [writer, next_time,
-                           previous = solver.on_restart](restart::Reader &checkpoint) {
-        if (previous)
-          previous(checkpoint);
-        *next_time = checkpoint.get_double("DSIF next output time");
-        if (writer)
-          writer->truncate(checkpoint.get_integer("DSIF file length"));
-      };
-    }
-
     std::string dsif_file(const std::string &output_directory)
     {
       return (std::filesystem::path(output_directory.empty() ? "." : output_directory) /
@@ -689,7 +665,21 @@ namespace peridsif::coupling
       auto       next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
       const double interval = parameters.output_interval;
       // rank 0 writes the checkpoints; every process reads them back
-      attach_checkpoint_records(solver, writer, next_time);
+      solver.on_checkpoint = [writer, next_time, previous = solver.on_checkpoint](
+                               restart::Writer &checkpoint) {
+        if (previous)
+          previous(checkpoint);
+        checkpoint.put("DSIF next output time", *next_time);
+        checkpoint.put("DSIF file length", writer ? writer->size() : 0);
+      };
+      solver.on_restart = [writer, next_time,
+                           previous = solver.on_restart](restart::Reader &checkpoint) {
+        if (previous)
+          previous(checkpoint);
+        *next_time = checkpoint.get_double("DSIF next output time");
+        if (writer)
+          writer->truncate(checkpoint.get_integer("DSIF file length"));
+      };
       solver.on_step = [&solver, extractor, writer, gather, selection, collapsed, next_time,
                         interval, previous = solver.on_step](const dynamics::State &state) {
         if (previous)
@@ -765,7 +755,20 @@ namespace peridsif::coupling
     auto         stress    = std::make_shared<std::vector<double>>();
     auto         next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
     const double interval  = parameters.output_interval;
-    attach_checkpoint_records(solver, writer, next_time);
+    solver.on_checkpoint   = [writer, next_time, previous = solver.on_checkpoint](
+                             restart::Writer &checkpoint) {
+      if (previous)
+        previous(checkpoint);
+      checkpoint.put("DSIF next output time", *next_time);
+      checkpoint.put("DSIF file length", writer->size());
+    };
+    solver.on_restart = [writer, next_time,
+                         previous = solver.on_restart](restart::Reader &checkpoint) {
+      if (previous)
+        previous(checkpoint);
+      *next_time = checkpoint.get_double("DSIF next output time");
+      writer->truncate(checkpoint.get_integer("DSIF file length"));
+    };
     solver.on_step = [&solver, extractor, writer, stress, next_time, interval,
                       previous = solver.on_step](const dynamics::State &state) {
       if (previous)
