@@ -96,8 +96,9 @@ namespace
       }
     reference.evaluate(u_all, f_all);
 
-    const auto local =
-      parallel::distribute(all, plate, options.horizon + 0.5 * spacing, spacing);
+    // each rank seeds its band of rows (the irregular moves relayed from
+    // band to band): the positions are the one-process positions, bit for bit
+    const auto local = parallel::seed_and_distribute(plate, seed, options.horizon + 0.5 * spacing);
     const std::size_t n_local = local->global_id.size();
     ASSERT_EQ(local->positions.size(), 2 * n_local);
     ASSERT_EQ(local->volumes.size(), n_local);
@@ -109,6 +110,7 @@ namespace
     for (std::size_t k = 0; k < n_local; ++k)
       {
         ASSERT_EQ(local->positions[2 * k], x_all[2 * local->global_id[k]]);
+        ASSERT_EQ(local->positions[2 * k + 1], x_all[2 * local->global_id[k] + 1]);
         EXPECT_EQ(local->volumes[k], set.volume[local->global_id[k]]) << "particle " << k;
       }
     std::vector<std::uint32_t> owned(local->n_owned);
@@ -185,26 +187,40 @@ namespace
   }
 } // namespace
 
-TEST(Parallel, BisectionGivesBalancedCompactPieces)
+TEST(Parallel, PartitionGivesBalancedCompactPieces)
 {
-  std::vector<Point2> points;
-  for (int j = 0; j < 30; ++j)
+  // a 50 x 30 lattice, each rank passing a band of rows
+  const unsigned int  n = parallel::n_ranks(), r = parallel::rank();
+  const int           row_begin = 30 * r / n, row_end = 30 * (r + 1) / n;
+  std::vector<Point2> band;
+  for (int j = row_begin; j < row_end; ++j)
     for (int i = 0; i < 50; ++i)
-      points.push_back({i * 1., j * 1.});
-  for (unsigned int n = 1; n <= 7; ++n)
+      band.push_back({i * 1., j * 1.});
+  const auto part = parallel::partition(band, 50 * row_begin);
+  ASSERT_EQ(part.size(), band.size());
+  std::vector<double> count(n, 0.), box(4 * n, -1e300);
+  for (std::size_t k = 0; k < band.size(); ++k)
     {
-      const auto part = parallel::bisect(points, n);
-      std::vector<std::size_t> count(n, 0);
-      for (const auto p : part)
-        {
-          ASSERT_LT(p, n);
-          ++count[p];
-        }
-      // the parts of 1500 points differ by at most one point per level of the tree
-      const auto [lo, hi] = std::minmax_element(count.begin(), count.end());
-      EXPECT_LE(*hi - *lo, 3u) << n << " parts";
-      EXPECT_EQ(parallel::bisect(points, n), part); // deterministic
+      ASSERT_LT(part[k], n);
+      count[part[k]] += 1.;
+      double *b = box.data() + 4 * part[k];
+      b[0] = std::max(b[0], -band[k].x), b[1] = std::max(b[1], band[k].x);
+      b[2] = std::max(b[2], -band[k].y), b[3] = std::max(b[3], band[k].y);
     }
+  parallel::sum(count);
+  for (unsigned int p = 0; p < n; ++p)
+    {
+      std::vector<double> b(box.begin() + 4 * p, box.begin() + 4 * p + 4);
+      b = {parallel::max(b[0]), parallel::max(b[1]), parallel::max(b[2]), parallel::max(b[3])};
+      // balanced: Zoltan's tolerance 1.001 of 1500 / n points, plus a line
+      // of points on a cut (one lattice column or row: 30 points)
+      EXPECT_NEAR(count[p], 1500. / n, 1.5 + 30.) << p << " of " << n << " parts";
+      // compact: the piece fills its bounding box (an RCB piece is a box,
+      // with at most a partial lattice line on one side)
+      const double area = (b[0] + b[1] + 1.) * (b[2] + b[3] + 1.);
+      EXPECT_LE(area, count[p] + 2. * 50.) << p << " of " << n << " parts";
+    }
+  EXPECT_EQ(parallel::partition(band, 50 * row_begin), part); // deterministic
 }
 
 TEST(Parallel, GhostForcesEqualTheOneProcessForcesRegular)

@@ -36,12 +36,12 @@ namespace peridsif::particles
   {
     require(std::isfinite(options.spacing) && options.spacing > 0.,
             "Particle spacing must be positive and finite (got " +
-              to_string_precise(options.spacing) + " m)");
+                to_string_precise(options.spacing) + " m)");
     const DomainLocator locator(domain, 4. * options.spacing);
     return seed_positions(locator, options);
   }
 
-  std::vector<Point2> seed_positions(const DomainLocator &locator, const SeedOptions &options)
+  Lattice lattice_of(const DomainLocator &locator, const SeedOptions &options)
   {
     const double d = options.spacing;
     require(std::isfinite(d) && d > 0.,
@@ -61,47 +61,71 @@ namespace peridsif::particles
                                              "lattice would have " +
                                              to_string_precise(n_x_real * n_y_real) +
                                              " points (at most 2e8)");
-    const long n_x = std::max(1L, static_cast<long>(n_x_real));
-    const long n_y = std::max(1L, static_cast<long>(n_y_real));
+    Lattice lattice;
+    lattice.lower   = lower;
+    lattice.spacing = d;
+    lattice.n_x     = std::max(1L, static_cast<long>(n_x_real));
+    lattice.n_y     = std::max(1L, static_cast<long>(n_y_real));
+    return lattice;
+  }
 
+  std::vector<Point2> lattice_points(const DomainLocator &locator, const Lattice &lattice,
+                                     const long row_begin, const long row_end)
+  {
     // Regular lattice, row-major, cell centres inside the closed domain.
     // Every row computes x the same way, so lattice squares are exact
     // rectangles in floating point (which voronoi_volumes relies on to detect
     // the cocircular points).
+    const double        d = lattice.spacing;
     std::vector<Point2> positions;
-    for (long j = 0; j < n_y; ++j)
+    for (long j = std::max(0L, row_begin); j < std::min(lattice.n_y, row_end); ++j)
       {
-        const double y = lower.y + (static_cast<double>(j) + 0.5) * d;
-        for (long i = 0; i < n_x; ++i)
+        const double y = lattice.lower.y + (static_cast<double>(j) + 0.5) * d;
+        for (long i = 0; i < lattice.n_x; ++i)
           {
-            const Point2 p{lower.x + (static_cast<double>(i) + 0.5) * d, y};
+            const Point2 p{lattice.lower.x + (static_cast<double>(i) + 0.5) * d, y};
             if (locator.contains(p))
               positions.push_back(p);
           }
       }
-    require(!positions.empty(),
-            "Particle spacing " + to_string_precise(d) +
-                " m is too large for the domain: no lattice point lies inside it");
+    return positions;
+  }
 
-    if (options.arrangement == Arrangement::irregular)
-      {
-        std::mt19937_64 engine(options.seed);
-        const double    amplitude    = d * beta;
-        const int       max_attempts = 16;
-        for (Point2 &p : positions)
-          for (int attempt = 0; attempt < max_attempts; ++attempt)
+  std::uint64_t perturb(std::vector<Point2> &positions, const DomainLocator &locator,
+                        const SeedOptions &options, const std::uint64_t draws_before)
+  {
+    if (options.arrangement != Arrangement::irregular)
+      return draws_before;
+    std::mt19937_64 engine(options.seed);
+    engine.discard(draws_before);
+    std::uint64_t draws        = draws_before;
+    const double  amplitude    = options.spacing * options.irregularity;
+    const int     max_attempts = 16;
+    for (Point2 &p : positions)
+      for (int attempt = 0; attempt < max_attempts; ++attempt)
+        {
+          const double r_x = draw_symmetric_unit(engine);
+          const double r_y = draw_symmetric_unit(engine);
+          draws += 2;
+          const Point2 moved{p.x + amplitude * r_x, p.y + amplitude * r_y};
+          if (locator.contains(moved))
             {
-              const double r_x = draw_symmetric_unit(engine);
-              const double r_y = draw_symmetric_unit(engine);
-              const Point2 moved{p.x + amplitude * r_x, p.y + amplitude * r_y};
-              if (locator.contains(moved))
-                {
-                  p = moved;
-                  break;
-                }
-              // else: draw again; after max_attempts keep the lattice point.
+              p = moved;
+              break;
             }
-      }
+          // else: draw again; after max_attempts keep the lattice point.
+        }
+    return draws;
+  }
+
+  std::vector<Point2> seed_positions(const DomainLocator &locator, const SeedOptions &options)
+  {
+    const Lattice       lattice   = lattice_of(locator, options);
+    std::vector<Point2> positions = lattice_points(locator, lattice, 0, lattice.n_y);
+    require(!positions.empty(),
+            "Particle spacing " + to_string_precise(options.spacing) +
+                " m is too large for the domain: no lattice point lies inside it");
+    perturb(positions, locator, options, 0);
     return positions;
   }
 
@@ -109,7 +133,7 @@ namespace peridsif::particles
   {
     require(std::isfinite(options.spacing) && options.spacing > 0.,
             "Particle spacing must be positive and finite (got " +
-              to_string_precise(options.spacing) + " m)");
+                to_string_precise(options.spacing) + " m)");
     const double d = options.spacing;
     // Tiles of four spacings: containment and clipping stay local.
     const DomainLocator       locator(domain, 4. * d);

@@ -109,27 +109,36 @@ namespace peridsif::solver
     options.seed         = p.random_seed;
     if (parallel::distributed())
       {
-        // Every process seeds the positions (16 bytes a particle, freed
-        // here) and keeps its piece and ghosts, with their Voronoi volumes.
+        // Each process seeds a band of the lattice and keeps its piece and
+        // ghosts, with their Voronoi volumes.
         require(m_parameters.time.analysis == "dynamic",
                 "Time/Analysis = quasi-static runs on one process for now (run it without mpirun)");
-        const std::vector<Point2> all = particles::seed_positions(m_domain, options);
         {
-          // every process meshed the plate itself: the particles must agree
+          // every process meshed the plate itself: the geometry must agree
           restart::Hash hash;
-          for (const auto &q : all)
-            hash.add(q.x).add(q.y);
+          for (const auto &ring : m_domain.rings)
+            for (const auto &q : ring)
+              hash.add(q.x).add(q.y);
+          for (const auto &crack : m_domain.cracks)
+            for (const auto &q : crack.vertices)
+              hash.add(q.x).add(q.y);
           parallel::require_everywhere(
             parallel::same_everywhere(hash.value()),
-            "the MPI processes seeded different particles (gmsh meshed the plate differently "
+            "the MPI processes read different plates (gmsh meshed the plate differently "
             "on some of them); run on one process, or check that every node has the same gmsh");
         }
+        m_local = parallel::seed_and_distribute(m_domain, options, bond_reach());
         {
-          double x0 = all[0].x, x1 = x0, y0 = all[0].y, y1 = y0;
-          for (const auto &q : all)
-            x0 = std::min(x0, q.x), x1 = std::max(x1, q.x), y0 = std::min(y0, q.y),
-            y1 = std::max(y1, q.y);
-          const double span = std::max(x1 - x0, y1 - y0);
+          const std::size_t n_owned = m_local->n_owned;
+          std::vector<double> extent{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+          for (std::size_t i = 0; i < n_owned; ++i)
+            {
+              const double x = m_local->positions[2 * i], y = m_local->positions[2 * i + 1];
+              extent        = {std::max(extent[0], -x), std::max(extent[1], x),
+                               std::max(extent[2], -y), std::max(extent[3], y)};
+            }
+          m_local->distribution.max(extent);
+          const double span = std::max(extent[0] + extent[1], extent[2] + extent[3]);
           if (!(p.horizon() < span))
             {
               std::ostringstream message;
@@ -138,7 +147,6 @@ namespace peridsif::solver
               throw Error(message.str());
             }
         }
-        m_local     = parallel::distribute(all, m_domain, bond_reach(), p.particle_spacing);
         m_positions = std::move(m_local->positions);
         m_volumes   = std::move(m_local->volumes);
         return;

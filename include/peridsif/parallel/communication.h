@@ -2,7 +2,8 @@
 /**
  * @file communication.h
  * Distributed runs over MPI: the process's place in MPI_COMM_WORLD, the
- * partition of the particles into compact pieces, the ghost halo exchanged
+ * partition of the particles into compact pieces (Zoltan's recursive
+ * coordinate bisection), the ghost halo exchanged
  * with non-blocking messages, sums over the processes, and the gather of
  * selected particles' values to rank 0 in global-id order (for the outputs
  * rank 0 writes). Built on MPI itself; the program starts MPI (through
@@ -23,6 +24,10 @@ namespace peridsif::geometry
 {
   class Domain;
 }
+namespace peridsif::particles
+{
+  struct SeedOptions;
+}
 
 namespace peridsif::parallel
 {
@@ -35,7 +40,10 @@ namespace peridsif::parallel
   /// The number of processes in MPI_COMM_WORLD (1 without MPI).
   unsigned int n_ranks();
   /// Whether this is a distributed run: MPI active (with any number of ranks).
-  inline bool distributed() { return mpi_active(); }
+  inline bool distributed()
+  {
+    return mpi_active();
+  }
 
   /// @p value summed over the processes (every process gets it).
   double sum(double value);
@@ -59,15 +67,23 @@ namespace peridsif::parallel
   std::string broadcast(const std::string &text);
   /// @p values from rank 0 on every process (in place; the sizes must agree).
   void broadcast(std::vector<double> &values);
+  /**
+   * Element-wise sums over the processes in a fixed order (collective; the
+   * sizes must agree): rank 0 adds the processes' values in rank order,
+   * 0, 1, ..., and every process gets the sums. The same values give the
+   * same sums on every repetition, whatever MPI's reduction algorithms do.
+   */
+  void sum_in_rank_order(std::vector<double> &values);
 
   /**
-   * The part (0 .. n_parts - 1) of each point: recursive coordinate
-   * bisection, splitting the longer side of each box at the point that
-   * divides the count in proportion to the parts on either side (ties by
-   * index, so the result is deterministic). Compact pieces of nearly equal
-   * size; every process computing it from the same points gets the same.
+   * The part (0 .. n_ranks() - 1, part r on rank r) of each point of this
+   * process's @p band, whose global ids are @p first_id onwards (collective;
+   * each process passes its own band): Zoltan's recursive coordinate
+   * bisection, which cuts each box across its longer side where the counts
+   * on either side match the parts there. Compact pieces of nearly equal
+   * size; the same bands on the same number of processes give the same parts.
    */
-  std::vector<unsigned int> bisect(const std::vector<Point2> &points, unsigned int n_parts);
+  std::vector<unsigned int> partition(const std::vector<Point2> &band, std::uint64_t first_id);
 
   /**
    * The ghost halo of one process: which owned particles go to which
@@ -103,7 +119,7 @@ namespace peridsif::parallel
     struct Statistics
     {
       std::size_t exchanges = 0, messages = 0, bytes = 0;
-      double      seconds   = 0.;
+      double      seconds = 0.;
     };
     const Statistics &statistics() const { return m_statistics; }
 
@@ -135,19 +151,31 @@ namespace peridsif::parallel
   };
 
   /**
-   * Distribute the particles at @p all (every process passes the same
-   * positions, in global-id order) over the processes: bisect() into
-   * n_ranks() pieces, keep this process's piece and, as ghosts, every other
-   * particle within @p reach of it; Voronoi volumes (clipped to @p domain,
-   * as particles::voronoi_volumes()) computed here for the piece and its
-   * ghosts from the particles within reach + 30 spacings, the ghosts'
-   * volumes then taken from their owners. Throws (on every process) when
-   * there are fewer particles than processes.
+   * Seed the particles of a distributed run and distribute them
+   * (collective): each process seeds one band of the lattice rows of
+   * particles::seed_positions() (global ids in its order; the irregular
+   * moves continue from band to band, so the set is bit for bit the
+   * one-process set), partition() cuts the plate into n_ranks() pieces, each
+   * piece goes to its process, and each process receives, as ghosts, every
+   * other particle within @p reach of its piece. Voronoi volumes (clipped to
+   * @p domain, as particles::voronoi_volumes(), so bit for bit the
+   * one-process volumes) are computed here for the piece and its ghosts
+   * from the particles within reach + 30 spacings, the ghosts' volumes then
+   * taken from their owners. No process holds more than its band, its piece
+   * and their neighbourhoods. Throws (on every process) the errors of
+   * seed_positions(), and when there are fewer particles than processes.
+   */
+  std::unique_ptr<LocalParticles> seed_and_distribute(const geometry::Domain       &domain,
+                                                      const particles::SeedOptions &options,
+                                                      double                        reach);
+  /**
+   * As seed_and_distribute() from given positions @p all (every process
+   * passes the same, in global-id order; each starts from its share of them)
+   * and @p spacing.
    */
   std::unique_ptr<LocalParticles> distribute(const std::vector<Point2> &all,
-                                             const geometry::Domain   &domain,
-                                             double                    reach,
-                                             double                    spacing);
+                                             const geometry::Domain &domain, double reach,
+                                             double spacing);
 
   /**
    * Gather of selected owned particles to rank 0, in global-id order: rank
@@ -160,7 +188,8 @@ namespace peridsif::parallel
   {
   public:
     /// @p selection: local indices of owned particles; @p global_id of every local particle.
-    Gather(const std::vector<std::uint32_t> &selection, const std::vector<std::uint64_t> &global_id);
+    Gather(const std::vector<std::uint32_t> &selection,
+           const std::vector<std::uint64_t> &global_id);
     /// The number of gathered particles (on rank 0; 0 elsewhere).
     std::size_t size() const { return m_order.size(); }
     /// Their global ids in order (rank 0).
@@ -168,6 +197,9 @@ namespace peridsif::parallel
     /// @p values (components per local particle) of the selection, on
     /// rank 0 in global-id order (components per particle); empty elsewhere.
     std::vector<double> gather(const std::vector<double> &values, unsigned int components) const;
+    /// gather(), then rank 0's result to every process.
+    std::vector<double> gather_everywhere(const std::vector<double> &values,
+                                          unsigned int               components) const;
     /// The inverse of gather(): rank 0's @p values (components per gathered
     /// particle, global-id order) to each process's selection, in an array
     /// of @p n_local particles (the others 0).

@@ -6,6 +6,9 @@
  */
 #include <peridsif/particles/particle_set.h>
 
+#include <cstdint>
+#include <vector>
+
 namespace peridsif::geometry
 {
   class Domain;
@@ -68,9 +71,38 @@ namespace peridsif::particles
   /**
    * The positions seed_particles() gives its particles, in the same order
    * (global id = index), without their volumes; the same checks and errors.
-   * A distributed run seeds them on every process and keeps its piece.
+   * It is lattice_of(), lattice_points() over every row, then perturb()
+   * from the first draw.
    */
   std::vector<Point2> seed_positions(const geometry::Domain &domain, const SeedOptions &options);
   /// As above with the domain's locator already built (tiles of 4 d).
   std::vector<Point2> seed_positions(const DomainLocator &locator, const SeedOptions &options);
+
+  /// The square lattice seed_positions() starts from: cell centres
+  /// lower + (i + 1/2, j + 1/2) d, 0 <= i < n_x, 0 <= j < n_y (rows j).
+  struct Lattice
+  {
+    Point2 lower;
+    double spacing = 0.;
+    long   n_x = 0, n_y = 0;
+  };
+  /// The lattice over the locator's bounding box; the checks of seed_positions() on @p options.
+  Lattice lattice_of(const DomainLocator &locator, const SeedOptions &options);
+  /**
+   * The lattice points inside the domain in rows [@p row_begin, @p row_end),
+   * in seed_positions()' order: a process of a distributed run seeds its
+   * band of rows; the bands in row order are seed_positions()' regular set.
+   */
+  std::vector<Point2> lattice_points(const DomainLocator &locator, const Lattice &lattice,
+                                     long row_begin, long row_end);
+  /**
+   * The irregular move of seed_positions() applied to @p positions (no-op
+   * for a regular arrangement), which come after @p draws_before engine
+   * outputs of the whole set: the engine is advanced by that many outputs
+   * first. Returns the number of outputs drawn up to the end of
+   * @p positions, which the next band starts from. Bands moved one after
+   * the other so are bit for bit seed_positions()' irregular set.
+   */
+  std::uint64_t perturb(std::vector<Point2> &positions, const DomainLocator &locator,
+                        const SeedOptions &options, std::uint64_t draws_before);
 } // namespace peridsif::particles
