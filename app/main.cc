@@ -199,7 +199,11 @@ namespace
     if (!extractor) // the other ranks of a distributed run
       return 0;
     std::cout << "DSIF: " << extractor->n_extractions() << " extractions, "
-              << extractor->extraction_seconds() << " s (set-up "
+              << extractor->extraction_seconds() << " s";
+    if (solver.local_particles()) // the near-tip particles every process holds
+      std::cout << " for rank 0's share, from " << extractor->n_particles()
+                << " particles near the tips";
+    std::cout << " (set-up "
               << extractor->setup_seconds() << " s";
     if (solver.growth())
       std::cout << ", " << extractor->n_rebuilds() << " rebuilds of a running tip's samples";

@@ -564,6 +564,45 @@ TEST(PdPipeline, ImposedRunningCrackField)
             }
           // Without the velocity a running tip cannot be extracted.
           EXPECT_THROW(extractor.extract(time, u, {}, acc, {}), Error);
+
+          // The shares of a distributed run (3 processes, Gauss points and
+          // particles as samples): K is linear in the samples, so the
+          // shares' K add up to the whole's. Tolerance 1e-12 of K: the sum
+          // of ~1e4 terms in another grouping differs by round-off,
+          // ~1e4 x 1e-16 at worst.
+          for (const auto integration :
+               {DsifParameters::Integration::gauss, DsifParameters::Integration::particles})
+            {
+              auto whole_parameters        = parameters;
+              whole_parameters.integration = integration;
+              coupling::PdSifExtractor whole(plate.positions, plate.volumes, g, elastic(), rho,
+                                             plate.horizon, whole_parameters);
+              whole.set_growth(growth, time);
+              const auto               reference = whole.extract(time, u, vel, acc, {});
+              std::vector<double>      sum(2 * reference.size(), 0.);
+              for (unsigned int part = 0; part < 3; ++part)
+                {
+                  coupling::PdSifExtractor share(plate.positions, plate.volumes, g, elastic(),
+                                                 rho, plate.horizon, whole_parameters, {part, 3});
+                  share.set_growth(growth, time);
+                  const auto share_rows = share.extract(time, u, vel, acc, {});
+                  ASSERT_EQ(share_rows.size(), reference.size());
+                  for (std::size_t k = 0; k < reference.size(); ++k)
+                    {
+                      // a share is a third of the samples, not a third of K
+                      EXPECT_GT(std::abs(share_rows[k].K_I - reference[k].K_I / 3.),
+                                1e-6 * std::abs(reference[k].K_I));
+                      sum[2 * k] += share_rows[k].K_I;
+                      sum[2 * k + 1] += share_rows[k].K_II;
+                    }
+                }
+              for (std::size_t k = 0; k < reference.size(); ++k)
+                {
+                  EXPECT_NEAR(sum[2 * k], reference[k].K_I, 1e-12 * std::abs(reference[k].K_I));
+                  EXPECT_NEAR(sum[2 * k + 1], reference[k].K_II,
+                              1e-12 * std::abs(reference[k].K_II));
+                }
+            }
         }
     }
 }

@@ -39,8 +39,8 @@ namespace peridsif::coupling
 
     fracture::PlaneCondition to_fracture(const PlaneCondition plane)
     {
-      return plane == PlaneCondition::strain ? fracture::PlaneCondition::strain :
-                                               fracture::PlaneCondition::stress;
+      return plane == PlaneCondition::strain ? fracture::PlaneCondition::strain
+                                             : fracture::PlaneCondition::stress;
     }
   } // namespace
 
@@ -51,7 +51,7 @@ namespace peridsif::coupling
       {
         require(crack.tip_directions.size() == crack.tips.size(),
                 "crack '" + crack.name + "' has " + std::to_string(crack.tips.size()) +
-                  " tips but " + std::to_string(crack.tip_directions.size()) + " tip directions");
+                    " tips but " + std::to_string(crack.tip_directions.size()) + " tip directions");
         for (std::size_t k = 0; k < crack.tips.size(); ++k)
           frames.emplace_back(crack.tips[k], crack.tip_directions[k]);
       }
@@ -61,19 +61,19 @@ namespace peridsif::coupling
   std::vector<std::string> check_q_domains(const geometry::Domain                &domain,
                                            const std::vector<fracture::TipFrame> &frames,
                                            const std::vector<fracture::QDomain>  &q_domains,
-                                           const double                           horizon,
-                                           const double                           spacing)
+                                           const double horizon, const double spacing)
   {
     std::vector<std::string> warnings;
     for (std::size_t t = 0; t < frames.size(); ++t)
       {
         const auto       &frame = frames[t];
         const std::string where = " at tip " + std::to_string(t) + " " + point_text(frame.tip);
-        require(domain.contains(frame.tip), "DSIF: the crack tip" + where + " lies outside the plate");
+        require(domain.contains(frame.tip),
+                "DSIF: the crack tip" + where + " lies outside the plate");
         for (const auto &q : q_domains)
           {
             q.validate();
-            const std::string name = "DSIF: q-domain '" + q.name + "'" + where;
+            const std::string  name = "DSIF: q-domain '" + q.name + "'" + where;
             std::ostringstream message;
             message << std::setprecision(4);
             if (q.shape == fracture::QDomain::Shape::circle)
@@ -104,9 +104,9 @@ namespace peridsif::coupling
               }
             else
               {
-                const double  w = 0.5 * q.outer, h = 0.5 * q.outer_height;
-                const Point2  local[4] = {{-w, -h}, {w, -h}, {w, h}, {-w, h}};
-                Point2        corner[4];
+                const double w = 0.5 * q.outer, h = 0.5 * q.outer_height;
+                const Point2 local[4] = {{-w, -h}, {w, -h}, {w, h}, {-w, h}};
+                Point2       corner[4];
                 for (int k = 0; k < 4; ++k)
                   corner[k] = frame.to_global(local[k]);
                 bool leaves = false;
@@ -124,9 +124,8 @@ namespace peridsif::coupling
                     }
                 if (leaves)
                   {
-                    message << name << " leaves the plate: its outer rectangle " << q.outer
-                            << " x " << q.outer_height
-                            << " m meets the boundary; use a smaller domain";
+                    message << name << " leaves the plate: its outer rectangle " << q.outer << " x "
+                            << q.outer_height << " m meets the boundary; use a smaller domain";
                     throw Error(message.str());
                   }
                 const double half_inner = 0.5 * std::min(q.inner, q.inner_height);
@@ -140,7 +139,7 @@ namespace peridsif::coupling
                     message.str("");
                   }
                 const double ramp =
-                  0.5 * std::min(q.outer - q.inner, q.outer_height - q.inner_height);
+                    0.5 * std::min(q.outer - q.inner, q.outer_height - q.inner_height);
                 if (spacing > 0. && ramp < 1.98 * spacing)
                   {
                     message << name << ": the ramp (outer - inner)/2 = " << ramp
@@ -164,20 +163,19 @@ namespace peridsif::coupling
     meshfree::ShapeFunctions  shape;    // columns: particle indices of the whole set
   };
 
-  PdSifExtractor::~PdSifExtractor() = default;
+  PdSifExtractor::~PdSifExtractor()                          = default;
   PdSifExtractor::PdSifExtractor(PdSifExtractor &&) noexcept = default;
 
-  PdSifExtractor::PdSifExtractor(const std::vector<double>        &positions,
-                                 const std::vector<double>        &volumes,
-                                 const geometry::Domain           &domain,
-                                 const fracture::ElasticConstants &material,
-                                 const double                      density,
-                                 const double                      horizon,
-                                 const DsifParameters             &parameters)
-    : m_n_particles(volumes.size())
-    , m_material(material)
-    , m_density(density)
-    , m_parameters(parameters)
+  PdSifExtractor::PdSifExtractor(const std::vector<double> &positions,
+                                 const std::vector<double> &volumes, const geometry::Domain &domain,
+                                 const fracture::ElasticConstants &material, const double density,
+                                 const double horizon, const DsifParameters &parameters,
+                                 const Share share)
+      : m_n_particles(volumes.size())
+      , m_share(share)
+      , m_material(material)
+      , m_density(density)
+      , m_parameters(parameters)
   {
     const auto start = std::chrono::steady_clock::now();
     require(m_n_particles > 0 && positions.size() == 2 * m_n_particles,
@@ -186,6 +184,7 @@ namespace peridsif::coupling
     require(horizon > 0., "DSIF: the horizon must be > 0");
     require(!parameters.domains.empty(), "DSIF: no q-domain is given (DSIF/Domains)");
     require(parameters.mls_support > 0., "DSIF/MLS support must be > 0");
+    require(share.n_parts >= 1 && share.part < share.n_parts, "DSIF: no such share of the samples");
     material.validate();
     m_horizon = horizon;
 
@@ -198,8 +197,9 @@ namespace peridsif::coupling
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     m_spacing  = std::sqrt(std::max(sorted[sorted.size() / 2], 0.));
     m_warnings = check_q_domains(domain, m_frames, parameters.domains, horizon, m_spacing);
-    for (const auto &w : m_warnings)
-      std::cerr << "warning: " << w << std::endl;
+    if (share.part == 0)
+      for (const auto &w : m_warnings)
+        std::cerr << "warning: " << w << std::endl;
 
     m_positions = positions;
     m_volumes   = volumes;
@@ -208,7 +208,7 @@ namespace peridsif::coupling
       build_tip(t, domain);
     collect_stress_particles();
     m_setup_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   void PdSifExtractor::build_tip(const std::size_t t, const geometry::Domain &domain)
@@ -268,14 +268,23 @@ namespace peridsif::coupling
                 }
           }
         require(!points.empty(), "DSIF: q-domain '" + q.name + "' at tip " + std::to_string(t) +
-                                   " holds no particle");
+                                     " holds no particle");
+        if (m_share.n_parts > 1) // this extractor's part of the samples
+          {
+            const std::size_t m = points.size(), n = m_share.n_parts;
+            const std::size_t begin = m * m_share.part / n, end = m * (m_share.part + 1) / n;
+            points.assign(points.begin() + begin, points.begin() + end);
+            s.weight.assign(s.weight.begin() + begin, s.weight.begin() + end);
+            if (!block.particle.empty())
+              block.particle.assign(block.particle.begin() + begin, block.particle.begin() + end);
+          }
         block.shape = meshfree::mls_shape_functions(cloud, points, cracks, options);
         for (auto &column : block.shape.particle)
           column = cloud_particle[column];
         block.shape.n_particles = m_n_particles;
         s.position              = points;
         s.resize(points.size(), true, false);
-        block.cloud = std::move(cloud_particle);
+        block.cloud                                   = std::move(cloud_particle);
         m_blocks[t * m_parameters.domains.size() + k] = std::move(block);
       }
   }
@@ -285,9 +294,9 @@ namespace peridsif::coupling
     m_stress_particles.clear();
     for (const auto &block : m_blocks)
       {
-        const auto &list =
-          m_parameters.integration == DsifParameters::Integration::particles ? block.particle :
-                                                                               block.cloud;
+        const auto &list = m_parameters.integration == DsifParameters::Integration::particles
+                               ? block.particle
+                               : block.cloud;
         m_stress_particles.insert(m_stress_particles.end(), list.begin(), list.end());
       }
     std::sort(m_stress_particles.begin(), m_stress_particles.end());
@@ -315,8 +324,8 @@ namespace peridsif::coupling
     const int n = static_cast<int>(std::min(1e6, std::max(64., std::ceil(advance / m_spacing))));
     for (int k = 0; k <= n && first < end_time; ++k)
       {
-        const double t      = first + (end_time - first) * k / n;
-        const auto   states = m_growth->tips_at(t);
+        const double                    t      = first + (end_time - first) * k / n;
+        const auto                      states = m_growth->tips_at(t);
         std::vector<fracture::TipFrame> frames;
         for (const auto &path : m_growth->paths())
           frames.emplace_back(states[path.tip()].position, states[path.tip()].direction);
@@ -337,10 +346,10 @@ namespace peridsif::coupling
   {
     if (!m_growth || !m_growth->active() || time == m_moved_to)
       return;
-    const auto start  = std::chrono::steady_clock::now();
-    m_moved_to        = time;
-    const auto states = m_growth->tips_at(time);
-    bool       moved  = false;
+    const auto start                         = std::chrono::steady_clock::now();
+    m_moved_to                               = time;
+    const auto                        states = m_growth->tips_at(time);
+    bool                              moved  = false;
     std::unique_ptr<geometry::Domain> domain;
     for (std::size_t t = 0; t < m_frames.size() && t < states.size(); ++t)
       {
@@ -357,7 +366,7 @@ namespace peridsif::coupling
     if (moved)
       collect_stress_particles();
     m_extraction_seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   bool PdSifExtractor::needs_collapsed_stress() const
@@ -373,8 +382,7 @@ namespace peridsif::coupling
     return m_blocks[k].samples.size();
   }
 
-  std::vector<SifRow> PdSifExtractor::extract(const double               time,
-                                              const std::vector<double> &u,
+  std::vector<SifRow> PdSifExtractor::extract(const double time, const std::vector<double> &u,
                                               const std::vector<double> &velocity,
                                               const std::vector<double> &acceleration,
                                               const std::vector<double> &collapsed_stress)
@@ -390,8 +398,8 @@ namespace peridsif::coupling
     require(!collapsed || collapsed_stress.size() == 4 * n,
             "DSIF: Stress = collapsed needs the collapsed stress, 4 values per particle");
     const bool   nodal = m_parameters.integration == DsifParameters::Integration::particles;
-    const double norm  = m_parameters.reference_stress *
-                        std::sqrt(M_PI * m_parameters.normalisation_length);
+    const double norm =
+        m_parameters.reference_stress * std::sqrt(M_PI * m_parameters.normalisation_length);
 
     std::vector<SifRow> rows;
     rows.reserve(m_blocks.size());
@@ -468,8 +476,8 @@ namespace peridsif::coupling
                   v[0] = velocity[2 * i], v[1] = velocity[2 * i + 1];
               }
             s.displacement_gradient[p] = {{g[0], g[1], g[2], g[3]}};
-            s.stress[p] = collapsed ? Tensor2{{sigma[0], sigma[1], sigma[2], sigma[3]}} :
-                                      m_material.stress(s.displacement_gradient[p]);
+            s.stress[p] = collapsed ? Tensor2{{sigma[0], sigma[1], sigma[2], sigma[3]}}
+                                    : m_material.stress(s.displacement_gradient[p]);
             if (dynamic)
               s.acceleration[p] = {a[0], a[1]};
             if (running)
@@ -478,15 +486,16 @@ namespace peridsif::coupling
                 s.velocity_gradient[p] = {{gv[0], gv[1], gv[2], gv[3]}};
               }
           }
-        const auto &frame = m_frames[block.tip];
+        const auto  &frame = m_frames[block.tip];
         const double exclusion =
-          std::min(m_parameters.near_tip_exclusion * m_horizon, block.q_domain.inner_radius());
-        const auto K = running ? fracture::interaction_integral(s, frame, block.q_domain,
-                                                                m_material, nullptr, speed,
-                                                                m_density, exclusion) :
-                                      fracture::interaction_integral(s, frame, block.q_domain,
-                                                                     m_material);
-        SifRow row;
+            std::min(m_parameters.near_tip_exclusion * m_horizon, block.q_domain.inner_radius());
+        // (a share without samples adds nothing)
+        const auto K = m == 0 ? fracture::SifPair{0., 0.}
+                       : running
+                           ? fracture::interaction_integral(s, frame, block.q_domain, m_material,
+                                                            nullptr, speed, m_density, exclusion)
+                           : fracture::interaction_integral(s, frame, block.q_domain, m_material);
+        SifRow     row;
         row.time      = time;
         row.tip       = static_cast<unsigned int>(block.tip);
         row.domain    = block.q_domain.name;
@@ -500,7 +509,7 @@ namespace peridsif::coupling
         rows.push_back(row);
       }
     m_extraction_seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ++m_n_extractions;
     return rows;
   }
@@ -512,7 +521,7 @@ namespace peridsif::coupling
   }
 
   SifCsvWriter::SifCsvWriter(const std::string &file_name, const bool resume)
-    : m_file_name(file_name)
+      : m_file_name(file_name)
   {
     if (resume)
       {
@@ -528,7 +537,10 @@ namespace peridsif::coupling
     m_stream.flush();
   }
 
-  std::uint64_t SifCsvWriter::size() const { return std::filesystem::file_size(m_file_name); }
+  std::uint64_t SifCsvWriter::size() const
+  {
+    return std::filesystem::file_size(m_file_name);
+  }
 
   void SifCsvWriter::truncate(const std::uint64_t bytes)
   {
@@ -555,18 +567,17 @@ namespace peridsif::coupling
   {
     /// The extractor of @p solver's case for the particles at @p positions
     /// with @p volumes, and the output folder created.
-    std::shared_ptr<PdSifExtractor> make_extractor(const std::vector<double> &positions,
-                                                   const std::vector<double> &volumes,
-                                                   const solver::PdSolver    &solver,
-                                                   const double               horizon,
-                                                   const DsifParameters      &parameters,
-                                                   const std::string         &output_directory)
+    std::shared_ptr<PdSifExtractor>
+    make_extractor(const std::vector<double> &positions, const std::vector<double> &volumes,
+                   const solver::PdSolver &solver, const double horizon,
+                   const DsifParameters &parameters, const std::string &output_directory,
+                   const PdSifExtractor::Share share = {})
     {
       const auto                      &pd = solver.material();
       const fracture::ElasticConstants material(pd.youngs_modulus, pd.poissons_ratio,
                                                 to_fracture(pd.plane_condition));
-      auto extractor = std::make_shared<PdSifExtractor>(positions, volumes, solver.domain(),
-                                                        material, pd.density, horizon, parameters);
+      auto                             extractor = std::make_shared<PdSifExtractor>(
+          positions, volumes, solver.domain(), material, pd.density, horizon, parameters, share);
       if (solver.growth())
         extractor->set_growth(solver.growth(), solver.end_time());
       if (!output_directory.empty())
@@ -578,21 +589,76 @@ namespace peridsif::coupling
       return extractor;
     }
 
+    /// The DSIF output's records in every checkpoint (its next output time
+    /// and the length of pd_dsif.csv) and back on a restart; @p writer may
+    /// be null (the ranks other than 0 of a distributed run).
+    void attach_checkpoint_records(solver::PdSolver                    &solver,
+                                   const std::shared_ptr<SifCsvWriter> &writer,
+                                   const std::shared_ptr<double>       &next_time)
+    {
+      solver.on_checkpoint = [writer, next_time,
+                              previous = solver.on_checkpoint](restart::Writer &checkpoint) {
+        if (previous)
+          previous(checkpoint);
+        checkpoint.put("DSIF next output time", *next_time);
+        checkpoint.put("DSIF file length", writer ? writer->size() : 0);
+      };
+      solver.on_restart = [writer, next_time,
+                           previous = solver.on_restart](restart::Reader &checkpoint) {
+        if (previous)
+          previous(checkpoint);
+        *next_time = checkpoint.get_double("DSIF next output time");
+        if (writer)
+          writer->truncate(checkpoint.get_integer("DSIF file length"));
+      };
+    }
+
+    /// The message for the first row of @p rows whose K is not finite ("" if none).
+    std::string non_finite_row(const std::vector<SifRow> &rows, const dynamics::State &state)
+    {
+      for (const auto &r : rows)
+        if (!std::isfinite(r.K_I) || !std::isfinite(r.K_II))
+          {
+            std::ostringstream message;
+            message << "the DSIF of tip " << r.tip << ", q-domain " << r.domain
+                    << ", is not finite at step " << state.step << " (t = " << state.time
+                    << " s); pd_dsif.csv keeps the rows before it";
+            return message.str();
+          }
+      return "";
+    }
+
+    /// The next output time after an output at @p now (every @p interval
+    /// from 0; every step when the interval is 0).
+    void advance_output_time(double &next_time, const double interval, const double now)
+    {
+      if (interval > 0.)
+        {
+          if (next_time < 0.)
+            next_time = 0.;
+          while (next_time <= now)
+            next_time += interval;
+        }
+    }
+
     std::string dsif_file(const std::string &output_directory)
     {
       return (std::filesystem::path(output_directory.empty() ? "." : output_directory) /
               "pd_dsif.csv")
-        .string();
+          .string();
     }
 
     /**
      * A distributed run's DSIF: the owned particles within reach of every
      * tip's q-domains and MLS clouds (along the whole path of a running tip)
-     * are gathered to rank 0 in global-id order, where one extractor, built
-     * from exactly the particles a one-process run would use, computes K.
-     * The K therefore come out of the same sums in the same order on any
-     * number of processes; only the fields fed in differ, by the round-off
-     * of the force sums (the ghosts' place in each row).
+     * are gathered in global-id order and handed to every process, which
+     * builds the extractor a one-process run builds, from the same
+     * particles in the same order, but sums only its share of each
+     * q-domain's samples (PdSifExtractor::Share): the MLS shape functions
+     * and the sums of the samples are split over the processes. The shares'
+     * K are added on rank 0 in rank order (parallel::sum_in_rank_order), a
+     * fixed order, so the K of a run are the same on every repetition and,
+     * to round-off, on any number of processes.
      */
     std::shared_ptr<PdSifExtractor> attach_distributed(solver::PdSolver     &solver,
                                                        const DsifParameters &parameters,
@@ -612,15 +678,15 @@ namespace peridsif::coupling
       double step = 0.;
       if (solver.growth())
         {
-          const int n_samples = 400;
-          std::vector<Point2> previous = tips;
+          const int           n_samples = 400;
+          std::vector<Point2> previous  = tips;
           for (int k = 1; k <= n_samples; ++k)
             {
               const auto frames =
-                tip_frames(solver.growth()->domain_at(solver.end_time() * k / n_samples));
+                  tip_frames(solver.growth()->domain_at(solver.end_time() * k / n_samples));
               for (std::size_t t = 0; t < frames.size() && t < previous.size(); ++t)
                 {
-                  step = std::max(step, (frames[t].tip - previous[t]).norm());
+                  step        = std::max(step, (frames[t].tip - previous[t]).norm());
                   previous[t] = frames[t].tip;
                   tips.push_back(frames[t].tip);
                 }
@@ -637,51 +703,41 @@ namespace peridsif::coupling
               break;
             }
       auto       gather    = std::make_shared<parallel::Gather>(selection, local->global_id);
-      const auto positions = gather->gather(x, 2);
-      const auto volumes   = gather->gather(solver.volumes(), 1);
+      const auto positions = gather->gather_everywhere(x, 2);
+      const auto volumes   = gather->gather_everywhere(solver.volumes(), 1);
       const bool root      = parallel::rank() == 0;
 
-      // rank 0 builds the extractor; an error there stops every process
+      // every process builds its share's extractor, rank 0 the file; an
+      // error on any stops every process
       std::shared_ptr<PdSifExtractor> extractor;
       std::shared_ptr<SifCsvWriter>   writer;
       std::string                     failure;
-      if (root)
-        try
-          {
-            extractor = make_extractor(positions, volumes, solver, horizon, parameters,
-                                       output_directory);
-            writer    = std::make_shared<SifCsvWriter>(dsif_file(output_directory),
-                                                       solver.restarting());
-          }
-        catch (const std::exception &e)
-          {
-            failure = e.what();
-            if (failure.empty())
-              failure = "the DSIF set-up failed";
-          }
+      try
+        {
+          extractor = make_extractor(positions, volumes, solver, horizon, parameters,
+                                     root ? output_directory : std::string(),
+                                     {parallel::rank(), parallel::n_ranks()});
+          if (root)
+            writer =
+                std::make_shared<SifCsvWriter>(dsif_file(output_directory), solver.restarting());
+        }
+      catch (const std::exception &e)
+        {
+          failure = e.what();
+          if (failure.empty())
+            failure = "the DSIF set-up failed";
+        }
       parallel::require_everywhere(failure.empty(), failure);
 
-      const bool collapsed = parameters.stress == DsifParameters::StressSource::collapsed;
-      auto       next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
-      const double interval = parameters.output_interval;
+      const bool   collapsed = parameters.stress == DsifParameters::StressSource::collapsed;
+      auto         next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
+      const double interval  = parameters.output_interval;
       // rank 0 writes the checkpoints; every process reads them back
-      solver.on_checkpoint = [writer, next_time, previous = solver.on_checkpoint](
-                               restart::Writer &checkpoint) {
-        if (previous)
-          previous(checkpoint);
-        checkpoint.put("DSIF next output time", *next_time);
-        checkpoint.put("DSIF file length", writer ? writer->size() : 0);
-      };
-      solver.on_restart = [writer, next_time,
-                           previous = solver.on_restart](restart::Reader &checkpoint) {
-        if (previous)
-          previous(checkpoint);
-        *next_time = checkpoint.get_double("DSIF next output time");
-        if (writer)
-          writer->truncate(checkpoint.get_integer("DSIF file length"));
-      };
+      attach_checkpoint_records(solver, writer, next_time);
+      const double norm =
+          parameters.reference_stress * std::sqrt(M_PI * parameters.normalisation_length);
       solver.on_step = [&solver, extractor, writer, gather, selection, collapsed, next_time,
-                        interval, previous = solver.on_step](const dynamics::State &state) {
+                        interval, norm, previous = solver.on_step](const dynamics::State &state) {
         if (previous)
           previous(state);
         const double tolerance = 1e-3 * solver.time_step();
@@ -695,29 +751,45 @@ namespace peridsif::coupling
             std::vector<unsigned int> particles(selection.begin(), selection.end());
             solver.forces().collapsed_stress(u, particles, stress);
           }
-        const auto u = gather->gather(state.displacement, 2);
-        const auto v = gather->gather(state.velocity, 2);
-        const auto a = gather->gather(state.acceleration, 2);
-        const auto sigma = collapsed ? gather->gather(stress, 4) : std::vector<double>();
+        const auto u     = gather->gather_everywhere(state.displacement, 2);
+        const auto v     = gather->gather_everywhere(state.velocity, 2);
+        const auto a     = gather->gather_everywhere(state.acceleration, 2);
+        const auto sigma = collapsed ? gather->gather_everywhere(stress, 4) : std::vector<double>();
+        // this share's K, then their sum on rank 0
+        std::string         failure;
+        std::vector<SifRow> rows;
+        try
+          {
+            extractor->move_tips(state.time);
+            rows = extractor->extract(state.time, u, v, a, sigma);
+          }
+        catch (const std::exception &e)
+          {
+            failure = e.what();
+          }
+        parallel::require_everywhere(failure.empty(), failure);
+        std::vector<double> K;
+        for (const auto &r : rows)
+          K.insert(K.end(), {r.K_I, r.K_II});
+        parallel::sum_in_rank_order(K);
         // rank 0's outcome goes to every process, which all stop alike:
         // "I" + message for an instability, "E" + message for an error
-        std::string failure;
-        if (extractor)
+        if (writer)
           try
             {
-              extractor->move_tips(state.time);
-              const auto rows = extractor->extract(state.time, u, v, a, sigma);
-              for (const auto &r : rows)
-                if (failure.empty() && (!std::isfinite(r.K_I) || !std::isfinite(r.K_II)))
-                  {
-                    std::ostringstream message;
-                    message << "Ithe DSIF of tip " << r.tip << ", q-domain " << r.domain
-                            << ", is not finite at step " << state.step << " (t = " << state.time
-                            << " s); pd_dsif.csv keeps the rows before it";
-                    failure = message.str();
-                  }
+              for (std::size_t k = 0; k < rows.size(); ++k)
+                {
+                  auto &r     = rows[k];
+                  r.K_I       = K[2 * k];
+                  r.K_II      = K[2 * k + 1];
+                  r.K_I_norm  = r.K_I / norm;
+                  r.K_II_norm = r.K_II / norm;
+                }
+              failure = non_finite_row(rows, state);
               if (failure.empty())
                 writer->write(rows);
+              else
+                failure = "I" + failure;
             }
           catch (const std::exception &e)
             {
@@ -728,15 +800,9 @@ namespace peridsif::coupling
           throw InstabilityError(failure.substr(1));
         if (!failure.empty())
           throw Error(failure.substr(1));
-        if (interval > 0.)
-          {
-            if (*next_time < 0.)
-              *next_time = 0.;
-            while (*next_time <= state.time + tolerance)
-              *next_time += interval;
-          }
+        advance_output_time(*next_time, interval, state.time + tolerance);
       };
-      return extractor;
+      return root ? extractor : nullptr;
     }
   } // namespace
 
@@ -748,27 +814,14 @@ namespace peridsif::coupling
     solver.setup();
     if (solver.local_particles())
       return attach_distributed(solver, parameters, horizon, output_directory);
-    auto extractor = make_extractor(solver.positions(), solver.volumes(), solver, horizon,
-                                    parameters, output_directory);
-    const std::string file = dsif_file(output_directory);
-    auto         writer    = std::make_shared<SifCsvWriter>(file, solver.restarting());
-    auto         stress    = std::make_shared<std::vector<double>>();
-    auto         next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
-    const double interval  = parameters.output_interval;
-    solver.on_checkpoint   = [writer, next_time, previous = solver.on_checkpoint](
-                             restart::Writer &checkpoint) {
-      if (previous)
-        previous(checkpoint);
-      checkpoint.put("DSIF next output time", *next_time);
-      checkpoint.put("DSIF file length", writer->size());
-    };
-    solver.on_restart = [writer, next_time,
-                         previous = solver.on_restart](restart::Reader &checkpoint) {
-      if (previous)
-        previous(checkpoint);
-      *next_time = checkpoint.get_double("DSIF next output time");
-      writer->truncate(checkpoint.get_integer("DSIF file length"));
-    };
+    auto extractor           = make_extractor(solver.positions(), solver.volumes(), solver, horizon,
+                                              parameters, output_directory);
+    const std::string file   = dsif_file(output_directory);
+    auto              writer = std::make_shared<SifCsvWriter>(file, solver.restarting());
+    auto              stress = std::make_shared<std::vector<double>>();
+    auto              next_time = std::make_shared<double>(-std::numeric_limits<double>::max());
+    const double      interval  = parameters.output_interval;
+    attach_checkpoint_records(solver, writer, next_time);
     solver.on_step = [&solver, extractor, writer, stress, next_time, interval,
                       previous = solver.on_step](const dynamics::State &state) {
       if (previous)
@@ -780,25 +833,13 @@ namespace peridsif::coupling
       if (extractor->needs_collapsed_stress())
         solver.forces().collapsed_stress(state.displacement, extractor->stress_particles(),
                                          *stress);
-      const auto rows = extractor->extract(state.time, state.displacement, state.velocity,
-                                           state.acceleration, *stress);
-      for (const auto &r : rows)
-        if (!std::isfinite(r.K_I) || !std::isfinite(r.K_II))
-          {
-            std::ostringstream message;
-            message << "the DSIF of tip " << r.tip << ", q-domain " << r.domain
-                    << ", is not finite at step " << state.step << " (t = " << state.time
-                    << " s); pd_dsif.csv keeps the rows before it";
-            throw InstabilityError(message.str());
-          }
+      const auto        rows    = extractor->extract(state.time, state.displacement, state.velocity,
+                                                     state.acceleration, *stress);
+      const std::string failure = non_finite_row(rows, state);
+      if (!failure.empty())
+        throw InstabilityError(failure);
       writer->write(rows);
-      if (interval > 0.)
-        {
-          if (*next_time < 0.)
-            *next_time = 0.;
-          while (*next_time <= state.time + tolerance)
-            *next_time += interval;
-        }
+      advance_output_time(*next_time, interval, state.time + tolerance);
     };
     return extractor;
   }

@@ -45,11 +45,11 @@ namespace peridsif::coupling
   /// One line of pd_dsif.csv.
   struct SifRow
   {
-    double       time = 0.;  ///< s
-    unsigned int tip  = 0;   ///< index over the domain's cracks, then each crack's tips
-    std::string  domain;     ///< q-domain name
-    double       K_I  = 0.;  ///< Pa m^0.5
-    double       K_II = 0.;  ///< Pa m^0.5
+    double       time = 0.;      ///< s
+    unsigned int tip  = 0;       ///< index over the domain's cracks, then each crack's tips
+    std::string  domain;         ///< q-domain name
+    double       K_I       = 0.; ///< Pa m^0.5
+    double       K_II      = 0.; ///< Pa m^0.5
     double       K_I_norm  = 0.; ///< K_I / (sigma_0 sqrt(pi a))
     double       K_II_norm = 0.; ///< K_II / (sigma_0 sqrt(pi a))
     double       tip_x     = 0.; ///< the tip's position (m)
@@ -75,19 +75,32 @@ namespace peridsif::coupling
    * @param[in] spacing nominal particle spacing d (m); 0 skips the width check
    * @return the warnings, one line each
    */
-  std::vector<std::string> check_q_domains(const geometry::Domain              &domain,
+  std::vector<std::string> check_q_domains(const geometry::Domain                &domain,
                                            const std::vector<fracture::TipFrame> &frames,
                                            const std::vector<fracture::QDomain>  &q_domains,
-                                           double                                 horizon,
-                                           double                                 spacing);
+                                           double horizon, double spacing);
 
   /// The crack tips of @p domain as tip frames, in the order of Domain::tips().
   std::vector<fracture::TipFrame> tip_frames(const geometry::Domain &domain);
+
+  /**
+   * The part of the samples an extractor sums: of the m samples of each
+   * q-domain (in their order), those from m part / n_parts up to
+   * m (part + 1) / n_parts. K is linear in the samples (K = E* M / 2, M
+   * their sum), so the K of the parts 0 .. n_parts - 1 added up are the K
+   * of the whole, to round-off. A distributed run gives each process one
+   * part; part 0 alone prints the warnings. The default is the whole.
+   */
+  struct SampleShare
+  {
+    unsigned int part = 0, n_parts = 1;
+  };
 
   /// K of the particle model at every tip and q-domain; see the file comment.
   class PdSifExtractor
   {
   public:
+    using Share = SampleShare;
     /**
      * Precompute the samples and MLS shape functions of every tip and domain.
      * Prints each warning of check_q_domains() on one line of stderr.
@@ -98,16 +111,15 @@ namespace peridsif::coupling
      * @param[in] density rho (kg/m^3) of the inertia term, > 0
      * @param[in] horizon delta (m): MLS support = mls_support x delta
      * @param[in] parameters the DSIF subsection
+     * @param[in] share which part of every q-domain's samples this extractor
+     *   sums (see SampleShare)
      * @throws peridsif::Error if there is no tip or no domain, a domain leaves
      *   the plate, sizes disagree, or an MLS point has too few neighbours
      */
-    PdSifExtractor(const std::vector<double>       &positions,
-                   const std::vector<double>       &volumes,
-                   const geometry::Domain          &domain,
-                   const fracture::ElasticConstants &material,
-                   double                           density,
-                   double                           horizon,
-                   const DsifParameters            &parameters);
+    PdSifExtractor(const std::vector<double> &positions, const std::vector<double> &volumes,
+                   const geometry::Domain &domain, const fracture::ElasticConstants &material,
+                   double density, double horizon, const DsifParameters &parameters,
+                   Share share = {});
     ~PdSifExtractor();
     PdSifExtractor(PdSifExtractor &&) noexcept;
 
@@ -137,14 +149,12 @@ namespace peridsif::coupling
      *   when needs_collapsed_stress(), else may be empty
      * @throws peridsif::Error if a field has the wrong size
      */
-    std::vector<SifRow> extract(double                     time,
-                                const std::vector<double> &displacement,
+    std::vector<SifRow> extract(double time, const std::vector<double> &displacement,
                                 const std::vector<double> &velocity,
                                 const std::vector<double> &acceleration,
                                 const std::vector<double> &collapsed_stress);
     /// extract() of fields without velocities (stationary tips only).
-    std::vector<SifRow> extract(double                     time,
-                                const std::vector<double> &displacement,
+    std::vector<SifRow> extract(double time, const std::vector<double> &displacement,
                                 const std::vector<double> &acceleration,
                                 const std::vector<double> &collapsed_stress)
     {
@@ -170,6 +180,8 @@ namespace peridsif::coupling
     std::size_t n_samples(std::size_t tip, std::size_t domain) const;
     /// Wall time spent in the constructor's MLS set-up (s).
     double setup_seconds() const { return m_setup_seconds; }
+    /// The particles it was built from (the whole set, or a distributed run's near-tip set).
+    std::size_t n_particles() const { return m_n_particles; }
     /// Total wall time spent in extract() so far (s), and the number of calls.
     double      extraction_seconds() const { return m_extraction_seconds; }
     std::size_t n_extractions() const { return m_n_extractions; }
@@ -180,24 +192,25 @@ namespace peridsif::coupling
     void build_tip(std::size_t tip, const geometry::Domain &domain);
     void collect_stress_particles();
 
-    std::size_t                     m_n_particles = 0;
-    std::vector<double>             m_positions, m_volumes;
-    double                          m_horizon = 0.;
-    double                          m_spacing = 0.;
+    std::size_t                                     m_n_particles = 0;
+    Share                                           m_share;
+    std::vector<double>                             m_positions, m_volumes;
+    double                                          m_horizon = 0.;
+    double                                          m_spacing = 0.;
     std::shared_ptr<const growth::PrescribedGrowth> m_growth;
-    std::vector<double>             m_speeds;     // per tip, at the last move_tips()
-    double                          m_moved_to = -1.;
-    std::size_t                     m_n_rebuilds = 0;
-    fracture::ElasticConstants      m_material;
-    double                          m_density = 0.;
-    DsifParameters                  m_parameters;
-    std::vector<fracture::TipFrame> m_frames;
-    std::vector<std::string>        m_warnings;
-    std::vector<Block>              m_blocks; // tip-major
-    std::vector<unsigned int>       m_stress_particles;
-    double                          m_setup_seconds      = 0.;
-    double                          m_extraction_seconds = 0.;
-    std::size_t                     m_n_extractions      = 0;
+    std::vector<double>                             m_speeds; // per tip, at the last move_tips()
+    double                                          m_moved_to   = -1.;
+    std::size_t                                     m_n_rebuilds = 0;
+    fracture::ElasticConstants                      m_material;
+    double                                          m_density = 0.;
+    DsifParameters                                  m_parameters;
+    std::vector<fracture::TipFrame>                 m_frames;
+    std::vector<std::string>                        m_warnings;
+    std::vector<Block>                              m_blocks; // tip-major
+    std::vector<unsigned int>                       m_stress_particles;
+    double                                          m_setup_seconds      = 0.;
+    double                                          m_extraction_seconds = 0.;
+    std::size_t                                     m_n_extractions      = 0;
   };
 
   /// Writer of pd_dsif.csv: header
@@ -252,7 +265,6 @@ namespace peridsif::coupling
    *   null on the ranks other than 0 of a distributed run
    */
   std::shared_ptr<PdSifExtractor> attach_to_solver(solver::PdSolver     &solver,
-                                                   const DsifParameters &parameters,
-                                                   double                horizon,
-                                                   const std::string    &output_directory);
+                                                   const DsifParameters &parameters, double horizon,
+                                                   const std::string &output_directory);
 } // namespace peridsif::coupling
