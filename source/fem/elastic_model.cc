@@ -646,19 +646,7 @@ namespace peridsif::fem
   void ElasticModel<dim>::set_ties(std::vector<Tie> new_ties)
   {
     require(dof_handler.n_dofs() > 0, "ElasticModel: call setup_system() before set_ties()");
-    std::vector<bool> tied(dof_handler.n_dofs(), false);
-    for (const Tie &tie : new_ties)
-      for (const auto &node : {tie.nodes.first, tie.nodes.second})
-        for (const global_dof_index dof : node)
-          {
-            require(dof < dof_handler.n_dofs() && !constraints.is_constrained(dof),
-                    "ElasticModel::set_ties: a tied node is constrained (a path on a clamped edge?)");
-            require(!tied[dof], "ElasticModel::set_ties: a node is tied twice");
-            tied[dof] = true;
-          }
-    // Decreasing release time: the ties in force are always a prefix.
-    std::stable_sort(new_ties.begin(), new_ties.end(),
-                     [](const Tie &a, const Tie &b) { return a.release_time > b.release_time; });
+    internal::check_and_order_ties(new_ties, constraints, dof_handler.n_dofs());
     ties     = std::move(new_ties);
     n_active = ties.size();
     ramping.clear();
@@ -691,22 +679,7 @@ namespace peridsif::fem
             schur[i * m + j]    = z(pi) - z(qi);
           }
       }
-    // Cholesky S = L L^T (lower, row-major), symmetrised first.
-    schur_factor.assign(m * m, 0.);
-    for (std::size_t i = 0; i < m; ++i)
-      for (std::size_t j = 0; j <= i; ++j)
-        {
-          double sum = 0.5 * (schur[i * m + j] + schur[j * m + i]);
-          for (std::size_t k = 0; k < j; ++k)
-            sum -= schur_factor[i * m + k] * schur_factor[j * m + k];
-          if (i == j)
-            {
-              require(sum > 0., "ElasticModel: the Schur complement of the ties is not positive definite");
-              schur_factor[i * m + i] = std::sqrt(sum);
-            }
-          else
-            schur_factor[i * m + j] = sum / schur_factor[j * m + j];
-        }
+    schur_factor = internal::tie_schur_factor(schur, m);
     multipliers.assign(m, 0.);
     work.assign(m, 0.);
     tied_rhs.reinit(dof_handler.n_dofs());
@@ -742,11 +715,8 @@ namespace peridsif::fem
     const auto ramp_start = clock::now();
     for (std::size_t k = 0; k < ramping.size();)
       {
-        const Tie   &tie = ties[ramping[k].tie];
-        const double elapsed = t_new - tie.release_time;
-        const double factor  = std::isinf(tie.ramp_time) ? 1. :
-                               tie.ramp_time > 0.        ? std::max(0., 1. - elapsed / tie.ramp_time) :
-                                                           0.;
+        const Tie   &tie    = ties[ramping[k].tie];
+        const double factor = internal::ramp_factor(tie, t_new);
         if (factor == 0.)
           {
             ramping[k] = ramping.back();
@@ -775,20 +745,7 @@ namespace peridsif::fem
             work[r] = acceleration_vector(p) - acceleration_vector(q) +
                       (predictor(p) - predictor(q)) / beta_dt2;
           }
-        for (std::size_t i = 0; i < n_rows; ++i)
-          {
-            double sum = work[i];
-            for (std::size_t k = 0; k < i; ++k)
-              sum -= schur_factor[i * m + k] * work[k];
-            work[i] = sum / schur_factor[i * m + i];
-          }
-        for (std::size_t i = n_rows; i-- > 0;)
-          {
-            double sum = work[i];
-            for (std::size_t k = i + 1; k < n_rows; ++k)
-              sum -= schur_factor[k * m + i] * multipliers[k];
-            multipliers[i] = sum / schur_factor[i * m + i];
-          }
+        internal::tie_multipliers(schur_factor, m, n_rows, work, multipliers);
         tied_rhs = rhs;
         for (std::size_t r = 0; r < n_rows; ++r)
           {
@@ -980,23 +937,99 @@ namespace peridsif::fem
   }
 
   template <int dim>
-  void ElasticModel<dim>::fingerprint(restart::Writer *writer, restart::Reader *reader) const
+  std::array<std::uint64_t, 2> ElasticModel<dim>::system_hashes() const
   {
-    const auto record = [&](const std::string &name, const std::uint64_t value,
-                            const std::string &what) {
-      restart::fingerprint_record(writer, reader, name, value, what);
-    };
     restart::Hash matrices;
     for (const auto *m : {&stiffness_matrix, &mass_matrix})
       for (auto entry = m->begin(); entry != m->end(); ++entry)
         matrices.add(entry->value());
-    record("DoFs", dof_handler.n_dofs(), "the number of DoFs");
-    record("matrices", matrices.value(), "the mesh or the material (stiffness and mass matrices)");
-    record("load", restart::Hash().add(std::vector<double>(unit_load.begin(), unit_load.end())).value(),
-           "the load");
-    record("ties", ties.size(), "the number of tied node pairs");
-    record("time step", restart::Hash().add(dt).value(), "the time step");
+    return {{matrices.value(),
+             restart::Hash().add(std::vector<double>(unit_load.begin(), unit_load.end())).value()}};
   }
+
+  template <int dim>
+  void ElasticModel<dim>::fingerprint(restart::Writer *writer, restart::Reader *reader) const
+  {
+    internal::model_fingerprint(writer, reader, dof_handler.n_dofs(), system_hashes(), ties.size(), dt);
+  }
+
+  namespace internal
+  {
+    void model_fingerprint(restart::Writer *writer, restart::Reader *reader, const std::uint64_t n_dofs,
+                           const std::array<std::uint64_t, 2> &system_hashes, const std::uint64_t n_ties,
+                           const double time_step)
+    {
+      const auto record = [&](const std::string &name, const std::uint64_t value,
+                              const std::string &what) {
+        restart::fingerprint_record(writer, reader, name, value, what);
+      };
+      record("DoFs", n_dofs, "the number of DoFs");
+      record("matrices", system_hashes[0], "the mesh or the material (stiffness and mass matrices)");
+      record("load", system_hashes[1], "the load");
+      record("ties", n_ties, "the number of tied node pairs");
+      record("time step", restart::Hash().add(time_step).value(), "the time step");
+    }
+
+    void check_and_order_ties(std::vector<ElasticModel<2>::Tie> &ties,
+                              const dealii::AffineConstraints<double> &constraints,
+                              const dealii::types::global_dof_index n_dofs)
+    {
+      std::vector<bool> tied(n_dofs, false);
+      for (const auto &tie : ties)
+        for (const auto &node : {tie.nodes.first, tie.nodes.second})
+          for (const global_dof_index dof : node)
+            {
+              require(dof < n_dofs && !constraints.is_constrained(dof),
+                      "ElasticModel::set_ties: a tied node is constrained (a path on a clamped edge?)");
+              require(!tied[dof], "ElasticModel::set_ties: a node is tied twice");
+              tied[dof] = true;
+            }
+      // Decreasing release time: the ties in force are always a prefix.
+      std::stable_sort(ties.begin(), ties.end(), [](const auto &a, const auto &b) {
+        return a.release_time > b.release_time;
+      });
+    }
+
+    std::vector<double> tie_schur_factor(const std::vector<double> &schur, const std::size_t m)
+    {
+      // Cholesky S = L L^T (lower, row-major), symmetrised first.
+      std::vector<double> factor(m * m, 0.);
+      for (std::size_t i = 0; i < m; ++i)
+        for (std::size_t j = 0; j <= i; ++j)
+          {
+            double sum = 0.5 * (schur[i * m + j] + schur[j * m + i]);
+            for (std::size_t k = 0; k < j; ++k)
+              sum -= factor[i * m + k] * factor[j * m + k];
+            if (i == j)
+              {
+                require(sum > 0., "ElasticModel: the Schur complement of the ties is not positive definite");
+                factor[i * m + i] = std::sqrt(sum);
+              }
+            else
+              factor[i * m + j] = sum / factor[j * m + j];
+          }
+      return factor;
+    }
+
+    void tie_multipliers(const std::vector<double> &factor, const std::size_t m, const std::size_t n_rows,
+                         std::vector<double> &work, std::vector<double> &multipliers)
+    {
+      for (std::size_t i = 0; i < n_rows; ++i)
+        {
+          double sum = work[i];
+          for (std::size_t k = 0; k < i; ++k)
+            sum -= factor[i * m + k] * work[k];
+          work[i] = sum / factor[i * m + i];
+        }
+      for (std::size_t i = n_rows; i-- > 0;)
+        {
+          double sum = work[i];
+          for (std::size_t k = i + 1; k < n_rows; ++k)
+            sum -= factor[k * m + i] * multipliers[k];
+          multipliers[i] = sum / factor[i * m + i];
+        }
+    }
+  } // namespace internal
 
   template <int dim>
   void ElasticModel<dim>::save_dynamic_state(restart::Writer &w) const
@@ -1010,15 +1043,7 @@ namespace peridsif::fem
     w.put("displacement", as_vector(solution));
     w.put("velocity", as_vector(velocity_vector));
     w.put("acceleration", as_vector(acceleration_vector));
-    w.put("ties in force", std::uint64_t(n_active));
-    w.put("multipliers", multipliers);
-    std::vector<double> ramps, releases;
-    for (const auto &r : ramping)
-      ramps.insert(ramps.end(), {double(r.tie), r.force_x, r.force_y});
-    for (const auto &r : release_log)
-      releases.insert(releases.end(), {r.release_time, r.step_time, r.position.x, r.position.y});
-    w.put("ramping forces", ramps);
-    w.put("releases", releases);
+    internal::put_tie_records(w, n_active, multipliers, ramping, release_log);
     w.put("work and last load", std::vector<double>{external_work, last_load_factor});
   }
 
@@ -1037,25 +1062,7 @@ namespace peridsif::fem
     into("displacement", solution);
     into("velocity", velocity_vector);
     into("acceleration", acceleration_vector);
-    n_active          = r.get_integer("ties in force");
-    const auto lambda = r.get_doubles("multipliers");
-    require(n_active <= ties.size() && lambda.size() == multipliers.size(),
-            "the checkpoint '" + r.file() + "' holds ties of another run");
-    multipliers       = lambda;
-    const auto ramps  = r.get_doubles("ramping forces");
-    const auto log    = r.get_doubles("releases");
-    require(ramps.size() % 3 == 0 && log.size() % 4 == 0,
-            "the checkpoint '" + r.file() + "' is malformed (released ties)");
-    ramping.clear();
-    for (std::size_t k = 0; k < ramps.size(); k += 3)
-      {
-        require(ramps[k] >= 0. && ramps[k] < double(ties.size()),
-                "the checkpoint '" + r.file() + "' names a tie this model lacks");
-        ramping.push_back({std::size_t(ramps[k]), ramps[k + 1], ramps[k + 2]});
-      }
-    release_log.clear();
-    for (std::size_t k = 0; k < log.size(); k += 4)
-      release_log.push_back({log[k], log[k + 1], {log[k + 2], log[k + 3]}});
+    internal::get_tie_records(r, ties.size(), n_active, multipliers, ramping, release_log);
     const auto work = r.get_doubles("work and last load");
     require(work.size() == 2, "the checkpoint '" + r.file() + "' is malformed (work)");
     external_work    = work[0];
@@ -1257,6 +1264,103 @@ namespace peridsif::fem
       return {material, density, is_dynamic, end_time, speeds, mesh_options};
     }
 
+    void run_fingerprint(restart::Writer *writer, restart::Reader *reader,
+                         const FemCheckpointOptions &checkpoint, const std::uint64_t n_steps)
+    {
+      restart::fingerprint_record(writer, reader, "case",
+                                  restart::Hash().add(checkpoint.case_fingerprint).value(),
+                                  "the case (an entry outside Output)");
+      restart::fingerprint_record(writer, reader, "steps", n_steps, "the number of steps");
+    }
+
+    void OutputState::put(restart::Writer &w) const
+    {
+      w.put("step", step);
+      w.put("next row time", next_row);
+      w.put("next field time", next_field);
+      w.put("field times", field_times);
+      w.put("next checkpoint time", next_checkpoint);
+      w.put("DSIF file length", csv_length);
+    }
+
+    void OutputState::get(restart::Reader &r)
+    {
+      step            = r.get_integer("step");
+      next_row        = r.get_double("next row time");
+      next_field      = r.get_double("next field time");
+      field_times     = r.get_doubles("field times");
+      next_checkpoint = r.get_double("next checkpoint time");
+      csv_length      = r.get_integer("DSIF file length");
+    }
+
+    std::vector<std::pair<double, std::string>> field_index(const std::string &output_directory,
+                                                            const std::vector<double> &field_times)
+    {
+      std::vector<std::pair<double, std::string>> pvd;
+      for (const double t : field_times)
+        {
+          std::ostringstream name;
+          name << "fem_fields_" << std::setw(4) << std::setfill('0') << pvd.size() << ".vtu";
+          require(std::filesystem::is_regular_file(std::filesystem::path(output_directory) / name.str()),
+                  "cannot restart: the field file '" + name.str() + "' is missing");
+          pvd.emplace_back(t, name.str());
+        }
+      return pvd;
+    }
+
+    std::vector<TipNow> tips_now(const std::vector<fracture::TipFrame> &frames,
+                                 const growth::PrescribedGrowth &running, const double t)
+    {
+      std::vector<TipNow> result;
+      for (std::size_t tip = 0; tip < frames.size(); ++tip)
+        {
+          const growth::TipPath *path = running.path_of(static_cast<unsigned int>(tip));
+          if (path == nullptr || path->advance(t) <= 0.)
+            result.push_back({frames[tip], 0.});
+          else
+            {
+              const growth::TipState state = path->state(t);
+              result.push_back({fracture::TipFrame(state.position, state.direction), state.speed});
+            }
+        }
+      return result;
+    }
+
+    std::vector<ElasticModel<2>::Tie> running_ties(const std::vector<ElasticModel<2>::NodePair> &pairs,
+                                                   const growth::PrescribedGrowth &running,
+                                                   const geometry::Domain &plate, const double end_time,
+                                                   const double tip_element_size)
+    {
+      const auto [lo, hi]    = plate.bounding_box();
+      const double tolerance = 1e-6 * (hi - lo).norm();
+      std::vector<ElasticModel<2>::Tie> ties;
+      for (const auto &path : running.paths())
+        {
+          std::vector<Point2>      positions;
+          std::vector<std::size_t> which;
+          for (std::size_t k = 0; k < pairs.size(); ++k)
+            {
+              const Point2 p = pairs[k].position;
+              // On this path: its distance to the path's nearest point.
+              if (path.nearest(p).distance <= tolerance)
+                {
+                  positions.push_back(p);
+                  which.push_back(k);
+                }
+            }
+          // the sealed end of the meshed path (as prepare_case() meshes it)
+          const double s_sealed = std::min(path.length(), path.advance(end_time) + 4. * tip_element_size);
+          const auto   schedule = release_schedule(path, positions, s_sealed);
+          for (const NodeRelease &r : schedule)
+            for (std::size_t k = 0; k < positions.size(); ++k)
+              if (positions[k] == r.position)
+                ties.push_back({pairs[which[k]], r.release_time, r.ramp_time});
+        }
+      require(ties.size() == pairs.size(),
+              "the FEM mesh has node pairs on the running paths that lie on no path");
+      return ties;
+    }
+
       dealii::types::boundary_id
       edge_id(const std::map<std::string, dealii::types::boundary_id> &ids, const std::string &name,
               const std::string &what)
@@ -1304,28 +1408,8 @@ namespace peridsif::fem
       for (const auto &d : dsif.domains)
         validate_q_domain(plate, frame, d);
     const growth::PrescribedGrowth running(growth, plate);
-    /// The frame and speed of every tip at t: a tip that has not advanced
-    /// keeps its stationary frame (bit for bit).
-    struct TipNow
-    {
-      fracture::TipFrame frame;
-      double             speed;
-    };
-    const auto tips_now = [&](const double t) {
-      std::vector<TipNow> result;
-      for (std::size_t tip = 0; tip < frames.size(); ++tip)
-        {
-          const growth::TipPath *path = running.path_of(static_cast<unsigned int>(tip));
-          if (path == nullptr || path->advance(t) <= 0.)
-            result.push_back({frames[tip], 0.});
-          else
-            {
-              const growth::TipState state = path->state(t);
-              result.push_back({fracture::TipFrame(state.position, state.direction), state.speed});
-            }
-        }
-      return result;
-    };
+    using internal::TipNow;
+    const auto tips_now = [&](const double t) { return internal::tips_now(frames, running, t); };
 
     ElasticModel<2> model(triangulation, material, density, fem.degree, fem.solver,
                           fem.solver_tolerance);
@@ -1349,35 +1433,8 @@ namespace peridsif::fem
     std::size_t n_ties = 0;
     if (!mesh_options.paths.empty())
       {
-        const auto   pairs     = model.node_pairs(ids.at(path_boundary_name));
-        const auto [lo, hi]    = plate.bounding_box();
-        const double tolerance = 1e-6 * (hi - lo).norm();
-        std::vector<ElasticModel<2>::Tie> ties;
-        for (const auto &path : running.paths())
-          {
-            std::vector<Point2> positions;
-            std::vector<std::size_t> which;
-            for (std::size_t k = 0; k < pairs.size(); ++k)
-              {
-                const Point2 p = pairs[k].position;
-                // On this path: its distance to the path's nearest point.
-                if (path.nearest(p).distance <= tolerance)
-                  {
-                    positions.push_back(p);
-                    which.push_back(k);
-                  }
-              }
-            // the sealed end of the meshed path (as meshed above)
-            const double s_sealed =
-              std::min(path.length(), path.advance(end_time) + 4. * fem.tip_element_size);
-            const auto schedule = release_schedule(path, positions, s_sealed);
-            for (const NodeRelease &r : schedule)
-              for (std::size_t k = 0; k < positions.size(); ++k)
-                if (positions[k] == r.position)
-                  ties.push_back({pairs[which[k]], r.release_time, r.ramp_time});
-          }
-        require(ties.size() == pairs.size(),
-                "the FEM mesh has node pairs on the running paths that lie on no path");
+        auto ties = internal::running_ties(model.node_pairs(ids.at(path_boundary_name)), running,
+                                           plate, end_time, fem.tip_element_size);
         n_ties = ties.size();
         model.set_ties(std::move(ties));
       }
@@ -1538,27 +1595,17 @@ namespace peridsif::fem
     double       next_checkpoint = checkpoint.interval > 0. ? checkpoint.interval :
                                                               std::numeric_limits<double>::max();
     const std::string checkpoint_name = restart::checkpoint_file(output_directory);
-    const auto fingerprint = [&](restart::Writer *w, restart::Reader *r) {
-      restart::fingerprint_record(w, r, "case",
-                                  restart::Hash().add(checkpoint.case_fingerprint).value(),
-                                  "the case (an entry outside Output)");
-      restart::fingerprint_record(w, r, "steps", n_steps, "the number of steps");
-    };
     const auto write_checkpoint = [&] {
       finish_rows();
       csv.flush();
       restart::Writer w("fem");
-      fingerprint(&w, nullptr);
+      internal::run_fingerprint(&w, nullptr, checkpoint, n_steps);
       model.save_dynamic_state(w);
-      std::vector<double> field_times;
+      internal::OutputState state{step, next_row, next_field, {}, next_checkpoint,
+                                  std::uint64_t(fs::file_size(csv_name))};
       for (const auto &entry : pvd)
-        field_times.push_back(entry.first);
-      w.put("step", std::uint64_t(step));
-      w.put("next row time", next_row);
-      w.put("next field time", next_field);
-      w.put("field times", field_times);
-      w.put("next checkpoint time", next_checkpoint);
-      w.put("DSIF file length", std::uint64_t(fs::file_size(csv_name)));
+        state.field_times.push_back(entry.first);
+      state.put(w);
       w.commit(checkpoint_name);
       std::cout << "  checkpoint at step " << step << " (t = " << model.time()
                 << " s): " << checkpoint_name << std::endl;
@@ -1566,23 +1613,17 @@ namespace peridsif::fem
     if (checkpoint.restart)
       {
         restart::Reader r(checkpoint_name, "fem");
-        fingerprint(nullptr, &r);
+        internal::run_fingerprint(nullptr, &r, checkpoint, n_steps);
         model.load_dynamic_state(r);
-        step            = r.get_integer("step");
-        next_row        = r.get_double("next row time");
-        next_field      = r.get_double("next field time");
-        const auto field_times = r.get_doubles("field times");
-        next_checkpoint = r.get_double("next checkpoint time");
-        const std::uint64_t length = r.get_integer("DSIF file length");
-        pvd.clear();
-        for (const double t : field_times)
-          {
-            std::ostringstream name;
-            name << "fem_fields_" << std::setw(4) << std::setfill('0') << n_fields++ << ".vtu";
-            require(fs::is_regular_file(fs::path(output_directory) / name.str()),
-                    "cannot restart: the field file '" + name.str() + "' is missing");
-            pvd.emplace_back(t, name.str());
-          }
+        internal::OutputState state;
+        state.get(r);
+        step            = state.step;
+        next_row        = state.next_row;
+        next_field      = state.next_field;
+        next_checkpoint = state.next_checkpoint;
+        const std::uint64_t length = state.csv_length;
+        pvd      = internal::field_index(output_directory, state.field_times);
+        n_fields = static_cast<unsigned int>(pvd.size());
         csv.close();
         restart::cut_back(csv_name, length);
         csv.open(csv_name, std::ios::out | std::ios::app);

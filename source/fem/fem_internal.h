@@ -4,8 +4,11 @@
  * Pieces of the FEM module shared by the one-process model (elastic_model.cc)
  * and the distributed one (distributed_model.cc); not installed.
  */
+#include <peridsif/base/exceptions.h>
+#include <peridsif/fem/elastic_model.h>
 #include <peridsif/fem/fem_mesh.h>
 #include <peridsif/fem/run_fem.h>
+#include <peridsif/growth/crack_growth.h>
 #include <peridsif/fracture/analytic.h>
 #include <peridsif/fracture/elastic_constants.h>
 #include <peridsif/fracture/q_domain.h>
@@ -52,6 +55,151 @@ namespace peridsif::fem::internal
    */
   PreparedCase prepare_case(const parameters::Case &case_parameters, const FemParameters &fem,
                             const DsifOutputOptions &dsif, const growth::CrackGrowthParameters &growth);
+
+  /// A tip's frame and speed at one output time.
+  struct TipNow
+  {
+    fracture::TipFrame frame;
+    double             speed;
+  };
+
+  /**
+   * The frame and speed of every tip (@p frames, in Domain::tips() order) at
+   * @p t: a tip that has not advanced along its path in @p running keeps its
+   * stationary frame (bit for bit) and speed 0.
+   */
+  std::vector<TipNow> tips_now(const std::vector<fracture::TipFrame> &frames,
+                               const growth::PrescribedGrowth &running, double t);
+
+  /**
+   * The ties of run_fem(): each node pair of the opened paths (@p pairs, from
+   * ElasticModel::node_pairs()) on the path of @p running it lies on, released
+   * by fem::release_schedule() (the sealed end of the meshed path four
+   * elements of @p tip_element_size beyond the tip's position at @p end_time),
+   * path by path in the order of the schedule.
+   * @throws peridsif::Error if a pair lies on no path
+   */
+  std::vector<ElasticModel<2>::Tie> running_ties(const std::vector<ElasticModel<2>::NodePair> &pairs,
+                                                 const growth::PrescribedGrowth &running,
+                                                 const geometry::Domain &plate, double end_time,
+                                                 double tip_element_size);
+
+  /**
+   * ElasticModel::set_ties()'s checks (no tied DoF constrained by
+   * @p constraints, none tied twice) and order: by decreasing release time
+   * (stable), so that the ties in force are always a leading block.
+   * @throws peridsif::Error on a bad DoF
+   */
+  void check_and_order_ties(std::vector<ElasticModel<2>::Tie> &ties,
+                            const dealii::AffineConstraints<double> &constraints,
+                            dealii::types::global_dof_index n_dofs);
+
+  /**
+   * The lower Cholesky factor (row-major, m x m) of the Schur complement of
+   * the ties @p schur (row-major, symmetrised first), as ElasticModel::set_ties()
+   * describes. @throws peridsif::Error if it is not positive definite
+   */
+  std::vector<double> tie_schur_factor(const std::vector<double> &schur, std::size_t m);
+
+  /**
+   * The multipliers of the ties in force: with L = @p factor (m x m) and c =
+   * @p work (its first @p n_rows entries), L_C y = c, L_C^T lambda = y over
+   * the leading n_rows block; y overwrites @p work, lambda the first n_rows
+   * of @p multipliers.
+   */
+  void tie_multipliers(const std::vector<double> &factor, std::size_t m, std::size_t n_rows,
+                       std::vector<double> &work, std::vector<double> &multipliers);
+
+  /// The factor of a released tie's force at @p time: 1 at its release, linearly down to 0 over its ramp.
+  inline double ramp_factor(const ElasticModel<2>::Tie &tie, const double time)
+  {
+    const double elapsed = time - tie.release_time;
+    return std::isinf(tie.ramp_time) ? 1. :
+           tie.ramp_time > 0.        ? std::max(0., 1. - elapsed / tie.ramp_time) :
+                                       0.;
+  }
+
+  /**
+   * The model's fingerprint records of a dynamic checkpoint (written with
+   * @p writer or compared with @p reader): DoFs, the hashes of the matrices
+   * and of the load (ElasticModel::system_hashes()), the ties, the time step.
+   */
+  void model_fingerprint(restart::Writer *writer, restart::Reader *reader, std::uint64_t n_dofs,
+                         const std::array<std::uint64_t, 2> &system_hashes, std::uint64_t n_ties,
+                         double time_step);
+
+  /**
+   * The tie records of a dynamic checkpoint (ElasticModel::save_dynamic_state()):
+   * the ties in force, their multipliers, the released forces still ramping
+   * (@p Ramp: .tie, .force_x, .force_y) and the releases done.
+   */
+  template <class Ramp>
+  void put_tie_records(restart::Writer &w, const std::size_t n_active, const std::vector<double> &multipliers,
+                       const std::vector<Ramp> &ramping,
+                       const std::vector<ElasticModel<2>::Release> &release_log)
+  {
+    w.put("ties in force", std::uint64_t(n_active));
+    w.put("multipliers", multipliers);
+    std::vector<double> ramps, releases;
+    for (const auto &r : ramping)
+      ramps.insert(ramps.end(), {double(r.tie), r.force_x, r.force_y});
+    for (const auto &r : release_log)
+      releases.insert(releases.end(), {r.release_time, r.step_time, r.position.x, r.position.y});
+    w.put("ramping forces", ramps);
+    w.put("releases", releases);
+  }
+
+  /// put_tie_records() read back for a model of @p n_ties ties (@p multipliers: sized already).
+  template <class Ramp>
+  void get_tie_records(restart::Reader &r, const std::size_t n_ties, std::size_t &n_active,
+                       std::vector<double> &multipliers, std::vector<Ramp> &ramping,
+                       std::vector<ElasticModel<2>::Release> &release_log)
+  {
+    n_active          = r.get_integer("ties in force");
+    const auto lambda = r.get_doubles("multipliers");
+    require(n_active <= n_ties && lambda.size() == multipliers.size(),
+            "the checkpoint '" + r.file() + "' holds ties of another run");
+    multipliers      = lambda;
+    const auto ramps = r.get_doubles("ramping forces");
+    const auto log   = r.get_doubles("releases");
+    require(ramps.size() % 3 == 0 && log.size() % 4 == 0,
+            "the checkpoint '" + r.file() + "' is malformed (released ties)");
+    ramping.clear();
+    for (std::size_t k = 0; k < ramps.size(); k += 3)
+      {
+        require(ramps[k] >= 0. && ramps[k] < double(n_ties),
+                "the checkpoint '" + r.file() + "' names a tie this model lacks");
+        ramping.push_back({std::size_t(ramps[k]), ramps[k + 1], ramps[k + 2]});
+      }
+    release_log.clear();
+    for (std::size_t k = 0; k < log.size(); k += 4)
+      release_log.push_back({log[k], log[k + 1], {log[k + 2], log[k + 3]}});
+  }
+
+  /// The run's fingerprint records of a FEM checkpoint (before the model's): the case and the number of steps.
+  void run_fingerprint(restart::Writer *writer, restart::Reader *reader,
+                       const FemCheckpointOptions &checkpoint, std::uint64_t n_steps);
+
+  /// Where the output of a checkpointed run stands: the records after the model's state.
+  struct OutputState
+  {
+    std::uint64_t       step       = 0;
+    double              next_row   = 0.; ///< the next output time of fem_dsif.csv (s)
+    double              next_field = 0.; ///< of the fields (s)
+    std::vector<double> field_times;     ///< of the field files written so far
+    double              next_checkpoint = 0.;
+    std::uint64_t       csv_length      = 0; ///< of fem_dsif.csv (bytes)
+    void                put(restart::Writer &writer) const;
+    void                get(restart::Reader &reader);
+  };
+
+  /**
+   * The index (time, fem_fields_NNNN.vtu) of the field files of @p field_times
+   * (a restarted run's), each checked to exist in @p output_directory.
+   * @throws peridsif::Error naming the first that is missing
+   */
+  std::vector<std::pair<double, std::string>> field_index(const std::string &output_directory,
+                                                          const std::vector<double> &field_times);
 
   /// The boundary id of the edge @p name, or peridsif::Error naming @p what and the known edges.
   dealii::types::boundary_id edge_id(const std::map<std::string, dealii::types::boundary_id> &ids,

@@ -30,6 +30,7 @@
 #include <deal.II/lac/vector.h>
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -281,6 +282,14 @@ namespace peridsif::fem
      * that the next steps are those of the run that wrote it, bit for bit.
      */
     void save_dynamic_state(restart::Writer &writer) const;
+
+    /**
+     * The hashes of the fingerprint of save_dynamic_state(): of the stiffness
+     * and mass matrices (every stored entry in order) and of the load vector.
+     * After assemble_system(); a distributed run writes them into its
+     * checkpoints from a one-process model of the same mesh.
+     */
+    std::array<std::uint64_t, 2> system_hashes() const;
 
     /// Energies of a dynamic run (J per m of thickness).
     struct Energy
