@@ -5,8 +5,15 @@
  * distributed run on one process agrees with the one-process model; the
  * refusals and bad inputs under MPI stop every process with one line.
  *
+ * Also coarse case 5 (a prescribed running crack: the ties and their Schur
+ * complement) on 1, 2 and 3 processes against one, and its checkpoints: a run
+ * on 2 processes killed after its first checkpoint, restarted on 2, on 3 and
+ * without MPI.
+ *
  * One executable, two roles: `test_fem_mpi --run MODE DIR [ANALYSIS [EDGE
  * [ELEMENT_SIZE FIELD_INTERVAL THREADS]]]` is one run of case 1 into DIR
+ * (`--run MODE DIR running [checkpoint|restart]`: of coarse case 5, with
+ * checkpoints every 2 us, or restarted from DIR's checkpoint)
  * (coarse unless ELEMENT_SIZE is given; MODE serial: run_fem() without MPI,
  * as the program without mpirun; distributed: MPI started, run_fem_distributed();
  * dispatch: MPI started, run_fem(), which goes distributed on more than one
@@ -19,8 +26,11 @@
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/fracture/q_domain.h>
 
+#include <peridsif/growth/crack_growth.h>
+
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/multithread_info.h>
+#include <deal.II/base/parameter_handler.h>
 
 #include <gtest/gtest.h>
 
@@ -87,6 +97,35 @@ namespace
     return d;
   }
 
+  /**
+   * Coarse case 5 of CASES.md (cross_check/running_crack.prm as test_cli's
+   * restart test runs it): 160 x 60 mm, the edge crack's tip at the origin
+   * runs along +x at 0.3 c_R from 5.09 us; Q1, 2 mm elements, 0.5 mm along
+   * the path, Courant 0.125 (235 steps to 8 us), domain B, a row every 0.2 us.
+   */
+  void running_case(parameters::Case &c, fem::FemParameters &f, fem::DsifOutputOptions &d,
+                    growth::CrackGrowthParameters &g)
+  {
+    c                       = case_1("dynamic", "top");
+    c.geometry.mesh_file    = meshes + "running_crack.geo";
+    c.time.end_time         = 8e-6;
+    c.output.field_interval = 4e-6;
+    f                       = coarse_fem();
+    f.degree                = 1;
+    f.tip_element_size      = 5e-4;
+    f.courant_number        = 0.125;
+    d                       = dsif_options();
+    d.domains               = {fracture::QDomain::make_circle("B", 2.4e-3, 3.2e-3)};
+    d.normalisation_length  = 0.08;
+    d.output_interval       = 2e-7;
+    dealii::ParameterHandler prm;
+    growth::CrackGrowthParameters::declare_parameters(prm);
+    prm.parse_input_from_string("subsection Crack growth\n set Mode = prescribed\n set Tips = 1\n"
+                                " set Start time = 5.0883926e-6\n set Speed = 1091.2618\n"
+                                " set Path = straight\nend\n");
+    g.parse_parameters(prm);
+  }
+
   /// One run (the child role); exit status 1 on an Error (one line from rank 0), 3 on an instability.
   int child(int argc, char **argv)
   {
@@ -106,6 +145,23 @@ namespace
     const bool root = !mpi || dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
     try
       {
+        if (analysis == "running")
+          {
+            parameters::Case              c;
+            fem::FemParameters            f;
+            fem::DsifOutputOptions        d;
+            growth::CrackGrowthParameters g;
+            running_case(c, f, d, g);
+            fem::FemCheckpointOptions checkpoint;
+            checkpoint.case_fingerprint = "coarse case 5";
+            checkpoint.interval         = top == "top" ? 0. : 2e-6;
+            checkpoint.restart          = top == "restart";
+            if (mode == "distributed")
+              fem::run_fem_distributed(c, f, d, dir, g, checkpoint);
+            else
+              fem::run_fem(c, f, d, dir, g, checkpoint);
+            return 0;
+          }
         auto c                  = case_1(analysis, top);
         c.output.field_interval = field_interval;
         auto f                  = coarse_fem();
@@ -152,6 +208,24 @@ namespace
     command += "'" + self + "' --run " + arguments + " > '" + log.string() + "' 2>&1";
     const int status = std::system(command.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  /**
+   * Run `self --run ARGS` under mpirun -np @p n in a session of its own and
+   * SIGKILL the whole session (mpirun and its processes) as soon as
+   * @p marker exists (polled every 20 ms); false if the run ended first.
+   */
+  bool run_and_kill_after(const unsigned int n, const std::string &arguments, const fs::path &marker,
+                          const fs::path &log)
+  {
+    const std::string script =
+      "setsid " + std::string(PERIDSIF_MPIRUN) + " --allow-run-as-root --oversubscribe -np " +
+      std::to_string(n) + " '" + self + "' --run " + arguments + " > '" + log.string() +
+      "' 2>&1 & pid=$!; while [ ! -e '" + marker.string() + "' ]; do kill -0 $pid 2> /dev/null " +
+      "|| exit 1; sleep 0.02; done; kill -9 -- -$pid; wait $pid 2> /dev/null; exit 0";
+    const fs::path file = log.string() + ".sh";
+    std::ofstream(file) << script << '\n';
+    return std::system(("bash '" + file.string() + "'").c_str()) == 0;
   }
 
   std::string read_file(const fs::path &file)
@@ -291,6 +365,92 @@ TEST(FemMpi, Case1SameKOnOneTwoAndThreeProcesses)
     return text;
   };
   EXPECT_EQ(index(dir / "np2" / "fem_fields.pvd"), index(dir / "serial" / "fem_fields.pvd"));
+}
+
+TEST(FemMpi, RunningCrackAndRestartsAgreeOnAnyNumberOfProcesses)
+{
+  // Coarse case 5 (running_case(): 12 tied node pairs, 8 released as the tip
+  // passes): the one-process model (CHOLMOD), the distributed model on 1
+  // process, and run_fem() on 2 (with checkpoints every 2 us, which only
+  // write) and 3 processes. The distributed ties are those of one process
+  // (its node pairs, in its order) and their algebra is the one-process
+  // algebra in the same order (the Schur complement's columns by MUMPS
+  // solves, its Cholesky factor, the multipliers, the released forces), on
+  // every process from the tied DoFs' values gathered exactly; so K differ
+  // only by the round-off of the two direct solvers, carried through S: the
+  // issue's bound, 1e-10 of the peak |K|.
+  //
+  // Then a run on 2 processes killed (SIGKILL) after its first checkpoint
+  // (t = 2 us of 8) is restarted from it on 2, on 3 and without mpirun (the
+  // one-process program): rank 0 wrote the one-process file, its fields in
+  // the one-process DoF order, so each continues to the fem_dsif.csv of the
+  // run that went through, again to the round-off of the solves (MUMPS on 2
+  // processes is not bitwise reproducible from run to run): 1e-10 of the peak.
+  const fs::path dir = scratch("running");
+  const auto     path = [&](const std::string &name) { return "'" + (dir / name).string() + "'"; };
+  ASSERT_EQ(run(0, "serial " + path("serial") + " running", dir / "serial.log"), 0)
+    << read_file(dir / "serial.log");
+  ASSERT_EQ(run(1, "distributed " + path("np1") + " running", dir / "np1.log"), 0)
+    << read_file(dir / "np1.log");
+  ASSERT_EQ(run(2, "dispatch " + path("np2") + " running checkpoint", dir / "np2.log"), 0)
+    << read_file(dir / "np2.log");
+  ASSERT_EQ(run(3, "dispatch " + path("np3") + " running", dir / "np3.log"), 0)
+    << read_file(dir / "np3.log");
+  std::cout << read_file(dir / "np2.log");
+  const std::string log2 = read_file(dir / "np2.log");
+  EXPECT_NE(log2.find("node pairs tied"), std::string::npos) << log2;
+  EXPECT_EQ(count_of(log2, "FEM: Newmark"), 1u) << log2;
+
+  std::string header;
+  const auto  serial = read_csv(dir / "serial" / "fem_dsif.csv", header);
+  // 41 output times, one tip, one domain; the tip moves from 5.09 us on
+  ASSERT_EQ(serial.size(), 41u);
+  EXPECT_EQ(serial.back().tip.substr(serial.back().tip.rfind(',') + 1).substr(0, 9), "1091.2618");
+  const double p = peak(serial);
+  EXPECT_GT(p, 1e5);
+  const auto np1 = read_csv(dir / "np1" / "fem_dsif.csv", header);
+  const auto np2 = read_csv(dir / "np2" / "fem_dsif.csv", header);
+  const auto np3 = read_csv(dir / "np3" / "fem_dsif.csv", header);
+  const double d1s = max_difference(np1, serial, p), d2s = max_difference(np2, serial, p),
+               d3s = max_difference(np3, serial, p), d32 = max_difference(np3, np2, p);
+  std::cout << "running crack: peak |K| " << p << " Pa m^0.5; largest difference / peak: np1 vs serial "
+            << d1s << ", np2 vs serial " << d2s << ", np3 vs serial " << d3s << ", np3 vs np2 " << d32
+            << "\n";
+  EXPECT_LT(d1s, 1e-10);
+  EXPECT_LT(d2s, 1e-10);
+  EXPECT_LT(d3s, 1e-10);
+  EXPECT_LT(d32, 1e-10);
+
+  // Killed on 2 processes after the first checkpoint; three copies restarted.
+  ASSERT_TRUE(run_and_kill_after(2, "dispatch " + path("cut2") + " running checkpoint",
+                                 dir / "cut2" / "checkpoint.bin", dir / "cut2.log"))
+    << "the run ended before its first checkpoint: " << read_file(dir / "cut2.log");
+  EXPECT_LT(read_csv(dir / "cut2" / "fem_dsif.csv", header).size(), serial.size()) << "not cut half way";
+  for (const char *copy : {"cut3", "cut1"})
+    fs::copy(dir / "cut2", dir / copy, fs::copy_options::recursive);
+  struct Restart
+  {
+    unsigned int n; // 0: without mpirun
+    const char  *name;
+  };
+  for (const Restart &r : {Restart{2, "cut2"}, Restart{3, "cut3"}, Restart{0, "cut1"}})
+    {
+      const fs::path log = dir / (std::string(r.name) + "_restart.log");
+      ASSERT_EQ(run(r.n, std::string(r.n > 0 ? "dispatch " : "serial ") + path(r.name) + " running restart", log), 0)
+        << read_file(log);
+      EXPECT_NE(read_file(log).find("restarted from"), std::string::npos) << read_file(log);
+      const auto   rows = read_csv(dir / r.name / "fem_dsif.csv", header);
+      const double d    = max_difference(rows, np2, p);
+      std::cout << "killed on 2 processes, restarted " << (r.n > 0 ? "on " + std::to_string(r.n) : "without MPI")
+                << ": largest difference / peak against the run that went through " << d << "\n";
+      EXPECT_LT(d, 1e-10) << r.name;
+    }
+  // the field series names every output time once
+  for (const char *name : {"cut2", "cut3", "cut1"})
+    EXPECT_EQ(count_of(read_file(dir / name / "fem_fields.pvd"), "<DataSet"), 3u) << name;
+  for (const char *name : {"fem_fields_0000.vtu", "fem_fields_0001.vtu", "fem_fields_0002.vtu"})
+    EXPECT_TRUE(fs::is_regular_file(dir / "cut1" / name)) << name;
+  EXPECT_FALSE(fs::exists(dir / "cut1" / "fem_fields_0003.vtu"));
 }
 
 TEST(FemMpi, RefusalsAndBadInputStopEveryProcess)

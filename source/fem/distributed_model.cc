@@ -13,6 +13,7 @@
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/fracture/interaction_integral.h>
 #include <peridsif/fracture/tip_frame.h>
+#include <peridsif/restart/checkpoint.h>
 
 #include "fem_internal.h"
 
@@ -39,6 +40,7 @@
 #include <deal.II/numerics/data_out.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -124,6 +126,7 @@ namespace peridsif::fem
         const dealii::IndexSet all = dealii::complete_index_set(dof_handler.n_dofs());
         ghosted_solution.reinit(owned, all, comm);
         ghosted_acceleration.reinit(owned, all, comm);
+        ghosted_velocity.reinit(owned, all, comm);
       }
 
       /// K, M and the unit load f on the locally owned cells, as ElasticModel::assemble_system().
@@ -178,51 +181,192 @@ namespace peridsif::fem
         external_work    = 0.;
         load_work        = 0.;
         last_load_factor = initial_load_factor;
+        if (!ties.empty())
+          setup_ties();
       }
 
-      /// As ElasticModel::do_timestep() without ties.
+      /**
+       * The one-process DoF numbering: @p serial, a DoFHandler with this FE
+       * on a serial copy of the mesh (the cells in the same order), numbers
+       * the DoFs as the one-process model does; each DoF's number there is
+       * taken cell by cell. For the ties and the checkpoints.
+       */
+      void set_serial_numbering(const dealii::DoFHandler<2> &serial)
+      {
+        require(serial.n_dofs() == dof_handler.n_dofs(),
+                "the one-process numbering has another number of DoFs");
+        to_serial.assign(dof_handler.n_dofs(), dealii::numbers::invalid_dof_index);
+        std::vector<global_dof_index> here(fe.n_dofs_per_cell()), there(fe.n_dofs_per_cell());
+        auto                          other = serial.begin_active();
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          {
+            cell->get_dof_indices(here);
+            other->get_dof_indices(there);
+            for (unsigned int i = 0; i < here.size(); ++i)
+              to_serial[here[i]] = there[i];
+            ++other;
+          }
+        for (const global_dof_index d : to_serial)
+          require(d != dealii::numbers::invalid_dof_index, "a DoF lies on no cell");
+        from_serial.assign(dof_handler.n_dofs(), 0);
+        for (global_dof_index d = 0; d < dof_handler.n_dofs(); ++d)
+          from_serial[to_serial[d]] = d;
+      }
+
+      /// The DoF of the one-process numbering @p serial_dof (after set_serial_numbering()).
+      global_dof_index distributed_dof(const global_dof_index serial_dof) const
+      {
+        return from_serial[serial_dof];
+      }
+
+      using Tie = ElasticModel<2>::Tie;
+      using Release = ElasticModel<2>::Release;
+      /// As ElasticModel::set_ties() (the DoFs in this model's numbering), before initialise_dynamics().
+      void set_ties(std::vector<Tie> new_ties)
+      {
+        internal::check_and_order_ties(new_ties, constraints, dof_handler.n_dofs());
+        ties     = std::move(new_ties);
+        n_active = ties.size();
+        ramping.clear();
+        release_log.clear();
+        // the two DoFs of each row r (first, second), and where this process holds them
+        tie_local.clear();
+        const PetscInt begin = owned.n_elements() > 0 ? static_cast<PetscInt>(owned.nth_index_in_set(0)) : 0;
+        for (std::size_t r = 0; r < 2 * ties.size(); ++r)
+          for (const global_dof_index dof : {ties[r / 2].nodes.first[r % 2], ties[r / 2].nodes.second[r % 2]})
+            tie_local.push_back(owned.is_element(dof) ? static_cast<PetscInt>(dof) - begin : -1);
+      }
+      const std::vector<Release> &releases() const { return release_log; }
+      double tie_setup_seconds() const { return tie_setup_time; }
+      double release_seconds() const { return release_time_spent; }
+      double tie_step_seconds() const { return tie_step_time; }
+
+      /**
+       * As ElasticModel::do_timestep(), with its ties (ElasticModel's
+       * do_tied_timestep()): the same releases, released forces and
+       * multipliers in the same order, from the fields at the tied DoFs
+       * gathered to every process, so that every process holds the same
+       * multipliers.
+       */
       void do_timestep(const double load_factor)
       {
+        using clock           = std::chrono::steady_clock;
+        const double t_new    = current_time + dt;
         const double beta_dt2 = 0.25 * dt * dt;
-        predictor                = solution;
+        const std::size_t m   = 2 * ties.size();
+        const auto release_start = clock::now();
+        while (n_active > 0 && ties[n_active - 1].release_time <= t_new)
+          {
+            --n_active;
+            ramping.push_back({n_active, multipliers[2 * n_active], multipliers[2 * n_active + 1]});
+            multipliers[2 * n_active] = multipliers[2 * n_active + 1] = 0.;
+            release_log.push_back({ties[n_active].release_time, t_new, ties[n_active].nodes.position});
+          }
+        predictor = solution;
         predictor.add(dt, velocity_vector, beta_dt2, acceleration_vector);
         velocity_vector.add(0.5 * dt, acceleration_vector);
         stiffness_matrix.vmult(rhs, predictor);
         rhs.sadd(-1., load_factor, unit_load);
+        if (!ramping.empty())
+          {
+            PetscScalar *b;
+            VecGetArray(rhs, &b);
+            for (std::size_t k = 0; k < ramping.size();)
+              {
+                const std::size_t t      = ramping[k].tie;
+                const double      factor = internal::ramp_factor(ties[t], t_new);
+                if (factor == 0.)
+                  {
+                    ramping[k] = ramping.back();
+                    ramping.pop_back();
+                    continue;
+                  }
+                add_at_row(b, 2 * t, -factor * ramping[k].force_x);
+                add_at_row(b, 2 * t + 1, -factor * ramping[k].force_y);
+                ++k;
+              }
+            VecRestoreArray(rhs, &b);
+          }
+        release_time_spent += std::chrono::duration<double>(clock::now() - release_start).count();
         constraints.set_zero(rhs);
-        const auto start = std::chrono::steady_clock::now();
-        direct_solver->solve(effective_matrix, acceleration_vector, rhs);
-        solve_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        solve(acceleration_vector, rhs);
+        const std::size_t n_rows = 2 * n_active;
+        if (n_rows > 0)
+          {
+            const auto tie_start = clock::now();
+            // c = B_C a0 + B_C u* / (dt^2/4), the multipliers, r - B_C^T lambda
+            const std::vector<double> a0 = at_ties(acceleration_vector), u = at_ties(predictor);
+            for (std::size_t r = 0; r < n_rows; ++r)
+              work[r] = a0[2 * r] - a0[2 * r + 1] + (u[2 * r] - u[2 * r + 1]) / beta_dt2;
+            internal::tie_multipliers(schur_factor, m, n_rows, work, multipliers);
+            tied_rhs = rhs;
+            PetscScalar *b;
+            VecGetArray(tied_rhs, &b);
+            for (std::size_t r = 0; r < n_rows; ++r)
+              add_at_row(b, r, -multipliers[r]);
+            VecRestoreArray(tied_rhs, &b);
+            tie_step_time += std::chrono::duration<double>(clock::now() - tie_start).count();
+            solve(acceleration_vector, tied_rhs);
+          }
         constraints.set_zero(acceleration_vector);
         solution = predictor;
         solution.add(beta_dt2, acceleration_vector);
         velocity_vector.add(0.5 * dt, acceleration_vector);
-        current_time += dt;
-        // One reduction for the step's checks: f . u (the work of the loads)
-        // and the sum of u, v and a (NaN or inf if any entry is).
-        double local[2] = {0., 0.}, global[2] = {0., 0.};
-        {
-          const PetscInt     n = static_cast<PetscInt>(solution.locally_owned_size());
-          const PetscScalar *u, *v, *a, *f;
-          VecGetArrayRead(solution, &u);
-          VecGetArrayRead(velocity_vector, &v);
-          VecGetArrayRead(acceleration_vector, &a);
-          VecGetArrayRead(unit_load, &f);
-          for (PetscInt i = 0; i < n; ++i)
-            {
-              local[0] += f[i] * u[i];
-              local[1] += u[i] + v[i] + a[i];
-            }
-          VecRestoreArrayRead(unit_load, &f);
-          VecRestoreArrayRead(acceleration_vector, &a);
-          VecRestoreArrayRead(velocity_vector, &v);
-          VecRestoreArrayRead(solution, &u);
-        }
-        MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, comm);
-        external_work += 0.5 * (last_load_factor + load_factor) * (global[0] - load_work);
-        load_work        = global[0];
-        fields_finite    = std::isfinite(global[1]);
+        current_time = t_new;
+        const std::array<double, 2> sums = step_sums();
+        external_work += 0.5 * (last_load_factor + load_factor) * (sums[0] - load_work);
+        load_work        = sums[0];
+        fields_finite    = std::isfinite(sums[1]);
         last_load_factor = load_factor;
+      }
+
+      /**
+       * The state of ElasticModel::save_dynamic_state(), in its records and
+       * the one-process DoF order (after set_serial_numbering()): the fields
+       * gathered to rank 0, which writes with @p writer (null on the other
+       * ranks); @p system_hashes: ElasticModel::system_hashes() of the
+       * one-process model of this mesh. Collective.
+       */
+      void save_dynamic_state(restart::Writer *writer, const std::array<std::uint64_t, 2> &system_hashes) const
+      {
+        const std::vector<double> u = serial_order(solution), v = serial_order(velocity_vector),
+                                  a = serial_order(acceleration_vector);
+        if (!writer)
+          return;
+        restart::Writer &w = *writer;
+        internal::model_fingerprint(&w, nullptr, dof_handler.n_dofs(), system_hashes, ties.size(), dt);
+        w.put("time", current_time);
+        w.put("displacement", u);
+        w.put("velocity", v);
+        w.put("acceleration", a);
+        internal::put_tie_records(w, n_active, multipliers, ramping, release_log);
+        w.put("work and last load", std::vector<double>{external_work, last_load_factor});
+      }
+
+      /// ElasticModel::load_dynamic_state() on every process (each takes its DoFs' entries).
+      void load_dynamic_state(restart::Reader &r, const std::array<std::uint64_t, 2> &system_hashes)
+      {
+        internal::model_fingerprint(nullptr, &r, dof_handler.n_dofs(), system_hashes, ties.size(), dt);
+        current_time = r.get_double("time");
+        for (PetscVector *v : {&solution, &velocity_vector, &acceleration_vector})
+          {
+            const std::vector<double> values =
+              r.get_doubles(v == &solution ? "displacement" : v == &velocity_vector ? "velocity" : "acceleration");
+            require(values.size() == dof_handler.n_dofs(),
+                    "the checkpoint '" + r.file() + "' holds a field of another size");
+            PetscScalar *x;
+            VecGetArray(*v, &x);
+            std::size_t k = 0;
+            for (const global_dof_index d : owned)
+              x[k++] = values[to_serial[d]];
+            VecRestoreArray(*v, &x);
+          }
+        internal::get_tie_records(r, ties.size(), n_active, multipliers, ramping, release_log);
+        const auto work_and_load = r.get_doubles("work and last load");
+        require(work_and_load.size() == 2, "the checkpoint '" + r.file() + "' is malformed (work)");
+        external_work    = work_and_load[0];
+        last_load_factor = work_and_load[1];
+        load_work        = step_sums()[0];
       }
 
       ElasticModel<2>::Energy energy() const
@@ -238,15 +382,18 @@ namespace peridsif::fem
       bool finite() const { return fields_finite; }
 
       /// Bring the fields the samples read to the DoFs of the locally owned cells.
-      void update_ghosts()
+      void update_ghosts(const bool with_velocity)
       {
         ghosted_solution     = solution;
         ghosted_acceleration = acceleration_vector;
+        if (with_velocity)
+          ghosted_velocity = velocity_vector;
       }
 
       /// Per cell of local_samples(): its active index, its number of samples, then per
-      /// sample x, y, JxW, the displacement gradient (4) and the acceleration (2).
-      static constexpr unsigned int per_sample = 9;
+      /// sample x, y, JxW, the displacement gradient (4) and the acceleration (2), and
+      /// @p with_velocity the velocity (2) and its gradient (4).
+      static unsigned int per_sample(const bool with_velocity) { return with_velocity ? 15 : 9; }
 
       /**
        * The samples of ElasticModel::samples(frame, domain) (the same cells,
@@ -259,7 +406,7 @@ namespace peridsif::fem
        * cells holds the tip. Not collective.
        */
       std::vector<double> local_samples(const fracture::TipFrame &frame, const fracture::QDomain &domain,
-                                        bool &tip_in_mesh) const
+                                        const bool with_velocity, bool &tip_in_mesh) const
       {
         domain.validate();
         internal::CellSampler<2> sampler(mapping, fe, degree, frame, domain);
@@ -276,12 +423,19 @@ namespace peridsif::fem
             local.push_back(static_cast<double>(cell->active_cell_index()));
             local.push_back(0.);
             sampler.sample(cell, ghosted_solution, &ghosted_acceleration,
-                           static_cast<const PetscVector *>(nullptr), tip_in_mesh,
+                           with_velocity ? &ghosted_velocity : nullptr, tip_in_mesh,
                            [&](const Point2 &x, const double JxW, const unsigned int q) {
                              const auto &g = sampler.gradients[q];
                              const auto &a = sampler.accelerations[q];
                              local.insert(local.end(), {x.x, x.y, JxW, g[0][0], g[0][1], g[1][0],
                                                         g[1][1], a[0], a[1]});
+                             if (with_velocity)
+                               {
+                                 const auto &v = sampler.velocities[q];
+                                 const auto &h = sampler.velocity_gradients[q];
+                                 local.insert(local.end(),
+                                              {v[0], v[1], h[0][0], h[0][1], h[1][0], h[1][1]});
+                               }
                              local[head + 1] += 1.;
                            });
             if (local[head + 1] == 0.)
@@ -296,7 +450,8 @@ namespace peridsif::fem
        * ElasticModel::samples() (each cell is sampled on one process). Empty
        * on the other ranks. Collective.
        */
-      fracture::Samples gather_samples(const std::vector<double> &local, const unsigned int owner) const
+      fracture::Samples gather_samples(const std::vector<double> &local, const bool with_velocity,
+                                       const unsigned int owner) const
       {
         const unsigned int rank    = dealii::Utilities::MPI::this_mpi_process(comm);
         const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
@@ -318,7 +473,8 @@ namespace peridsif::fem
           return result;
         // The cells in their global order.
         std::vector<std::pair<double, std::size_t>> cells; // active index, offset in all
-        for (std::size_t k = 0; k < all.size(); k += 2 + per_sample * static_cast<std::size_t>(all[k + 1]))
+        const std::size_t n_values = per_sample(with_velocity);
+        for (std::size_t k = 0; k < all.size(); k += 2 + n_values * static_cast<std::size_t>(all[k + 1]))
           cells.emplace_back(all[k], k);
         std::sort(cells.begin(), cells.end());
         for (const auto &[index, k] : cells)
@@ -326,7 +482,7 @@ namespace peridsif::fem
             const auto n_samples = static_cast<std::size_t>(all[k + 1]);
             for (std::size_t s = 0; s < n_samples; ++s)
               {
-                const double *d = all.data() + k + 2 + per_sample * s;
+                const double *d = all.data() + k + 2 + n_values * s;
                 const Tensor2 grad{{d[3], d[4], d[5], d[6]}};
                 result.position.push_back({d[0], d[1]});
                 result.weight.push_back(d[2]);
@@ -334,6 +490,11 @@ namespace peridsif::fem
                 result.stress.push_back(material.stress(grad));
                 result.acceleration.push_back({d[7], d[8]});
                 result.density.push_back(density);
+                if (with_velocity)
+                  {
+                    result.velocity.push_back({d[9], d[10]});
+                    result.velocity_gradient.push_back(Tensor2{{d[11], d[12], d[13], d[14]}});
+                  }
               }
           }
         return result;
@@ -407,6 +568,106 @@ namespace peridsif::fem
         bool                       x, y;
       };
 
+      /// One reduction for a step's checks: f . u (the work of the loads) and the
+      /// sum of u, v and a (NaN or inf if any entry is). Collective.
+      std::array<double, 2> step_sums() const
+      {
+        double             local[2] = {0., 0.}, global[2] = {0., 0.};
+        const PetscInt     n = static_cast<PetscInt>(solution.locally_owned_size());
+        const PetscScalar *u, *v, *a, *f;
+        VecGetArrayRead(solution, &u);
+        VecGetArrayRead(velocity_vector, &v);
+        VecGetArrayRead(acceleration_vector, &a);
+        VecGetArrayRead(unit_load, &f);
+        for (PetscInt i = 0; i < n; ++i)
+          {
+            local[0] += f[i] * u[i];
+            local[1] += u[i] + v[i] + a[i];
+          }
+        VecRestoreArrayRead(unit_load, &f);
+        VecRestoreArrayRead(acceleration_vector, &a);
+        VecRestoreArrayRead(velocity_vector, &v);
+        VecRestoreArrayRead(solution, &u);
+        MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, comm);
+        return {{global[0], global[1]}};
+      }
+
+      void solve(PetscVector &x, const PetscVector &b)
+      {
+        const auto start = std::chrono::steady_clock::now();
+        direct_solver->solve(effective_matrix, x, b);
+        solve_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      }
+
+      /// b(first) += value, b(second) -= value for tie row @p r, where this process holds them (@p b: its owned entries).
+      void add_at_row(PetscScalar *b, const std::size_t r, const double value) const
+      {
+        if (tie_local[2 * r] >= 0)
+          b[tie_local[2 * r]] += value;
+        if (tie_local[2 * r + 1] >= 0)
+          b[tie_local[2 * r + 1]] -= value;
+      }
+
+      /// The entries of @p v at the tied DoFs (row r: first, second) on every process. Collective.
+      std::vector<double> at_ties(const PetscVector &v) const
+      {
+        std::vector<double> local(tie_local.size(), 0.), all(tie_local.size());
+        const PetscScalar  *x;
+        VecGetArrayRead(v, &x);
+        for (std::size_t k = 0; k < tie_local.size(); ++k)
+          if (tie_local[k] >= 0)
+            local[k] = x[tie_local[k]];
+        VecRestoreArrayRead(v, &x);
+        // one process holds each entry, the others add zeros: exact
+        MPI_Allreduce(local.data(), all.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+        return all;
+      }
+
+      /// @p v in the one-process DoF order on rank 0 (empty elsewhere). Collective.
+      std::vector<double> serial_order(const PetscVector &v) const
+      {
+        const bool          root = dealii::Utilities::MPI::this_mpi_process(comm) == 0;
+        std::vector<double> local(dof_handler.n_dofs(), 0.), all(root ? dof_handler.n_dofs() : 0);
+        const PetscScalar  *x;
+        VecGetArrayRead(v, &x);
+        std::size_t k = 0;
+        for (const global_dof_index d : owned)
+          local[to_serial[d]] = x[k++];
+        VecRestoreArrayRead(v, &x);
+        MPI_Reduce(local.data(), all.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, 0, comm);
+        return all;
+      }
+
+      /**
+       * As ElasticModel::setup_ties(): S = B A^-1 B^T column by column, each
+       * column one MUMPS solve, its entries at the tied DoFs gathered to every
+       * process, and S's Cholesky factor (the same on every process).
+       */
+      void setup_ties()
+      {
+        const auto          start = std::chrono::steady_clock::now();
+        const std::size_t   m     = 2 * ties.size();
+        std::vector<double> schur(m * m);
+        PetscVector         b(owned, comm), z(owned, comm);
+        for (std::size_t j = 0; j < m; ++j)
+          {
+            b = 0.;
+            PetscScalar *x;
+            VecGetArray(b, &x);
+            add_at_row(x, j, 1.);
+            VecRestoreArray(b, &x);
+            solve(z, b);
+            const std::vector<double> column = at_ties(z);
+            for (std::size_t i = 0; i < m; ++i)
+              schur[i * m + j] = column[2 * i] - column[2 * i + 1];
+          }
+        schur_factor = internal::tie_schur_factor(schur, m);
+        multipliers.assign(m, 0.);
+        work.assign(m, 0.);
+        tied_rhs.reinit(owned, comm);
+        tie_setup_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      }
+
       /// ElasticModel::setup_constraints() with zero values: every process sees every cell.
       void setup_constraints()
       {
@@ -453,9 +714,24 @@ namespace peridsif::fem
 
       PetscMatrix stiffness_matrix, mass_matrix, effective_matrix;
       PetscVector unit_load, solution, velocity_vector, acceleration_vector, predictor, rhs;
-      PetscVector ghosted_solution, ghosted_acceleration;
+      PetscVector ghosted_solution, ghosted_acceleration, ghosted_velocity;
       dealii::SolverControl                                     direct_control;
       std::unique_ptr<dealii::PETScWrappers::SparseDirectMUMPS> direct_solver;
+      std::vector<global_dof_index> to_serial, from_serial; ///< see set_serial_numbering()
+      // Ties (set_ties()), as in ElasticModel: ties[0, n_active) in force.
+      struct RampingForce
+      {
+        std::size_t tie;
+        double      force_x, force_y;
+      };
+      std::vector<Tie>          ties;
+      std::size_t               n_active = 0;
+      std::vector<PetscInt>     tie_local; ///< per row r: its first's and second's owned index here, or -1
+      std::vector<double>       schur_factor, multipliers, work;
+      PetscVector               tied_rhs;
+      std::vector<RampingForce> ramping;
+      std::vector<Release>      release_log;
+      double                    tie_setup_time = 0., release_time_spent = 0., tie_step_time = 0.;
       double current_time = 0., dt = 0., external_work = 0., last_load_factor = 0.;
       double load_work     = 0.;   ///< f . u after the last step
       bool   fields_finite = true; ///< of the last step
@@ -507,11 +783,8 @@ namespace peridsif::fem
     const internal::PreparedCase prepared = internal::prepare_case(case_parameters, fem, dsif, growth);
     const std::string            one = " runs on one process for now (run it without mpirun)";
     require(prepared.is_dynamic, "the static FEM analysis (Time/Analysis = quasi-static)" + one);
-    require(!growth.active(), "FEM crack growth (Crack growth/Mode = prescribed)" + one);
     require(std::isfinite(checkpoint.interval) && checkpoint.interval >= 0.,
             "Output/Checkpoint interval must be >= 0 (s)");
-    require(checkpoint.interval == 0. && !checkpoint.restart,
-            "FEM checkpoints (Output/Checkpoint interval > 0) and --restart" + one);
     require(fem.solver != "cg-amg", "FEM/Solver = cg-amg" + one +
                                       "; under MPI the FEM solves with MUMPS (FEM/Solver = direct)");
     const fracture::ElasticConstants &material = prepared.material;
@@ -539,18 +812,66 @@ namespace peridsif::fem
       for (const auto &d : dsif.domains)
         validate_q_domain(plate, frame, d);
 
+    const growth::PrescribedGrowth running(growth, plate);
+    const auto tips_now = [&](const double t) { return internal::tips_now(frames, running, t); };
+
     DistributedModel model(comm, triangulation, material, prepared.density, fem.degree);
+    // The one-process model of the same mesh (a serial copy of it), set up
+    // for running tips (its node pairs, in the one-process DoF numbering) and
+    // assembled for checkpoints (the hashes of its matrices in their records);
+    // the loads and constraints in the same order as run_fem().
+    const bool               running_tips = !prepared.mesh_options.paths.empty();
+    const bool               checkpoints  = checkpoint.interval > 0. || checkpoint.restart;
+    dealii::Triangulation<2> serial_triangulation;
+    std::unique_ptr<ElasticModel<2>> serial_model;
+    if (running_tips || checkpoints)
+      {
+        serial_triangulation.copy_triangulation(triangulation);
+        serial_model = std::make_unique<ElasticModel<2>>(serial_triangulation, material,
+                                                         prepared.density, fem.degree);
+      }
     const auto &loads = case_parameters.loads;
-    for (const auto &t : loads.tractions)
-      model.add_traction(internal::edge_id(ids, t.edge, "Loads/Tractions"), {t.tx, t.ty});
-    for (const auto &e : loads.clamped_edges)
-      model.add_dirichlet(internal::edge_id(ids, e, "Loads/Clamped edges"), true, true);
-    for (const auto &e : loads.fixed_x_edges)
-      model.add_dirichlet(internal::edge_id(ids, e, "Loads/Fixed x edges"), true, false);
-    for (const auto &e : loads.fixed_y_edges)
-      model.add_dirichlet(internal::edge_id(ids, e, "Loads/Fixed y edges"), false, true);
+    const auto  add_loads = [&](auto &to) {
+      for (const auto &t : loads.tractions)
+        to.add_traction(internal::edge_id(ids, t.edge, "Loads/Tractions"), {t.tx, t.ty});
+      for (const auto &e : loads.clamped_edges)
+        to.add_dirichlet(internal::edge_id(ids, e, "Loads/Clamped edges"), true, true);
+      for (const auto &e : loads.fixed_x_edges)
+        to.add_dirichlet(internal::edge_id(ids, e, "Loads/Fixed x edges"), true, false);
+      for (const auto &e : loads.fixed_y_edges)
+        to.add_dirichlet(internal::edge_id(ids, e, "Loads/Fixed y edges"), false, true);
+    };
+    add_loads(model);
     model.setup_system();
     model.assemble_system();
+    std::array<std::uint64_t, 2> system_hashes{{0, 0}};
+    if (serial_model)
+      {
+        add_loads(*serial_model);
+        serial_model->setup_system();
+        model.set_serial_numbering(serial_model->get_dof_handler());
+        if (checkpoints)
+          {
+            serial_model->assemble_system();
+            system_hashes = serial_model->system_hashes();
+          }
+      }
+    // The ties of run_fem() (the same pairs, in the same order, each node
+    // the one-process model's first or second), in this model's DoFs.
+    std::size_t n_ties = 0;
+    if (running_tips)
+      {
+        auto pairs = serial_model->node_pairs(ids.at(path_boundary_name));
+        for (auto &pair : pairs)
+          for (auto *node : {&pair.first, &pair.second})
+            for (auto &dof : *node)
+              dof = model.distributed_dof(dof);
+        auto ties = internal::running_ties(pairs, running, plate, end_time, fem.tip_element_size);
+        n_ties    = ties.size();
+        model.set_ties(std::move(ties));
+      }
+    serial_model.reset(); // the one-process model is needed no more
+    serial_triangulation.clear();
 
     namespace fs = std::filesystem;
     const std::string csv_name = (fs::path(output_directory) / "fem_dsif.csv").string();
@@ -564,11 +885,16 @@ namespace peridsif::fem
           made = fs::is_directory(output_directory);
         }
       require_on_root(made, "cannot create the output directory '" + output_directory + "'", comm);
+      if (checkpoint.restart)
+        require_on_root(!root || fs::is_regular_file(csv_name),
+                        "cannot restart: '" + csv_name + "' is missing", comm);
       bool opened = true;
       if (root)
         {
-          csv.open(csv_name, std::ios::out | std::ios::trunc);
-          csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
+          csv.open(csv_name, checkpoint.restart ? std::ios::out | std::ios::app :
+                                                  std::ios::out | std::ios::trunc);
+          if (!checkpoint.restart)
+            csv << "time,tip,domain,K_I,K_II,K_I_norm,K_II_norm,tip_x,tip_y,speed\n";
           csv << std::setprecision(static_cast<int>(dsif.significant_digits));
           csv.flush();
           opened = csv.good();
@@ -586,7 +912,11 @@ namespace peridsif::fem
     std::vector<double> K_local(2 * n_pairs), K_all(root ? 2 * n_pairs * n_ranks : 0);
     const auto write_rows = [&](const double t) {
       const auto rows_start = clock::now();
-      model.update_ghosts();
+      const std::vector<internal::TipNow> now = tips_now(t);
+      bool                                moving = false;
+      for (const auto &tip : now)
+        moving = moving || tip.speed > 0.;
+      model.update_ghosts(moving);
       std::fill(K_local.begin(), K_local.end(), 0.);
       // Every process samples its cells for every pair first (the tips'
       // cells may live on different processes), then each pair is gathered
@@ -596,15 +926,16 @@ namespace peridsif::fem
       for (std::size_t p = 0; p < n_pairs; ++p)
         {
           bool here = false;
-          local[p]  = model.local_samples(frames[p / dsif.domains.size()],
-                                          dsif.domains[p % dsif.domains.size()], here);
+          const internal::TipNow &tip = now[p / dsif.domains.size()];
+          local[p] = model.local_samples(tip.frame, dsif.domains[p % dsif.domains.size()],
+                                         tip.speed > 0., here);
           in_mesh[p] = here ? 1 : 0;
         }
       MPI_Allreduce(in_mesh.data(), found.data(), static_cast<int>(n_pairs), MPI_INT, MPI_MAX, comm);
       for (std::size_t p = 0; p < n_pairs; ++p)
         if (!found[p])
           {
-            const fracture::TipFrame &frame = frames[p / dsif.domains.size()];
+            const fracture::TipFrame &frame = now[p / dsif.domains.size()].frame;
             std::ostringstream        message;
             message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
                     << ") lies outside the FE mesh";
@@ -612,11 +943,20 @@ namespace peridsif::fem
           }
       std::vector<fracture::Samples> gathered(n_pairs);
       for (std::size_t p = 0; p < n_pairs; ++p)
-        gathered[p] = model.gather_samples(local[p], static_cast<unsigned int>(p % n_ranks));
+        gathered[p] = model.gather_samples(local[p], now[p / dsif.domains.size()].speed > 0.,
+                                           static_cast<unsigned int>(p % n_ranks));
+      // as ElasticModel::interaction_integral(): the moving-crack integral for a moving tip
       for (std::size_t p = rank; p < n_pairs; p += n_ranks)
         {
-          const fracture::SifPair K = fracture::interaction_integral(
-            gathered[p], frames[p / dsif.domains.size()], dsif.domains[p % dsif.domains.size()], material);
+          const internal::TipNow  &tip = now[p / dsif.domains.size()];
+          const fracture::QDomain &d   = dsif.domains[p % dsif.domains.size()];
+          const fracture::SifPair  K =
+            tip.speed == 0. ?
+              fracture::interaction_integral(gathered[p], tip.frame, d, material) :
+              fracture::interaction_integral(gathered[p], tip.frame, d, material, nullptr, tip.speed,
+                                             prepared.density,
+                                             std::min(fem.near_tip_exclusion * fem.tip_element_size,
+                                                      d.inner_radius()));
           K_local[2 * p]     = K.K_I;
           K_local[2 * p + 1] = K.K_II;
         }
@@ -638,8 +978,8 @@ namespace peridsif::fem
             }
           text << std::setprecision(10) << t << std::setprecision(digits) << ',' << tip
                << ',' << dsif.domains[k].name << ',' << K[0] << ',' << K[1] << ','
-               << K[0] / norm << ',' << K[1] / norm << ',' << frames[tip].tip.x << ','
-               << frames[tip].tip.y << ',' << 0. << '\n';
+               << K[0] / norm << ',' << K[1] / norm << ',' << now[tip].frame.tip.x << ','
+               << now[tip].frame.tip.y << ',' << now[tip].speed << '\n';
         }
       if (root && status[0] == 0)
         {
@@ -726,11 +1066,86 @@ namespace peridsif::fem
         }
     };
     model.initialise_dynamics(dt, loads.time_factor(0.));
-    observer(0, 0.);
-    unsigned int step           = 0;
-    double       worst_balance  = 0.;
-    bool         balance_warned = false;
-    const auto   check_energy   = [&] {
+    // Checkpoints as run_fem()'s: the file a one-process run writes (the
+    // state gathered in the one-process DoF order, written by rank 0), read
+    // back by every process, whatever the number of processes that wrote it.
+    unsigned int      step            = 0;
+    double            next_checkpoint = checkpoint.interval > 0. ? checkpoint.interval :
+                                                                   std::numeric_limits<double>::max();
+    const std::string checkpoint_name = restart::checkpoint_file(output_directory);
+    const auto        write_checkpoint = [&] {
+      std::unique_ptr<restart::Writer> w;
+      if (root)
+        {
+          w = std::make_unique<restart::Writer>("fem");
+          internal::run_fingerprint(w.get(), nullptr, checkpoint, n_steps);
+        }
+      model.save_dynamic_state(w.get(), system_hashes);
+      std::string failure;
+      if (root)
+        try
+          {
+            csv.flush();
+            internal::OutputState state{step, next_row, next_field, {}, next_checkpoint,
+                                        std::uint64_t(fs::file_size(csv_name))};
+            for (const auto &entry : pvd)
+              state.field_times.push_back(entry.first);
+            state.put(*w);
+            w->commit(checkpoint_name);
+            std::cout << "  checkpoint at step " << step << " (t = " << model.time()
+                      << " s): " << checkpoint_name << std::endl;
+          }
+        catch (const std::exception &e)
+          {
+            failure = e.what();
+          }
+      require_on_root(failure.empty(), failure, comm);
+    };
+    if (checkpoint.restart)
+      {
+        // every process reads the file and checks it alike (the same error on every process)
+        restart::Reader r(checkpoint_name, "fem");
+        internal::run_fingerprint(nullptr, &r, checkpoint, n_steps);
+        model.load_dynamic_state(r, system_hashes);
+        internal::OutputState state;
+        state.get(r);
+        step            = static_cast<unsigned int>(state.step);
+        next_row        = state.next_row;
+        next_field      = state.next_field;
+        next_checkpoint = state.next_checkpoint;
+        pvd             = internal::field_index(output_directory, state.field_times);
+        n_fields        = static_cast<unsigned int>(pvd.size());
+        std::string failure;
+        if (root)
+          try
+            {
+              csv.close();
+              restart::cut_back(csv_name, state.csv_length);
+              csv.open(csv_name, std::ios::out | std::ios::app);
+              require(csv.good(), "cannot open '" + csv_name + "' for writing");
+              csv << std::setprecision(static_cast<int>(dsif.significant_digits));
+              std::cout << "FEM: restarted from " << checkpoint_name << " at step " << step << " of "
+                        << n_steps << " (t = " << model.time() << " s) on " << n_ranks
+                        << " MPI processes" << std::endl;
+              if (step >= n_steps)
+                std::cout << "FEM: the run in " << output_directory
+                          << " is complete: nothing to restart" << std::endl;
+            }
+          catch (const std::exception &e)
+            {
+              failure = e.what();
+            }
+        require_on_root(failure.empty(), failure, comm);
+      }
+    else
+      observer(0, 0.);
+    // The energy balance (without ties: the released forces of a running tip
+    // do work on the opening that is not booked, as in run_fem()).
+    double     worst_balance  = 0.;
+    bool       balance_warned = false;
+    const auto check_energy   = [&] {
+      if (n_ties > 0)
+        return;
       const auto   e     = model.energy();
       const double error = e.balance_error();
       if (std::abs(error) > std::abs(worst_balance))
@@ -761,23 +1176,48 @@ namespace peridsif::fem
         if (step % 10 == 0 || step == n_steps)
           check_energy();
         observer(step, model.time());
+        if (model.time() >= next_checkpoint - eps_time && step < n_steps)
+          {
+            while (next_checkpoint <= model.time() + eps_time)
+              next_checkpoint += checkpoint.interval;
+            write_checkpoint();
+          }
       }
+    if (checkpoint.interval > 0. && !(checkpoint.restart && step == 0))
+      write_checkpoint(); // the end: a restart of a finished run does nothing
     summary.n_steps          = n_steps;
-    summary.energy_balance   = worst_balance;
+    summary.energy_balance   = n_ties > 0 ? std::numeric_limits<double>::quiet_NaN() : worst_balance;
     summary.energy_warning   = balance_warned;
     summary.total_seconds    = seconds(start, clock::now());
     summary.seconds_per_step = n_steps > 0 ? seconds(loop_start, clock::now()) / n_steps : 0.;
     summary.solve_seconds    = model.solve_seconds();
     summary.dsif_seconds     = dsif_seconds;
+    summary.n_ties            = n_ties;
+    summary.n_releases        = model.releases().size();
+    summary.tie_setup_seconds = model.tie_setup_seconds();
+    summary.release_seconds   = model.release_seconds();
+    summary.tie_step_seconds  = model.tie_step_seconds();
+    for (const auto &r : model.releases())
+      summary.releases.push_back({r.position, r.release_time, r.step_time});
+    if (root && n_ties > 0)
+      std::cout << "FEM: running tips: " << n_ties << " node pairs tied, " << summary.n_releases
+                << " released (Schur complement of the ties " << summary.tie_setup_seconds
+                << " s once, by MUMPS; releases and force ramps " << summary.release_seconds
+                << " s in all; multipliers " << summary.tie_step_seconds
+                << " s in the steps; no refactorisation)" << std::endl;
     if (root)
-      std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
-                << summary.total_seconds << " s (setup " << summary.setup_seconds
-                << " s, of which MUMPS factorisation " << model.factorisation_seconds()
-                << " s; back-substitutions " << summary.solve_seconds << " s, DSIF "
-                << summary.dsif_seconds << " s) on " << n_ranks << " MPI processes; energy balance within "
-                << std::setprecision(3) << 100. * std::abs(worst_balance)
-                << " % of the work of the loads" << (balance_warned ? " (ABOVE Output/Energy tolerance)" : "")
-                << std::setprecision(6) << std::endl;
+      {
+        std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
+                  << summary.total_seconds << " s (setup " << summary.setup_seconds
+                  << " s, of which MUMPS factorisation " << model.factorisation_seconds()
+                  << " s; back-substitutions " << summary.solve_seconds << " s, DSIF "
+                  << summary.dsif_seconds << " s) on " << n_ranks << " MPI processes";
+        if (n_ties == 0)
+          std::cout << "; energy balance within " << std::setprecision(3) << 100. * std::abs(worst_balance)
+                    << " % of the work of the loads"
+                    << (balance_warned ? " (ABOVE Output/Energy tolerance)" : "") << std::setprecision(6);
+        std::cout << std::endl;
+      }
     return summary;
   }
 } // namespace peridsif::fem

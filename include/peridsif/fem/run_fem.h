@@ -171,9 +171,18 @@ namespace peridsif::fem
    * fem_dsif.csv and the fields (the whole mesh, gathered) and prints the
    * progress lines. Same files as run_fem().
    *
+   * Running tips (crack growth): the ties of run_fem(), the same node pairs
+   * in the same order (found on a serial copy of the mesh, in the one-process
+   * DoF numbering), their Schur complement formed by MUMPS solves and the
+   * multipliers computed on every process from the tied DoFs' values, in the
+   * one-process order. Checkpoints: the file run_fem() writes (rank 0 writes
+   * the state gathered in the one-process DoF order), so a run restarts on
+   * any number of processes or without MPI, and a one-process checkpoint
+   * restarts here.
+   *
    * Runs on one process for now (peridsif::Error, the same on every process):
-   * Time/Analysis = quasi-static, crack growth (running tips), checkpoints and
-   * --restart, FEM/Solver = cg-amg (direct and umfpack both mean MUMPS here).
+   * Time/Analysis = quasi-static, FEM/Solver = cg-amg (direct and umfpack both
+   * mean MUMPS here).
    */
   FemRunSummary run_fem_distributed(const parameters::Case &case_parameters, const FemParameters &fem,
                                     const DsifOutputOptions &dsif, const std::string &output_directory,
