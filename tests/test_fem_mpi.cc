@@ -211,16 +211,20 @@ namespace
   }
 
   /**
-   * Run `self --run ARGS` under mpirun -np @p n in a session of its own and
-   * SIGKILL the whole session (mpirun and its processes) as soon as
-   * @p marker exists (polled every 20 ms); false if the run ended first.
+   * Run `self --run ARGS` under mpirun -np @p n (0: without mpirun) in a
+   * session of its own and SIGKILL the whole session (mpirun and its
+   * processes) as soon as @p marker exists (polled every 20 ms); false if
+   * the run ended first.
    */
   bool run_and_kill_after(const unsigned int n, const std::string &arguments, const fs::path &marker,
                           const fs::path &log)
   {
+    const std::string mpirun = n > 0 ? std::string(PERIDSIF_MPIRUN) +
+                                         " --allow-run-as-root --oversubscribe -np " +
+                                         std::to_string(n) + " " :
+                                       "";
     const std::string script =
-      "setsid " + std::string(PERIDSIF_MPIRUN) + " --allow-run-as-root --oversubscribe -np " +
-      std::to_string(n) + " '" + self + "' --run " + arguments + " > '" + log.string() +
+      "setsid " + mpirun + "'" + self + "' --run " + arguments + " > '" + log.string() +
       "' 2>&1 & pid=$!; while [ ! -e '" + marker.string() + "' ]; do kill -0 $pid 2> /dev/null " +
       "|| exit 1; sleep 0.02; done; kill -9 -- -$pid; wait $pid 2> /dev/null; exit 0";
     const fs::path file = log.string() + ".sh";
@@ -382,7 +386,8 @@ TEST(FemMpi, RunningCrackAndRestartsAgreeOnAnyNumberOfProcesses)
   //
   // Then a run on 2 processes killed (SIGKILL) after its first checkpoint
   // (t = 2 us of 8) is restarted from it on 2, on 3 and without mpirun (the
-  // one-process program): rank 0 wrote the one-process file, its fields in
+  // one-process program), and a one-process run killed so on 2: rank 0
+  // wrote the one-process file, its fields in
   // the one-process DoF order, so each continues to the fem_dsif.csv of the
   // run that went through, again to the round-off of the solves (MUMPS on 2
   // processes is not bitwise reproducible from run to run): 1e-10 of the peak.
@@ -445,6 +450,18 @@ TEST(FemMpi, RunningCrackAndRestartsAgreeOnAnyNumberOfProcesses)
                 << ": largest difference / peak against the run that went through " << d << "\n";
       EXPECT_LT(d, 1e-10) << r.name;
     }
+  // and the other way: a one-process run killed after its first checkpoint, restarted on 2
+  ASSERT_TRUE(run_and_kill_after(0, "serial " + path("cut0") + " running checkpoint",
+                                 dir / "cut0" / "checkpoint.bin", dir / "cut0.log"))
+    << "the run ended before its first checkpoint: " << read_file(dir / "cut0.log");
+  ASSERT_EQ(run(2, "dispatch " + path("cut0") + " running restart", dir / "cut0_restart.log"), 0)
+    << read_file(dir / "cut0_restart.log");
+  EXPECT_NE(read_file(dir / "cut0_restart.log").find("on 2 MPI processes"), std::string::npos);
+  const double d0 = max_difference(read_csv(dir / "cut0" / "fem_dsif.csv", header), serial, p);
+  std::cout << "killed without MPI, restarted on 2: largest difference / peak against the "
+               "one-process run "
+            << d0 << "\n";
+  EXPECT_LT(d0, 1e-10);
   // the field series names every output time once
   for (const char *name : {"cut2", "cut3", "cut1"})
     EXPECT_EQ(count_of(read_file(dir / name / "fem_fields.pvd"), "<DataSet"), 3u) << name;
