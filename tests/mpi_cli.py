@@ -113,6 +113,19 @@ def main():
                              "Output/Progress interval=0"],
                             ["serial", "np1", "np2", "np3"]))
 
+    # The quasi-static analysis (dynamic relaxation): the residual's maximum
+    # and the damping's two sums over the processes, so every process takes
+    # the same relaxation steps. The sums' grouping and the force sums'
+    # round-off send N = 2 and 3 along slightly other paths, which stop at
+    # other steps (measured: 390 to 397 at the default 1e-6): their K agree
+    # to the relaxation tolerance, not to round-off (1e-6 of K measured at
+    # 1e-6, 1.3e-11 at 1e-12). Hence a tolerance of 1e-12 here, for the
+    # 1e-10 of the peak of the other checks.
+    static = sets[:6] + ["--set", "Time/Analysis=quasi-static", "--set",
+                         "Time/Relaxation tolerance=1e-12", "--set",
+                         "Output/Write fields=false", "--set", "Output/Progress interval=0"]
+    compare("static", runs("static", case, static, ["serial", "np1", "np2", "np3"]))
+
     # The field series of 2 processes holds the one-process particles.
     if os.path.isfile(os.path.join(args.work, "case1_np2", "fields.xdmf")):
         a_ = open(os.path.join(args.work, "case1_serial", "fields.xdmf")).read()

@@ -272,10 +272,19 @@ namespace peridsif::dynamics
     // the power iteration approaches lambda_max from below, hence the margin.
     const double        Lambda = 1.3 * 0.25 * density * max_eigenvalue;
     std::vector<double> v(n2, 0.), f(n2, 0.), f_old(n2, 0.);
-    double              b_max = 0.;
-    for (std::size_t k = 0; k < n2; ++k)
+    // A distributed run updates every local entry (the ghosts' are then
+    // overwritten from their owners by each force evaluation) and takes the
+    // largest values and sums over the owned ones, on every process alike.
+    const Distribution *distribution = forces.distribution();
+    const std::size_t   n_owned2 = 2 * (distribution ? distribution->owned(n2 / 2) : n2 / 2);
+    const auto          largest  = [distribution](const double value) {
+      return distribution ? distribution->max_of(value) : value;
+    };
+    double b_max = 0.;
+    for (std::size_t k = 0; k < n_owned2; ++k)
       if (!bc.fixed[k])
         b_max = std::max(b_max, std::abs(bc.body_force[k]));
+    b_max = largest(b_max);
     require(b_max > 0., "dynamic relaxation needs a load: no traction acts on a free particle");
 
     RelaxationResult result;
@@ -285,9 +294,10 @@ namespace peridsif::dynamics
       for (std::size_t k = 0; k < n2; ++k)
         {
           total[k] = bc.fixed[k] ? 0. : total[k] + bc.body_force[k];
-          r        = std::max(r, std::abs(total[k]));
+          if (k < n_owned2)
+            r = std::max(r, std::abs(total[k]));
         }
-      return r / b_max;
+      return largest(r) / b_max;
     };
     double r = residual(f);
     for (std::size_t k = 0; k < n2; ++k)
@@ -307,13 +317,19 @@ namespace peridsif::dynamics
         // Damping from the Rayleigh quotient of the diagonal local stiffness
         // K_kk = -(f^n - f^{n-1}) / (Lambda v^{n-1/2}).
         double num = 0., den = 0.;
-        for (std::size_t k = 0; k < n2; ++k)
+        for (std::size_t k = 0; k < n_owned2; ++k)
           {
             if (bc.fixed[k])
               continue;
             den += u[k] * u[k];
             if (v[k] != 0.)
               num += u[k] * u[k] * (-(f[k] - f_old[k]) / (Lambda * v[k]));
+          }
+        if (distribution && distribution->sum)
+          {
+            std::vector<double> sums{num, den};
+            distribution->sum(sums);
+            num = sums[0], den = sums[1];
           }
         double c = (den > 0. && num > 0.) ? 2. * std::sqrt(num / den) : 0.;
         c        = std::min(c, 1.9);

@@ -111,8 +111,6 @@ namespace peridsif::solver
       {
         // Each process seeds a band of the lattice and keeps its piece and
         // ghosts, with their Voronoi volumes.
-        require(m_parameters.time.analysis == "dynamic",
-                "Time/Analysis = quasi-static runs on one process for now (run it without mpirun)");
         {
           // every process meshed the plate itself: the geometry must agree
           restart::Hash hash;

@@ -136,7 +136,10 @@ namespace peridsif::dynamics
    * force of @p bc: fictitious density Lambda >= lambda_max rho / 4 (the
    * scheme is then stable with dt = 1), damping from the Rayleigh quotient of
    * the local stiffness. Stops when max |f + b| <= @p tolerance max |b|;
-   * throws peridsif::Error after @p max_iterations.
+   * throws peridsif::Error after @p max_iterations. In a distributed run
+   * (forces.distribution()) the residual and the damping come from the owned
+   * entries of every process (a maximum and two sums per step), so every
+   * process takes the same steps.
    */
   RelaxationResult dynamic_relaxation(ospd::ForceEvaluator     &forces,
                                       const BoundaryConditions &bc,
