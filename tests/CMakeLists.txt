@@ -136,6 +136,17 @@ if(PERIDSIF_MPIRUN AND TARGET peridsif_parallel)
       COMMAND ${PERIDSIF_MPIRUN} --allow-run-as-root --oversubscribe -np ${n} $<TARGET_FILE:test_parallel>)
     set_tests_properties(test_parallel_np${n} PROPERTIES TIMEOUT 300 LABELS mpi)
   endforeach()
+  # Under the sanitizers as well, on 2 processes: the partition, the halo,
+  # the ghost forces and the errors of the distributed model (the
+  # allocations OpenMPI keeps until the process ends are in lsan.supp).
+  if(PERIDSIF_SANITIZE)
+    add_test(NAME sanitize.test_parallel_np2
+      COMMAND ${PERIDSIF_MPIRUN} --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:test_parallel>)
+    set_tests_properties(sanitize.test_parallel_np2 PROPERTIES LABELS sanitize TIMEOUT 900
+      ENVIRONMENT "${PERIDSIF_SANITIZER_ENVIRONMENT}"
+      FAIL_REGULAR_EXPRESSION "PASSED  \\] 0 tests;runtime error:;ERROR: [A-Za-z]+Sanitizer")
+    add_dependencies(peridsif_sanitize_tests test_parallel)
+  endif()
 endif()
 # The command line under mpirun: coarse case 1 PD on 1, 2 and 3 processes.
 if(PERIDSIF_MPIRUN AND TARGET peridsif-cli AND PERIDSIF_PYTHON)
@@ -145,3 +156,14 @@ if(PERIDSIF_MPIRUN AND TARGET peridsif-cli AND PERIDSIF_PYTHON)
             --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_cli)
   set_tests_properties(mpi_cli PROPERTIES TIMEOUT 900 LABELS mpi)
 endif()
+
+# Every test's scratch files (std::filesystem::temp_directory_path(), which
+# reads TMPDIR) in this build's folder, so that the suites of two builds can
+# run at once on one machine without writing into each other's files.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+get_property(peridsif_all_tests DIRECTORY PROPERTY TESTS)
+foreach(test ${peridsif_all_tests})
+  # (OpenMPI keeps its session folders, and their socket paths, in /tmp)
+  set_property(TEST ${test} APPEND PROPERTY ENVIRONMENT "TMPDIR=${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    "OMPI_MCA_orte_tmpdir_base=/tmp")
+endforeach()

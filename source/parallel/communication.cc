@@ -380,7 +380,7 @@ namespace peridsif::parallel
           send_displs[r]    = send_displs[r - 1] + send_counts[r - 1];
           receive_displs[r] = receive_displs[r - 1] + receive_counts[r - 1];
         }
-      return {receive_counts, send_displs, receive_displs};
+      return {{receive_counts, send_displs, receive_displs}};
     }
 
     /// Every process sends outgoing[r] to process r; returns what each
