@@ -35,6 +35,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -162,9 +163,11 @@ namespace
               fem::run_fem(c, f, d, dir, g, checkpoint);
             return 0;
           }
-        auto c                  = case_1(analysis, top);
+        auto c                  = case_1(analysis == "cg-amg" ? "dynamic" : analysis, top);
         c.output.field_interval = field_interval;
         auto f                  = coarse_fem();
+        if (analysis == "cg-amg")
+          f.solver = "cg-amg";
         if (argc > 6)
           {
             f.element_size     = element_size;
@@ -305,6 +308,47 @@ namespace
       }
     return worst;
   }
+
+  /// The value of the attribute @p name of the first element at or after @p at in @p text.
+  std::string attribute(const std::string &text, const std::string &name, std::size_t &at)
+  {
+    at = text.find(name + "=\"", at);
+    if (at == std::string::npos)
+      return "";
+    const std::size_t begin = at + name.size() + 2;
+    at                      = text.find('"', begin);
+    return text.substr(begin, at - begin);
+  }
+
+  /// The NumberOfPoints and NumberOfCells of a .vtu (summed over its pieces).
+  std::array<long, 2> vtu_size(const fs::path &file)
+  {
+    const std::string   text = read_file(file);
+    std::array<long, 2> n{{0, 0}};
+    for (std::size_t at = 0; at != std::string::npos;)
+      {
+        const std::string points = attribute(text, "NumberOfPoints", at);
+        if (points.empty())
+          break;
+        n[0] += std::stol(points);
+        n[1] += std::stol(attribute(text, "NumberOfCells", at));
+      }
+    return n;
+  }
+
+  /// The files named by the attribute @p name (file or Source) in @p index, in order.
+  std::vector<std::string> listed(const fs::path &index, const std::string &name)
+  {
+    const std::string        text = read_file(index);
+    std::vector<std::string> files;
+    for (std::size_t at = 0;;)
+      {
+        const std::string file = attribute(text, name, at);
+        if (file.empty())
+          return files;
+        files.push_back(file);
+      }
+  }
 } // namespace
 
 TEST(FemMpi, Case1SameKOnOneTwoAndThreeProcesses)
@@ -355,20 +399,87 @@ TEST(FemMpi, Case1SameKOnOneTwoAndThreeProcesses)
   const std::string log2 = read_file(dir / "np2.log");
   EXPECT_NE(log2.find("on 2 MPI processes"), std::string::npos) << log2;
   EXPECT_EQ(count_of(log2, "FEM: Newmark"), 1u) << log2;
-  // The same field files as the one-process run.
+  // The fields: the one-process run writes fem_fields_000K.vtu, the
+  // distributed runs on N processes fem_fields_000K.pvtu, each the record of
+  // N pieces fem_fields_000K.R.vtu (process R's cells), all listed in
+  // fem_fields.pvd at the same times. Each cell is a patch of its own in
+  // both, so the pieces hold as many points and cells as the one-process
+  // file, which fails if a cell is missing or written twice.
   for (const char *name : {"fem_fields.pvd", "fem_fields_0000.vtu", "fem_fields_0001.vtu", "fem_fields_0002.vtu"})
-    for (const char *run_dir : {"serial", "np2", "np3"})
-      EXPECT_TRUE(fs::is_regular_file(dir / run_dir / name)) << run_dir << "/" << name;
-  EXPECT_FALSE(fs::exists(dir / "np2" / "fem_fields_0003.vtu"));
-  // the same index, but for the line with the time it was written
-  const auto index = [](const fs::path &file) {
-    std::string text = read_file(file);
-    const auto  at   = text.find("#This file was generated");
-    if (at != std::string::npos)
-      text.erase(at, text.find('\n', at) - at);
-    return text;
-  };
-  EXPECT_EQ(index(dir / "np2" / "fem_fields.pvd"), index(dir / "serial" / "fem_fields.pvd"));
+    EXPECT_TRUE(fs::is_regular_file(dir / "serial" / name)) << name;
+  const auto series = listed(dir / "serial" / "fem_fields.pvd", "file");
+  EXPECT_EQ(series, (std::vector<std::string>{"fem_fields_0000.vtu", "fem_fields_0001.vtu", "fem_fields_0002.vtu"}));
+  const auto times = [](const fs::path &index) { return listed(index, "timestep"); };
+  for (const unsigned int n : {2u, 3u})
+    {
+      const fs::path run_dir = dir / ("np" + std::to_string(n));
+      EXPECT_EQ(times(run_dir / "fem_fields.pvd"), times(dir / "serial" / "fem_fields.pvd"));
+      const auto records = listed(run_dir / "fem_fields.pvd", "file");
+      ASSERT_EQ(records.size(), series.size()) << run_dir;
+      for (std::size_t k = 0; k < records.size(); ++k)
+        {
+          EXPECT_EQ(records[k], series[k].substr(0, series[k].size() - 4) + ".pvtu");
+          const auto pieces = listed(run_dir / records[k], "Source");
+          EXPECT_EQ(pieces.size(), n) << records[k];
+          std::array<long, 2> sum{{0, 0}};
+          for (const std::string &piece : pieces)
+            {
+              ASSERT_TRUE(fs::is_regular_file(run_dir / piece)) << piece;
+              const auto size = vtu_size(run_dir / piece);
+              EXPECT_GT(size[1], 0) << piece;
+              sum[0] += size[0];
+              sum[1] += size[1];
+            }
+          EXPECT_EQ(sum, vtu_size(dir / "serial" / series[k])) << run_dir << "/" << records[k];
+        }
+      EXPECT_FALSE(fs::exists(run_dir / "fem_fields_0003.pvtu"));
+      EXPECT_FALSE(fs::exists(run_dir / "fem_fields.pvd.part"));
+    }
+  EXPECT_GT(vtu_size(dir / "serial" / series[0])[1], 1000);
+}
+
+TEST(FemMpi, Case1StaticSameKOnOneTwoAndThreeProcesses)
+{
+  // Coarse case 1 quasi-static (K u = f, no constrained edges: the rigid-body
+  // modes fixed at the nodes the one-process model fixes, found on a serial
+  // copy of the mesh; the interaction integral once, at the end time): the
+  // one-process model (CHOLMOD on K), the distributed model on 1 process and
+  // run_fem() on 2 and 3 (MUMPS on K). The samples are summed in the same
+  // order, so K differ by the round-off of the two direct solves of the same
+  // system only: the issue's bound, 1e-10 of the peak |K| (K is worse
+  // conditioned than M + dt^2/4 K, so this is the tighter test of it).
+  const fs::path dir = scratch("static");
+  ASSERT_EQ(run(0, "serial '" + (dir / "serial").string() + "' quasi-static", dir / "serial.log"), 0)
+    << read_file(dir / "serial.log");
+  ASSERT_EQ(run(1, "distributed '" + (dir / "np1").string() + "' quasi-static", dir / "np1.log"), 0)
+    << read_file(dir / "np1.log");
+  ASSERT_EQ(run(2, "dispatch '" + (dir / "np2").string() + "' quasi-static", dir / "np2.log"), 0)
+    << read_file(dir / "np2.log");
+  ASSERT_EQ(run(3, "dispatch '" + (dir / "np3").string() + "' quasi-static", dir / "np3.log"), 0)
+    << read_file(dir / "np3.log");
+  const std::string log2 = read_file(dir / "np2.log");
+  std::cout << log2;
+  EXPECT_NE(log2.find("FEM: static solve"), std::string::npos) << log2;
+  EXPECT_EQ(count_of(log2, "FEM: static solve"), 1u) << log2;
+  std::string header_serial, header;
+  const auto  serial = read_csv(dir / "serial" / "fem_dsif.csv", header_serial);
+  ASSERT_EQ(serial.size(), 6u); // one time, 2 tips x 3 domains
+  const double p = peak(serial);
+  EXPECT_GT(p, 5e4); // measured 9.0e4 Pa m^0.5
+  for (const char *name : {"np1", "np2", "np3"})
+    {
+      const auto rows = read_csv(dir / name / "fem_dsif.csv", header);
+      EXPECT_EQ(header, header_serial);
+      const double d = max_difference(rows, serial, p);
+      std::cout << "static: peak |K| " << p << " Pa m^0.5; " << name
+                << " against the one-process model: largest difference / peak " << d << "\n";
+      EXPECT_LT(d, 1e-10) << name;
+    }
+  // one field record, of 2 pieces, at the end time
+  EXPECT_EQ(listed(dir / "np2" / "fem_fields.pvd", "file"), std::vector<std::string>{"fem_fields_0000.pvtu"});
+  EXPECT_EQ(listed(dir / "np2" / "fem_fields_0000.pvtu", "Source").size(), 2u);
+  EXPECT_EQ(vtu_size(dir / "np2" / "fem_fields_0000.0.vtu")[1] + vtu_size(dir / "np2" / "fem_fields_0000.1.vtu")[1],
+            vtu_size(dir / "serial" / "fem_fields_0000.vtu")[1]);
 }
 
 TEST(FemMpi, RunningCrackAndRestartsAgreeOnAnyNumberOfProcesses)
@@ -465,23 +576,26 @@ TEST(FemMpi, RunningCrackAndRestartsAgreeOnAnyNumberOfProcesses)
   // the field series names every output time once
   for (const char *name : {"cut2", "cut3", "cut1"})
     EXPECT_EQ(count_of(read_file(dir / name / "fem_fields.pvd"), "<DataSet"), 3u) << name;
-  for (const char *name : {"fem_fields_0000.vtu", "fem_fields_0001.vtu", "fem_fields_0002.vtu"})
+  // the record the 2 processes wrote before the checkpoint, the files of the one-process restart after it
+  EXPECT_EQ(listed(dir / "cut1" / "fem_fields.pvd", "file"),
+            (std::vector<std::string>{"fem_fields_0000.pvtu", "fem_fields_0001.vtu", "fem_fields_0002.vtu"}));
+  EXPECT_EQ(listed(dir / "cut3" / "fem_fields.pvd", "file"),
+            (std::vector<std::string>{"fem_fields_0000.pvtu", "fem_fields_0001.pvtu", "fem_fields_0002.pvtu"}));
+  for (const char *name : {"fem_fields_0000.pvtu", "fem_fields_0001.vtu", "fem_fields_0002.vtu"})
     EXPECT_TRUE(fs::is_regular_file(dir / "cut1" / name)) << name;
   EXPECT_FALSE(fs::exists(dir / "cut1" / "fem_fields_0003.vtu"));
 }
 
 TEST(FemMpi, RefusalsAndBadInputStopEveryProcess)
 {
-  // Under mpirun -np 2: what runs on one process for now (here the static
-  // analysis) and a bad input found after meshing (an edge the mesh lacks)
+  // Under mpirun -np 2: what runs on one process for now (FEM/Solver =
+  // cg-amg) and a bad input found after meshing (an edge the mesh lacks)
   // are one line from rank 0 and exit status 1 on every process (mpirun
   // returns it), never a hang (the runs are under `timeout 600`).
   const fs::path dir = scratch("refusals");
-  EXPECT_EQ(run(2, "dispatch '" + (dir / "static").string() + "' quasi-static", dir / "static.log"), 1);
-  const std::string log = read_file(dir / "static.log");
-  EXPECT_NE(log.find("error: the static FEM analysis (Time/Analysis = quasi-static) runs on one "
-                     "process for now"),
-            std::string::npos)
+  EXPECT_EQ(run(2, "dispatch '" + (dir / "amg").string() + "' cg-amg", dir / "amg.log"), 1);
+  const std::string log = read_file(dir / "amg.log");
+  EXPECT_NE(log.find("error: FEM/Solver = cg-amg runs on one process for now"), std::string::npos)
     << log;
   EXPECT_EQ(count_of(log, "error:"), 1u) << log;
 

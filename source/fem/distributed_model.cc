@@ -1,11 +1,12 @@
 /**
  * @file distributed_model.cc
- * run_fem_distributed(): the dynamic FEM model of run_fem() over the
- * processes of MPI_COMM_WORLD. A parallel::shared::Triangulation (every
- * process holds the whole mesh, METIS partitions the cells), PETSc matrices
- * and vectors distributed by the locally owned DoFs, the Newmark effective
- * matrix factorised once by MUMPS, and the interaction integral's samples
- * gathered to rank 0 in the order of the one-process run.
+ * run_fem_distributed(): the FEM model of run_fem() (dynamic or static)
+ * over the processes of MPI_COMM_WORLD. A parallel::shared::Triangulation
+ * (every process holds the whole mesh, METIS partitions the cells), PETSc
+ * matrices and vectors distributed by the locally owned DoFs, the Newmark
+ * effective matrix (or K) factorised once by MUMPS, the interaction
+ * integral's samples gathered in the order of the one-process run, and the
+ * fields written in pieces (one .vtu per process, a .pvtu record).
  */
 #include <peridsif/base/exceptions.h>
 #include <peridsif/fem/elastic_model.h>
@@ -73,8 +74,8 @@ namespace peridsif::fem
      * The elastodynamic model of ElasticModel (same weak form, mass,
      * Newmark average acceleration, quadrature rules of the samples),
      * distributed: each process assembles its locally owned cells, PETSc
-     * holds the matrices by the owned DoFs, MUMPS factorises M + dt^2/4 K once.
-     * Zero Dirichlet values only (the dynamic analysis).
+     * holds the matrices by the owned DoFs, MUMPS factorises M + dt^2/4 K
+     * (or K, solve_static()) once. Zero Dirichlet values only (as run_fem()).
      */
     class DistributedModel
     {
@@ -109,9 +110,19 @@ namespace peridsif::fem
         dirichlet.push_back({id, x, y});
       }
 
+      /// Number the DoFs (before set_serial_numbering() and setup_system()).
+      void distribute_dofs() { dof_handler.distribute_dofs(fe); }
+
+      /**
+       * Fix @p dofs (this model's numbering) to zero, before setup_system():
+       * the DoFs of ElasticModel::rigid_body_dofs() mapped by
+       * distributed_dof(), for a static solve without constrained edges.
+       */
+      void constrain_dofs(const std::vector<global_dof_index> &dofs) { fixed_dofs = dofs; }
+
+      /// The constraints, the sparsity pattern, the matrices and vectors (after distribute_dofs()).
       void setup_system()
       {
-        dof_handler.distribute_dofs(fe);
         owned = dof_handler.locally_owned_dofs();
         dealii::DoFTools::extract_locally_active_dofs(dof_handler, active);
         setup_constraints();
@@ -178,12 +189,38 @@ namespace peridsif::fem
         factorisation_time =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         current_time     = 0.;
+        dynamic          = true;
         external_work    = 0.;
         load_work        = 0.;
         last_load_factor = initial_load_factor;
         if (!ties.empty())
           setup_ties();
       }
+
+      /**
+       * As ElasticModel::solve_static() (zero Dirichlet values; the loads'
+       * balance checked on the one-process model): K u = load_factor f by
+       * MUMPS (Cholesky), v = a = 0.
+       */
+      void solve_static(const double load_factor)
+      {
+        rhs = unit_load;
+        rhs *= load_factor;
+        const auto start = std::chrono::steady_clock::now();
+        direct_solver    = std::make_unique<dealii::PETScWrappers::SparseDirectMUMPS>(direct_control, comm);
+        direct_solver->set_symmetric_mode(true);
+        direct_solver->solve(stiffness_matrix, solution, rhs);
+        factorisation_time =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        constraints.set_zero(solution);
+        velocity_vector     = 0.;
+        acceleration_vector = 0.;
+        current_time        = 0.;
+        dynamic             = false;
+      }
+
+      /// Whether the fields are those of a dynamic run (initialise_dynamics()), not of solve_static().
+      bool is_dynamic() const { return dynamic; }
 
       /**
        * The one-process DoF numbering: @p serial, a DoFHandler with this FE
@@ -488,8 +525,11 @@ namespace peridsif::fem
                 result.weight.push_back(d[2]);
                 result.displacement_gradient.push_back(grad);
                 result.stress.push_back(material.stress(grad));
-                result.acceleration.push_back({d[7], d[8]});
-                result.density.push_back(density);
+                if (dynamic) // ElasticModel::samples() of a static solve: no inertia
+                  {
+                    result.acceleration.push_back({d[7], d[8]});
+                    result.density.push_back(density);
+                  }
                 if (with_velocity)
                   {
                     result.velocity.push_back({d[9], d[10]});
@@ -501,54 +541,39 @@ namespace peridsif::fem
       }
 
       /**
-       * ElasticModel::output_results() by rank 0 on the whole mesh (collective):
-       * the fields gathered on every process (DataOut's set-up of a vector on
-       * a parallel mesh is collective), the patches of every cell built and
-       * written by rank 0 only.
+       * ElasticModel::output_results() in pieces (collective): each process
+       * writes its locally owned cells to @p directory/fem_fields_NNNN.R.vtu
+       * (NNNN: @p counter, R: its rank) and rank 0 the record
+       * fem_fields_NNNN.pvtu of the pieces; returns once every piece is closed.
        */
-      void output_results(const std::string &file_name) const
+      void output_results(const std::string &directory, const unsigned int counter)
       {
-        const dealii::IndexSet all = dealii::complete_index_set(dof_handler.n_dofs());
-        PetscVector            u(owned, all, comm), v(owned, all, comm);
-        u = solution;
-        v = velocity_vector;
-        dealii::Vector<double> u_all(dof_handler.n_dofs()), v_all(dof_handler.n_dofs());
-        {
-          std::vector<global_dof_index> indices(dof_handler.n_dofs());
-          for (global_dof_index i = 0; i < dof_handler.n_dofs(); ++i)
-            indices[i] = i;
-          u.extract_subvector_to(indices.begin(), indices.end(), u_all.begin());
-          v.extract_subvector_to(indices.begin(), indices.end(), v_all.begin());
-        }
-        const bool                       root = dealii::Utilities::MPI::this_mpi_process(comm) == 0;
+        update_ghosts(true);
         internal::StressPostprocessor<2> stress(material);
-        dealii::DataOut<2>               data_out;
-        using cell_iterator = dealii::DataOut<2>::cell_iterator;
-        // every cell of the shared mesh, not only rank 0's
-        data_out.set_cell_selection(
-          [](const dealii::Triangulation<2> &t) { return cell_iterator(t.begin_active()); },
-          [](const dealii::Triangulation<2> &, const cell_iterator &cell) {
-            dealii::Triangulation<2>::active_cell_iterator next(cell);
-            ++next;
-            return cell_iterator(next);
-          });
+        dealii::DataOut<2>               data_out; // on a parallel mesh: the locally owned cells
         data_out.attach_dof_handler(dof_handler);
         const std::vector<dealii::DataComponentInterpretation::DataComponentInterpretation>
           vector_field(2, dealii::DataComponentInterpretation::component_is_part_of_vector);
-        data_out.add_data_vector(u_all, std::vector<std::string>(2, "displacement"),
+        data_out.add_data_vector(ghosted_solution, std::vector<std::string>(2, "displacement"),
                                  dealii::DataOut<2>::type_dof_data, vector_field);
-        data_out.add_data_vector(v_all, std::vector<std::string>(2, "velocity"),
+        data_out.add_data_vector(ghosted_velocity, std::vector<std::string>(2, "velocity"),
                                  dealii::DataOut<2>::type_dof_data, vector_field);
-        data_out.add_data_vector(u_all, stress);
-        bool ok = true;
-        if (root)
+        data_out.add_data_vector(ghosted_solution, stress);
+        data_out.build_patches(mapping, degree);
+        std::string failure;
+        try
           {
-            data_out.build_patches(mapping, degree);
-            std::ofstream out(file_name);
-            data_out.write_vtu(out);
-            ok = out.good();
+            data_out.write_vtu_with_pvtu_record(directory + "/", "fem_fields", counter, comm, 4);
           }
-        require_on_root(ok, "cannot write '" + file_name + "'", comm);
+        catch (const std::exception &e)
+          {
+            failure = e.what();
+          }
+        int ok = failure.empty() ? 1 : 0, all_ok = 0; // also: every piece is closed
+        MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm);
+        require(all_ok == 1, "cannot write the field file " + internal::field_file_name(counter, true) +
+                               " or its pieces in '" + directory + "'" +
+                               (failure.empty() ? "" : ": " + failure));
       }
 
       global_dof_index n_dofs() const { return dof_handler.n_dofs(); }
@@ -696,6 +721,9 @@ namespace peridsif::fem
                     }
                 }
             }
+        for (const global_dof_index d : fixed_dofs)
+          if (!constraints.is_constrained(d))
+            constraints.add_line(d);
         constraints.close();
       }
 
@@ -711,6 +739,7 @@ namespace peridsif::fem
       dealii::AffineConstraints<double>                 constraints;
       std::vector<Traction>                             tractions;
       std::vector<Dirichlet>                            dirichlet;
+      std::vector<global_dof_index>                     fixed_dofs; ///< see constrain_dofs()
 
       PetscMatrix stiffness_matrix, mass_matrix, effective_matrix;
       PetscVector unit_load, solution, velocity_vector, acceleration_vector, predictor, rhs;
@@ -735,6 +764,7 @@ namespace peridsif::fem
       double current_time = 0., dt = 0., external_work = 0., last_load_factor = 0.;
       double load_work     = 0.;   ///< f . u after the last step
       bool   fields_finite = true; ///< of the last step
+      bool   dynamic       = false; ///< see is_dynamic()
       double factorisation_time = 0., solve_time = 0.;
     };
 
@@ -782,9 +812,10 @@ namespace peridsif::fem
     // or a bad input throws the same error everywhere (no process waits).
     const internal::PreparedCase prepared = internal::prepare_case(case_parameters, fem, dsif, growth);
     const std::string            one = " runs on one process for now (run it without mpirun)";
-    require(prepared.is_dynamic, "the static FEM analysis (Time/Analysis = quasi-static)" + one);
     require(std::isfinite(checkpoint.interval) && checkpoint.interval >= 0.,
             "Output/Checkpoint interval must be >= 0 (s)");
+    require(prepared.is_dynamic || (checkpoint.interval == 0. && !checkpoint.restart),
+            "checkpoints and --restart need Time/Analysis = dynamic");
     require(fem.solver != "cg-amg", "FEM/Solver = cg-amg" + one +
                                       "; under MPI the FEM solves with MUMPS (FEM/Solver = direct)");
     const fracture::ElasticConstants &material = prepared.material;
@@ -817,21 +848,25 @@ namespace peridsif::fem
 
     DistributedModel model(comm, triangulation, material, prepared.density, fem.degree);
     // The one-process model of the same mesh (a serial copy of it), set up
-    // for running tips (its node pairs, in the one-process DoF numbering) and
-    // assembled for checkpoints (the hashes of its matrices in their records);
-    // the loads and constraints in the same order as run_fem().
-    const bool               running_tips = !prepared.mesh_options.paths.empty();
-    const bool               checkpoints  = checkpoint.interval > 0. || checkpoint.restart;
+    // for running tips (its node pairs, in the one-process DoF numbering),
+    // for a static solve without constrained edges (its rigid-body DoFs and
+    // the check of the loads' balance) and assembled for checkpoints (the
+    // hashes of its matrices in their records); the loads and constraints in
+    // the same order as run_fem().
+    const auto &loads        = case_parameters.loads;
+    const bool  running_tips = !prepared.mesh_options.paths.empty();
+    const bool  checkpoints  = checkpoint.interval > 0. || checkpoint.restart;
+    const bool  rigid_body   = !prepared.is_dynamic && loads.clamped_edges.empty() &&
+                            loads.fixed_x_edges.empty() && loads.fixed_y_edges.empty();
     dealii::Triangulation<2> serial_triangulation;
     std::unique_ptr<ElasticModel<2>> serial_model;
-    if (running_tips || checkpoints)
+    if (running_tips || checkpoints || rigid_body)
       {
         serial_triangulation.copy_triangulation(triangulation);
         serial_model = std::make_unique<ElasticModel<2>>(serial_triangulation, material,
                                                          prepared.density, fem.degree);
       }
-    const auto &loads = case_parameters.loads;
-    const auto  add_loads = [&](auto &to) {
+    const auto add_loads = [&](auto &to) {
       for (const auto &t : loads.tractions)
         to.add_traction(internal::edge_id(ids, t.edge, "Loads/Tractions"), {t.tx, t.ty});
       for (const auto &e : loads.clamped_edges)
@@ -842,20 +877,32 @@ namespace peridsif::fem
         to.add_dirichlet(internal::edge_id(ids, e, "Loads/Fixed y edges"), false, true);
     };
     add_loads(model);
-    model.setup_system();
-    model.assemble_system();
+    model.distribute_dofs();
     std::array<std::uint64_t, 2> system_hashes{{0, 0}};
     if (serial_model)
       {
         add_loads(*serial_model);
+        if (rigid_body)
+          serial_model->constrain_rigid_body_modes();
         serial_model->setup_system();
         model.set_serial_numbering(serial_model->get_dof_handler());
+        if (rigid_body)
+          {
+            // the nodes the one-process model fixes (every process checks alike)
+            serial_model->check_self_equilibrated();
+            std::vector<global_dof_index> fixed = serial_model->rigid_body_dofs();
+            for (global_dof_index &dof : fixed)
+              dof = model.distributed_dof(dof);
+            model.constrain_dofs(fixed);
+          }
         if (checkpoints)
           {
             serial_model->assemble_system();
             system_hashes = serial_model->system_hashes();
           }
       }
+    model.setup_system();
+    model.assemble_system();
     // The ties of run_fem() (the same pairs, in the same order, each node
     // the one-process model's first or second), in this model's DoFs.
     std::size_t n_ties = 0;
@@ -1007,15 +1054,19 @@ namespace peridsif::fem
     const auto write_fields = [&](const double t) {
       if (!output.write_fields)
         return;
-      std::ostringstream name;
-      name << "fem_fields_" << std::setw(4) << std::setfill('0') << n_fields++ << ".vtu";
-      model.output_results((fs::path(output_directory) / name.str()).string());
-      pvd.emplace_back(t, name.str());
+      model.output_results(output_directory, n_fields);
+      pvd.emplace_back(t, internal::field_file_name(n_fields++, true));
+      std::string failure; // the index of the records whose pieces are all closed
       if (root)
-        {
-          std::ofstream index((fs::path(output_directory) / "fem_fields.pvd").string());
-          dealii::DataOutBase::write_pvd_record(index, pvd);
-        }
+        try
+          {
+            internal::write_field_index(output_directory, pvd);
+          }
+        catch (const std::exception &e)
+          {
+            failure = e.what();
+          }
+      require_on_root(failure.empty(), failure, comm);
     };
 
     FemRunSummary summary;
@@ -1025,6 +1076,21 @@ namespace peridsif::fem
       std::cout << "FEM: " << summary.n_cells << " cells, degree " << fem.degree << ", "
                 << summary.n_dofs << " DoFs, " << frames.size() << " tips, solver MUMPS (PETSc) on "
                 << n_ranks << " MPI processes" << std::endl;
+    if (!prepared.is_dynamic)
+      {
+        // as run_fem(): K u = g(end) f, the rows and fields of that time
+        const double factor = loads.time_factor(end_time);
+        model.solve_static(factor);
+        summary.setup_seconds = seconds(start, clock::now());
+        write_rows(end_time);
+        write_fields(end_time);
+        summary.total_seconds = seconds(start, clock::now());
+        if (root)
+          std::cout << "FEM: static solve, load factor " << factor << ", " << summary.total_seconds
+                    << " s (MUMPS " << model.factorisation_seconds() << " s) on " << n_ranks
+                    << " MPI processes" << std::endl;
+        return summary;
+      }
 
     const double c_d = prepared.speeds.dilatational;
     double dt = fem.time_step > 0. ? fem.time_step :
@@ -1113,7 +1179,7 @@ namespace peridsif::fem
         next_row        = state.next_row;
         next_field      = state.next_field;
         next_checkpoint = state.next_checkpoint;
-        pvd             = internal::field_index(output_directory, state.field_times);
+        pvd             = internal::field_index(output_directory, state.field_times, true);
         n_fields        = static_cast<unsigned int>(pvd.size());
         std::string failure;
         if (root)

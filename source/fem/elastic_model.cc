@@ -227,6 +227,68 @@ namespace peridsif::fem
   }
 
   template <int dim>
+  std::vector<dealii::types::global_dof_index> ElasticModel<dim>::rigid_body_dofs() const
+  {
+    std::vector<global_dof_index> dofs;
+    std::map<global_dof_index, dealii::Point<dim>> points;
+    dealii::DoFTools::map_dofs_to_support_points(mapping, dof_handler, points);
+    const auto box = dealii::GridTools::compute_bounding_box(triangulation);
+    const dealii::Point<dim> corner = box.get_boundary_points().first;
+    // Vertex DoFs: pick the x-DoF of the support point nearest the corner.
+    global_dof_index a = 0;
+    double           best = std::numeric_limits<double>::max();
+    for (const auto &[dof, p] : points)
+      if (p.distance(corner) < best)
+        {
+          best = p.distance(corner);
+          a    = dof;
+        }
+    const dealii::Point<dim> pa = points[a];
+    global_dof_index         b = 0;
+    best                       = -1.;
+    for (const auto &[dof, p] : points)
+      if (p.distance(pa) > best)
+        {
+          best = p.distance(pa);
+          b    = dof;
+        }
+    const dealii::Point<dim> pb = points[b];
+    // Both components at pa, the transverse one at pb.
+    const bool along_x = std::abs(pb[0] - pa[0]) >= std::abs(pb[1] - pa[1]);
+    // One node at pa and one at pb (the lips of a crack may duplicate a
+    // point): the node of DoF a, resp. b, found in the first cell that holds it.
+    std::vector<global_dof_index> cell_dofs(fe.n_dofs_per_cell());
+    bool                          done_a = false, done_b = false;
+    for (const auto &cell : dof_handler.active_cell_iterators())
+      {
+        cell->get_dof_indices(cell_dofs);
+        for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+          {
+            if (!done_a && cell_dofs[i] == a)
+              {
+                // a is one component of node pa; constrain both components of that node.
+                const unsigned int base = fe.system_to_component_index(i).second;
+                for (unsigned int j = 0; j < fe.n_dofs_per_cell(); ++j)
+                  if (fe.system_to_component_index(j).second == base)
+                    dofs.push_back(cell_dofs[j]);
+                done_a = true;
+              }
+            if (!done_b && cell_dofs[i] == b)
+              {
+                const unsigned int base = fe.system_to_component_index(i).second;
+                const unsigned int transverse = along_x ? 1 : 0;
+                for (unsigned int j = 0; j < fe.n_dofs_per_cell(); ++j)
+                  if (fe.system_to_component_index(j).second == base &&
+                      fe.system_to_component_index(j).first == transverse)
+                    dofs.push_back(cell_dofs[j]);
+                done_b = true;
+              }
+          }
+      }
+    return dofs;
+  }
+
+  template <int dim>
   void ElasticModel<dim>::setup_constraints()
   {
     constraints.clear();
@@ -269,63 +331,8 @@ namespace peridsif::fem
             }
         }
     if (rigid_body_constraints && dirichlet.empty())
-      {
-        std::map<global_dof_index, dealii::Point<dim>> points;
-        dealii::DoFTools::map_dofs_to_support_points(mapping, dof_handler, points);
-        const auto box = dealii::GridTools::compute_bounding_box(triangulation);
-        const dealii::Point<dim> corner = box.get_boundary_points().first;
-        // Vertex DoFs: pick the x-DoF of the support point nearest the corner.
-        global_dof_index a = 0;
-        double           best = std::numeric_limits<double>::max();
-        for (const auto &[dof, p] : points)
-          if (p.distance(corner) < best)
-            {
-              best = p.distance(corner);
-              a    = dof;
-            }
-        const dealii::Point<dim> pa = points[a];
-        global_dof_index         b = 0;
-        best                       = -1.;
-        for (const auto &[dof, p] : points)
-          if (p.distance(pa) > best)
-            {
-              best = p.distance(pa);
-              b    = dof;
-            }
-        const dealii::Point<dim> pb = points[b];
-        // Both components at pa, the transverse one at pb.
-        const bool along_x = std::abs(pb[0] - pa[0]) >= std::abs(pb[1] - pa[1]);
-        // One node at pa and one at pb (the lips of a crack may duplicate a
-        // point): the node of DoF a, resp. b, found in the first cell that holds it.
-        std::vector<global_dof_index> cell_dofs(fe.n_dofs_per_cell());
-        bool                          done_a = false, done_b = false;
-        for (const auto &cell : dof_handler.active_cell_iterators())
-          {
-            cell->get_dof_indices(cell_dofs);
-            for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
-              {
-                if (!done_a && cell_dofs[i] == a)
-                  {
-                    // a is one component of node pa; constrain both components of that node.
-                    const unsigned int base = fe.system_to_component_index(i).second;
-                    for (unsigned int j = 0; j < fe.n_dofs_per_cell(); ++j)
-                      if (fe.system_to_component_index(j).second == base)
-                        constraints.add_line(cell_dofs[j]);
-                    done_a = true;
-                  }
-                if (!done_b && cell_dofs[i] == b)
-                  {
-                    const unsigned int base = fe.system_to_component_index(i).second;
-                    const unsigned int transverse = along_x ? 1 : 0;
-                    for (unsigned int j = 0; j < fe.n_dofs_per_cell(); ++j)
-                      if (fe.system_to_component_index(j).second == base &&
-                          fe.system_to_component_index(j).first == transverse)
-                        constraints.add_line(cell_dofs[j]);
-                    done_b = true;
-                  }
-              }
-          }
-      }
+      for (const global_dof_index d : rigid_body_dofs())
+        constraints.add_line(d);
     constraints.close();
   }
 
@@ -453,72 +460,76 @@ namespace peridsif::fem
   }
 
   template <int dim>
+  void ElasticModel<dim>::check_self_equilibrated() const
+  {
+    // The loads must be self-equilibrated: zero net force and moment.
+    std::map<global_dof_index, dealii::Point<dim>> points;
+    dealii::DoFTools::map_dofs_to_support_points(mapping, dof_handler, points);
+    const std::vector<unsigned int> component = [&] {
+      std::vector<unsigned int>     c(dof_handler.n_dofs());
+      std::vector<global_dof_index> d(fe.n_dofs_per_cell());
+      for (const auto &cell : dof_handler.active_cell_iterators())
+        {
+          cell->get_dof_indices(d);
+          for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+            c[d[i]] = fe.system_to_component_index(i).first;
+        }
+      return c;
+    }();
+    // unit_load was condensed: rebuild the raw nodal forces without constraints.
+    double fx = 0., fy = 0., moment = 0., scale = 0., size = 0.;
+    const auto box = dealii::GridTools::compute_bounding_box(triangulation);
+    size           = box.get_boundary_points().first.distance(box.get_boundary_points().second);
+    dealii::Vector<double> raw(dof_handler.n_dofs());
+    {
+      const dealii::QGauss<dim - 1> face_quadrature(degree + 1);
+      dealii::FEFaceValues<dim>     fv(mapping, fe, face_quadrature,
+                                   dealii::update_values | dealii::update_JxW_values);
+      std::vector<global_dof_index> d(fe.n_dofs_per_cell());
+      for (const auto &cell : dof_handler.active_cell_iterators())
+        for (const unsigned int f : cell->face_indices())
+          if (cell->face(f)->at_boundary())
+            for (const Traction &t : tractions)
+              if (t.id == cell->face(f)->boundary_id())
+                {
+                  fv.reinit(cell, f);
+                  cell->get_dof_indices(d);
+                  for (const unsigned int q : fv.quadrature_point_indices())
+                    for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+                      raw(d[i]) += (fe.system_to_component_index(i).first == 0 ? t.value.x :
+                                                                                 t.value.y) *
+                                   fv.shape_value(i, q) * fv.JxW(q);
+                }
+    }
+    for (global_dof_index i = 0; i < raw.size(); ++i)
+      {
+        const auto &p = points[i];
+        if (component[i] == 0)
+          {
+            fx += raw(i);
+            moment -= p[1] * raw(i);
+          }
+        else
+          {
+            fy += raw(i);
+            moment += p[0] * raw(i);
+          }
+        scale += std::abs(raw(i));
+      }
+    std::ostringstream message;
+    message << "a static FEM solve without constrained edges needs self-equilibrated loads; "
+            << "net force (" << fx << ", " << fy << ") N/m, moment " << moment << " N";
+    require(std::abs(fx) <= 1e-9 * scale && std::abs(fy) <= 1e-9 * scale &&
+              std::abs(moment) <= 1e-9 * scale * size,
+            message.str());
+  }
+
+  template <int dim>
   void ElasticModel<dim>::solve_static(const double load_factor)
   {
     require(assembled, "ElasticModel: call assemble_system() before solve_static()");
     if (rigid_body_constraints && dirichlet.empty())
-      {
-        // The loads must be self-equilibrated: zero net force and moment.
-        std::map<global_dof_index, dealii::Point<dim>> points;
-        dealii::DoFTools::map_dofs_to_support_points(mapping, dof_handler, points);
-        const std::vector<unsigned int> component = [&] {
-          std::vector<unsigned int>     c(dof_handler.n_dofs());
-          std::vector<global_dof_index> d(fe.n_dofs_per_cell());
-          for (const auto &cell : dof_handler.active_cell_iterators())
-            {
-              cell->get_dof_indices(d);
-              for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
-                c[d[i]] = fe.system_to_component_index(i).first;
-            }
-          return c;
-        }();
-        // unit_load was condensed: rebuild the raw nodal forces without constraints.
-        double fx = 0., fy = 0., moment = 0., scale = 0., size = 0.;
-        const auto box = dealii::GridTools::compute_bounding_box(triangulation);
-        size           = box.get_boundary_points().first.distance(box.get_boundary_points().second);
-        dealii::Vector<double> raw(dof_handler.n_dofs());
-        {
-          const dealii::QGauss<dim - 1> face_quadrature(degree + 1);
-          dealii::FEFaceValues<dim>     fv(mapping, fe, face_quadrature,
-                                       dealii::update_values | dealii::update_JxW_values);
-          std::vector<global_dof_index> d(fe.n_dofs_per_cell());
-          for (const auto &cell : dof_handler.active_cell_iterators())
-            for (const unsigned int f : cell->face_indices())
-              if (cell->face(f)->at_boundary())
-                for (const Traction &t : tractions)
-                  if (t.id == cell->face(f)->boundary_id())
-                    {
-                      fv.reinit(cell, f);
-                      cell->get_dof_indices(d);
-                      for (const unsigned int q : fv.quadrature_point_indices())
-                        for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
-                          raw(d[i]) += (fe.system_to_component_index(i).first == 0 ? t.value.x :
-                                                                                     t.value.y) *
-                                       fv.shape_value(i, q) * fv.JxW(q);
-                    }
-        }
-        for (global_dof_index i = 0; i < raw.size(); ++i)
-          {
-            const auto &p = points[i];
-            if (component[i] == 0)
-              {
-                fx += raw(i);
-                moment -= p[1] * raw(i);
-              }
-            else
-              {
-                fy += raw(i);
-                moment += p[0] * raw(i);
-              }
-            scale += std::abs(raw(i));
-          }
-        std::ostringstream message;
-        message << "a static FEM solve without constrained edges needs self-equilibrated loads; "
-                << "net force (" << fx << ", " << fy << ") N/m, moment " << moment << " N";
-        require(std::abs(fx) <= 1e-9 * scale && std::abs(fy) <= 1e-9 * scale &&
-                  std::abs(moment) <= 1e-9 * scale * size,
-                message.str());
-      }
+      check_self_equilibrated();
     rhs = unit_load;
     rhs *= load_factor;
     rhs += lifting;
@@ -1293,19 +1304,46 @@ namespace peridsif::fem
       csv_length      = r.get_integer("DSIF file length");
     }
 
-    std::vector<std::pair<double, std::string>> field_index(const std::string &output_directory,
-                                                            const std::vector<double> &field_times)
+    std::string field_file_name(const unsigned int counter, const bool record)
     {
+      std::ostringstream name;
+      name << "fem_fields_" << std::setw(4) << std::setfill('0') << counter << (record ? ".pvtu" : ".vtu");
+      return name.str();
+    }
+
+    std::vector<std::pair<double, std::string>> field_index(const std::string &output_directory,
+                                                            const std::vector<double> &field_times,
+                                                            const bool record)
+    {
+      namespace fs = std::filesystem;
       std::vector<std::pair<double, std::string>> pvd;
       for (const double t : field_times)
         {
-          std::ostringstream name;
-          name << "fem_fields_" << std::setw(4) << std::setfill('0') << pvd.size() << ".vtu";
-          require(std::filesystem::is_regular_file(std::filesystem::path(output_directory) / name.str()),
-                  "cannot restart: the field file '" + name.str() + "' is missing");
-          pvd.emplace_back(t, name.str());
+          const auto counter = static_cast<unsigned int>(pvd.size());
+          std::string name   = field_file_name(counter, record);
+          if (!fs::is_regular_file(fs::path(output_directory) / name))
+            name = field_file_name(counter, !record);
+          require(fs::is_regular_file(fs::path(output_directory) / name),
+                  "cannot restart: the field file '" + field_file_name(counter, record) + "' is missing");
+          pvd.emplace_back(t, name);
         }
       return pvd;
+    }
+
+    void write_field_index(const std::string &output_directory,
+                           const std::vector<std::pair<double, std::string>> &index)
+    {
+      namespace fs = std::filesystem;
+      const fs::path file = fs::path(output_directory) / "fem_fields.pvd";
+      const fs::path part = fs::path(output_directory) / "fem_fields.pvd.part";
+      {
+        std::ofstream out(part.string());
+        dealii::DataOutBase::write_pvd_record(out, index);
+        require(out.good(), "cannot write '" + part.string() + "'");
+      }
+      std::error_code error;
+      fs::rename(part, file, error);
+      require(!error, "cannot rename '" + part.string() + "' to '" + file.string() + "'");
     }
 
     std::vector<TipNow> tips_now(const std::vector<fracture::TipFrame> &frames,
@@ -1518,12 +1556,10 @@ namespace peridsif::fem
     const auto write_fields = [&](const double t) {
       if (!output.write_fields)
         return;
-      std::ostringstream name;
-      name << "fem_fields_" << std::setw(4) << std::setfill('0') << n_fields++ << ".vtu";
-      model.output_results((fs::path(output_directory) / name.str()).string());
-      pvd.emplace_back(t, name.str());
-      std::ofstream index((fs::path(output_directory) / "fem_fields.pvd").string());
-      dealii::DataOutBase::write_pvd_record(index, pvd);
+      const std::string name = internal::field_file_name(n_fields++, false);
+      model.output_results((fs::path(output_directory) / name).string());
+      pvd.emplace_back(t, name);
+      internal::write_field_index(output_directory, pvd);
     };
 
     FemRunSummary summary;
@@ -1622,7 +1658,7 @@ namespace peridsif::fem
         next_field      = state.next_field;
         next_checkpoint = state.next_checkpoint;
         const std::uint64_t length = state.csv_length;
-        pvd      = internal::field_index(output_directory, state.field_times);
+        pvd      = internal::field_index(output_directory, state.field_times, false);
         n_fields = static_cast<unsigned int>(pvd.size());
         csv.close();
         restart::cut_back(csv_name, length);

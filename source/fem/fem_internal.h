@@ -194,12 +194,31 @@ namespace peridsif::fem::internal
   };
 
   /**
-   * The index (time, fem_fields_NNNN.vtu) of the field files of @p field_times
-   * (a restarted run's), each checked to exist in @p output_directory.
+   * The name of the field file @p counter: fem_fields_NNNN.vtu, or with
+   * @p record fem_fields_NNNN.pvtu (the distributed model's record of its pieces).
+   */
+  std::string field_file_name(unsigned int counter, bool record);
+
+  /**
+   * The index (time, file) of the field files of @p field_times (a restarted
+   * run's), each checked to exist in @p output_directory: the
+   * field_file_name() of this run's kind (@p record) if it is there, else the
+   * other kind's (the steps before a checkpoint that another number of
+   * processes wrote).
    * @throws peridsif::Error naming the first that is missing
    */
   std::vector<std::pair<double, std::string>> field_index(const std::string &output_directory,
-                                                          const std::vector<double> &field_times);
+                                                          const std::vector<double> &field_times,
+                                                          bool record);
+
+  /**
+   * Write @p index to @p output_directory/fem_fields.pvd, through a temporary
+   * file renamed over it, so that a run killed at any moment leaves a whole
+   * index of the field files written before (call it once they are closed).
+   * @throws peridsif::Error if it cannot be written
+   */
+  void write_field_index(const std::string &output_directory,
+                         const std::vector<std::pair<double, std::string>> &index);
 
   /// The boundary id of the edge @p name, or peridsif::Error naming @p what and the known edges.
   dealii::types::boundary_id edge_id(const std::map<std::string, dealii::types::boundary_id> &ids,

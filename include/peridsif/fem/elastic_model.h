@@ -94,6 +94,19 @@ namespace peridsif::fem
      * self-equilibrated (checked by solve_static()).
      */
     void constrain_rigid_body_modes();
+    /**
+     * The DoFs that constrain_rigid_body_modes() fixes (after setup_system()):
+     * both components of the node nearest the lower-left corner of the
+     * bounding box, the transverse one of the node farthest from it. Also for
+     * the distributed model, which fixes the same nodes.
+     */
+    std::vector<dealii::types::global_dof_index> rigid_body_dofs() const;
+    /**
+     * @throws peridsif::Error unless the tractions are self-equilibrated (zero
+     *   net force and moment, to 1e-9 of the sum of |nodal force|); after
+     *   setup_system(). solve_static() checks it with constrain_rigid_body_modes().
+     */
+    void check_self_equilibrated() const;
 
     /// Distribute DoFs, build the constraints and the sparsity pattern.
     void setup_system();
