@@ -1,8 +1,10 @@
 /**
  * @file test_fem_mpi.cc
  * The distributed FEM model (issue 11, part 4): coarse case 1 (dynamic,
- * stationary crack) with 1, 2 and 3 MPI processes gives the same K, and the
- * distributed run on one process agrees with the one-process model; the
+ * stationary crack, and quasi-static) with 1, 2 and 3 MPI processes gives
+ * the same K, and the distributed run on one process agrees with the
+ * one-process model; the fields come in pieces (a .pvtu record per output
+ * time, listed in the .pvd) that add up to the one-process files; the
  * refusals and bad inputs under MPI stop every process with one line.
  *
  * Also coarse case 5 (a prescribed running crack: the ties and their Schur
