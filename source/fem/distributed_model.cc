@@ -4,7 +4,8 @@
  * over the processes of MPI_COMM_WORLD. A parallel::shared::Triangulation
  * (every process holds the whole mesh, METIS partitions the cells), PETSc
  * matrices and vectors distributed by the locally owned DoFs, the Newmark
- * effective matrix (or K) factorised once by MUMPS, the interaction
+ * effective matrix (or K) factorised once by MUMPS (or, FEM/Solver =
+ * cg-amg, CG with hypre's BoomerAMG set up once on it), the interaction
  * integral's samples gathered in the order of the one-process run, and the
  * fields written in pieces (one .vtu per process, a .pvtu record).
  */
@@ -75,14 +76,16 @@ namespace peridsif::fem
      * Newmark average acceleration, quadrature rules of the samples),
      * distributed: each process assembles its locally owned cells, PETSc
      * holds the matrices by the owned DoFs, MUMPS factorises M + dt^2/4 K
-     * (or K, solve_static()) once. Zero Dirichlet values only (as run_fem()).
+     * (or K, solve_static()) once, or (@p iterative) BoomerAMG is set up on it
+     * once and each solve is CG to @p solver_tolerance of |b|, as
+     * ElasticModel's cg-amg. Zero Dirichlet values only (as run_fem()).
      */
     class DistributedModel
     {
     public:
       DistributedModel(const MPI_Comm comm, const dealii::parallel::shared::Triangulation<2> &triangulation,
                        const fracture::ElasticConstants &material, const double density,
-                       const unsigned int degree)
+                       const unsigned int degree, const bool iterative, const double solver_tolerance)
         : comm(comm)
         , triangulation(triangulation)
         , material(material)
@@ -91,6 +94,8 @@ namespace peridsif::fem
         , fe(dealii::FE_Q<2>(degree), 2)
         , mapping(1)
         , dof_handler(triangulation)
+        , iterative(iterative)
+        , solver_tolerance(solver_tolerance)
       {
         require(degree == 1 || degree == 2, "the FEM degree must be 1 or 2, got " + std::to_string(degree));
         require(std::isfinite(density) && density > 0., "the FEM density must be > 0 (kg/m^3)");
@@ -98,6 +103,7 @@ namespace peridsif::fem
       ~DistributedModel()
       {
         direct_solver.reset();
+        amg.reset();
         dof_handler.clear();
       }
 
@@ -160,7 +166,7 @@ namespace peridsif::fem
         unit_load.compress(dealii::VectorOperation::add);
       }
 
-      /// As ElasticModel::initialise_dynamics(): a_0 = M^-1 g(0) f, then MUMPS factorises M + dt^2/4 K.
+      /// As ElasticModel::initialise_dynamics(): a_0 = M^-1 g(0) f, then MUMPS factorises M + dt^2/4 K (or AMG on it).
       void initialise_dynamics(const double time_step, const double initial_load_factor)
       {
         require(std::isfinite(time_step) && time_step > 0., "the FEM time step must be > 0");
@@ -181,13 +187,7 @@ namespace peridsif::fem
             cg.solve(mass_matrix, acceleration_vector, rhs, jacobi);
             constraints.set_zero(acceleration_vector);
           }
-        const auto start = std::chrono::steady_clock::now();
-        direct_solver    = std::make_unique<dealii::PETScWrappers::SparseDirectMUMPS>(direct_control, comm);
-        direct_solver->set_symmetric_mode(true);
-        // The factorisation happens in the first solve; done here (the result is not used).
-        direct_solver->solve(effective_matrix, predictor, unit_load);
-        factorisation_time =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        prepare_solver(effective_matrix);
         current_time     = 0.;
         dynamic          = true;
         external_work    = 0.;
@@ -200,18 +200,15 @@ namespace peridsif::fem
       /**
        * As ElasticModel::solve_static() (zero Dirichlet values; the loads'
        * balance checked on the one-process model): K u = load_factor f by
-       * MUMPS (Cholesky), v = a = 0.
+       * MUMPS (Cholesky) or CG with BoomerAMG from u = 0, v = a = 0.
        */
       void solve_static(const double load_factor)
       {
         rhs = unit_load;
         rhs *= load_factor;
-        const auto start = std::chrono::steady_clock::now();
-        direct_solver    = std::make_unique<dealii::PETScWrappers::SparseDirectMUMPS>(direct_control, comm);
-        direct_solver->set_symmetric_mode(true);
-        direct_solver->solve(stiffness_matrix, solution, rhs);
-        factorisation_time =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        prepare_solver(stiffness_matrix);
+        solution = 0.;
+        solve(solution, rhs);
         constraints.set_zero(solution);
         velocity_vector     = 0.;
         acceleration_vector = 0.;
@@ -580,6 +577,11 @@ namespace peridsif::fem
       double           time() const { return current_time; }
       double           factorisation_seconds() const { return factorisation_time; }
       double           solve_seconds() const { return solve_time; }
+      /// The CG iterations per solve on average (cg-amg; 0 before the first solve).
+      double mean_iterations() const
+      {
+        return n_solves > 0 ? static_cast<double>(n_iterations) / static_cast<double>(n_solves) : 0.;
+      }
 
     private:
       struct Traction
@@ -617,10 +619,73 @@ namespace peridsif::fem
         return {{global[0], global[1]}};
       }
 
+      /**
+       * Make solve() solve with @p matrix (M + dt^2/4 K or K): MUMPS factorises
+       * it, or BoomerAMG is set up on it (the time in factorisation_seconds()).
+       *
+       * BoomerAMG: symmetric_operator (symmetric smoothing, so that the
+       * preconditioner is SPD and CG applies) and strong threshold 0.5, as
+       * hypre advises for elasticity (on coarse case 1, 2 processes: operator
+       * complexity 2.4 and 11.9 CG iterations per step, against 2.7 and 13.5
+       * at the 2D default 0.25); the other data at their defaults. Scalar AMG,
+       * not the systems form: deal.II 9.4's wrapper sets neither a block size
+       * nor a near-null space, and deal.II fixes the PETSc matrix's layout
+       * (block size 1) when it allocates it. The effective matrix at the
+       * Courant step is dominated by M, so CG converges in a few iterations
+       * anyway (the mean is printed); K alone (static) takes more.
+       */
+      void prepare_solver(const PetscMatrix &matrix)
+      {
+        const auto start = std::chrono::steady_clock::now();
+        system_matrix    = &matrix;
+        if (iterative)
+          {
+            dealii::PETScWrappers::PreconditionBoomerAMG::AdditionalData data;
+            data.symmetric_operator = true;
+            data.strong_threshold   = 0.5;
+            amg = std::make_unique<dealii::PETScWrappers::PreconditionBoomerAMG>(comm, data);
+            amg->initialize(matrix, data);
+          }
+        else
+          {
+            direct_solver = std::make_unique<dealii::PETScWrappers::SparseDirectMUMPS>(direct_control, comm);
+            direct_solver->set_symmetric_mode(true);
+            // The factorisation happens in the first solve; done here (the result is not used).
+            PetscVector x(owned, comm);
+            direct_solver->solve(matrix, x, unit_load);
+          }
+        factorisation_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      }
+
+      /**
+       * x = A^-1 b with the matrix of prepare_solver(): a MUMPS
+       * back-substitution, or, as ElasticModel's cg-amg, deal.II's CG from
+       * @p x (the last solution: the previous acceleration in a step) to a
+       * residual |b - A x| <= tolerance |b| in at most 10000 iterations, and
+       * peridsif::Error if it does not get there (the norms are global, so
+       * every process throws alike). Collective.
+       */
       void solve(PetscVector &x, const PetscVector &b)
       {
         const auto start = std::chrono::steady_clock::now();
-        direct_solver->solve(effective_matrix, x, b);
+        if (iterative)
+          {
+            dealii::SolverControl         control(10000, solver_tolerance * b.l2_norm(), false, false);
+            dealii::SolverCG<PetscVector> cg(control);
+            try
+              {
+                cg.solve(*system_matrix, x, b, *amg);
+              }
+            catch (const dealii::SolverControl::NoConvergence &e)
+              {
+                throw Error("the FEM cg-amg solver did not converge in " + std::to_string(e.last_step) +
+                            " iterations (residual " + std::to_string(e.last_residual) + ")");
+              }
+            n_iterations += control.last_step();
+            ++n_solves;
+          }
+        else
+          direct_solver->solve(*system_matrix, x, b);
         solve_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       }
 
@@ -746,6 +811,11 @@ namespace peridsif::fem
       PetscVector ghosted_solution, ghosted_acceleration, ghosted_velocity;
       dealii::SolverControl                                     direct_control;
       std::unique_ptr<dealii::PETScWrappers::SparseDirectMUMPS> direct_solver;
+      bool                                                      iterative; ///< cg-amg
+      double                                                    solver_tolerance;
+      std::unique_ptr<dealii::PETScWrappers::PreconditionBoomerAMG> amg;
+      const PetscMatrix *system_matrix = nullptr; ///< see prepare_solver()
+      unsigned long      n_iterations = 0, n_solves = 0;
       std::vector<global_dof_index> to_serial, from_serial; ///< see set_serial_numbering()
       // Ties (set_ties()), as in ElasticModel: ties[0, n_active) in force.
       struct RampingForce
@@ -811,13 +881,10 @@ namespace peridsif::fem
     // Every check below reads the same inputs on every process, so a refusal
     // or a bad input throws the same error everywhere (no process waits).
     const internal::PreparedCase prepared = internal::prepare_case(case_parameters, fem, dsif, growth);
-    const std::string            one = " runs on one process for now (run it without mpirun)";
     require(std::isfinite(checkpoint.interval) && checkpoint.interval >= 0.,
             "Output/Checkpoint interval must be >= 0 (s)");
     require(prepared.is_dynamic || (checkpoint.interval == 0. && !checkpoint.restart),
             "checkpoints and --restart need Time/Analysis = dynamic");
-    require(fem.solver != "cg-amg", "FEM/Solver = cg-amg" + one +
-                                      "; under MPI the FEM solves with MUMPS (FEM/Solver = direct)");
     const fracture::ElasticConstants &material = prepared.material;
     const double                      end_time = prepared.end_time;
 
@@ -846,7 +913,12 @@ namespace peridsif::fem
     const growth::PrescribedGrowth running(growth, plate);
     const auto tips_now = [&](const double t) { return internal::tips_now(frames, running, t); };
 
-    DistributedModel model(comm, triangulation, material, prepared.density, fem.degree);
+    // direct and umfpack both mean MUMPS here; cg-amg: CG with BoomerAMG (the
+    // one-process tolerance). Running tips with cg-amg are refused by
+    // prepare_case(), as on one process (the ties' Schur columns are solved exactly).
+    const bool iterative = fem.solver == "cg-amg";
+    DistributedModel model(comm, triangulation, material, prepared.density, fem.degree, iterative,
+                           fem.solver_tolerance);
     // The one-process model of the same mesh (a serial copy of it), set up
     // for running tips (its node pairs, in the one-process DoF numbering),
     // for a static solve without constrained edges (its rigid-body DoFs and
@@ -1074,7 +1146,8 @@ namespace peridsif::fem
     summary.n_dofs  = model.n_dofs();
     if (root)
       std::cout << "FEM: " << summary.n_cells << " cells, degree " << fem.degree << ", "
-                << summary.n_dofs << " DoFs, " << frames.size() << " tips, solver MUMPS (PETSc) on "
+                << summary.n_dofs << " DoFs, " << frames.size() << " tips, solver "
+                << (iterative ? "cg-amg (CG + hypre BoomerAMG, PETSc)" : "MUMPS (PETSc)") << " on "
                 << n_ranks << " MPI processes" << std::endl;
     if (!prepared.is_dynamic)
       {
@@ -1086,9 +1159,16 @@ namespace peridsif::fem
         write_fields(end_time);
         summary.total_seconds = seconds(start, clock::now());
         if (root)
-          std::cout << "FEM: static solve, load factor " << factor << ", " << summary.total_seconds
-                    << " s (MUMPS " << model.factorisation_seconds() << " s) on " << n_ranks
-                    << " MPI processes" << std::endl;
+          {
+            std::cout << "FEM: static solve, load factor " << factor << ", " << summary.total_seconds
+                      << " s (";
+            if (iterative)
+              std::cout << "AMG set-up " << model.factorisation_seconds() << " s, CG "
+                        << model.mean_iterations() << " iterations";
+            else
+              std::cout << "MUMPS " << model.factorisation_seconds() << " s";
+            std::cout << ") on " << n_ranks << " MPI processes" << std::endl;
+          }
         return summary;
       }
 
@@ -1275,9 +1355,12 @@ namespace peridsif::fem
       {
         std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
                   << summary.total_seconds << " s (setup " << summary.setup_seconds
-                  << " s, of which MUMPS factorisation " << model.factorisation_seconds()
-                  << " s; back-substitutions " << summary.solve_seconds << " s, DSIF "
-                  << summary.dsif_seconds << " s) on " << n_ranks << " MPI processes";
+                  << " s, of which " << (iterative ? "AMG set-up " : "MUMPS factorisation ")
+                  << model.factorisation_seconds() << " s; "
+                  << (iterative ? "CG solves " : "back-substitutions ") << summary.solve_seconds << " s";
+        if (iterative)
+          std::cout << " (" << model.mean_iterations() << " iterations per solve)";
+        std::cout << ", DSIF " << summary.dsif_seconds << " s) on " << n_ranks << " MPI processes";
         if (n_ties == 0)
           std::cout << "; energy balance within " << std::setprecision(3) << 100. * std::abs(worst_balance)
                     << " % of the work of the loads"

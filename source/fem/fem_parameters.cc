@@ -38,7 +38,7 @@ namespace peridsif::fem
     prm.declare_entry("Solver", "direct", Selection("direct|umfpack|cg-amg"),
                       "direct: sparse Cholesky (CHOLMOD), the effective matrix factorised once; "
                       "umfpack: deal.II's UMFPACK LU, likewise; cg-amg: conjugate gradients "
-                      "preconditioned by Trilinos ML.");
+                      "preconditioned by Trilinos ML (under mpirun: by hypre's BoomerAMG).");
     prm.declare_entry("Solver tolerance", "1e-10", Double(0.),
                       "Relative residual of the cg-amg solver.");
     prm.leave_subsection();

@@ -180,9 +180,10 @@ namespace peridsif::fem
    * any number of processes or without MPI, and a one-process checkpoint
    * restarts here.
    *
-   * Runs on one process for now (peridsif::Error, the same on every process):
-   * Time/Analysis = quasi-static, FEM/Solver = cg-amg (direct and umfpack both
-   * mean MUMPS here).
+   * Solvers: direct and umfpack both mean MUMPS here; cg-amg is CG with
+   * hypre's BoomerAMG (through PETSc) set up once, to the one-process
+   * FEM/Solver tolerance, and peridsif::Error on every process if CG does
+   * not converge.
    */
   FemRunSummary run_fem_distributed(const parameters::Case &case_parameters, const FemParameters &fem,
                                     const DsifOutputOptions &dsif, const std::string &output_directory,
