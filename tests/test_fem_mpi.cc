@@ -4,18 +4,22 @@
  * stationary crack, and quasi-static) with 1, 2 and 3 MPI processes gives
  * the same K, and the distributed run on one process agrees with the
  * one-process model; the fields come in pieces (a .pvtu record per output
- * time, listed in the .pvd) that add up to the one-process files; the
- * refusals and bad inputs under MPI stop every process with one line.
+ * time, listed in the .pvd) that add up to the one-process files; a bad
+ * input under MPI stops every process with one line.
  *
  * Also coarse case 5 (a prescribed running crack: the ties and their Schur
  * complement) on 1, 2 and 3 processes against one, and its checkpoints: a run
  * on 2 processes killed after its first checkpoint, restarted on 2, on 3 and
  * without MPI.
  *
+ * And FEM/Solver = cg-amg (CG with BoomerAMG under MPI, with Trilinos ML on
+ * one process) on 2 processes against one and against the direct solver.
+ *
  * One executable, two roles: `test_fem_mpi --run MODE DIR [ANALYSIS [EDGE
  * [ELEMENT_SIZE FIELD_INTERVAL THREADS]]]` is one run of case 1 into DIR
  * (`--run MODE DIR running [checkpoint|restart]`: of coarse case 5, with
- * checkpoints every 2 us, or restarted from DIR's checkpoint)
+ * checkpoints every 2 us, or restarted from DIR's checkpoint; ANALYSIS short
+ * or cg-amg: dynamic to 8 us without fields, direct or cg-amg)
  * (coarse unless ELEMENT_SIZE is given; MODE serial: run_fem() without MPI,
  * as the program without mpirun; distributed: MPI started, run_fem_distributed();
  * dispatch: MPI started, run_fem(), which goes distributed on more than one
@@ -165,11 +169,20 @@ namespace
               fem::run_fem(c, f, d, dir, g, checkpoint);
             return 0;
           }
-        auto c                  = case_1(analysis == "cg-amg" ? "dynamic" : analysis, top);
+        // short, cg-amg: dynamic, 8 us, no fields (direct, cg-amg)
+        const bool short_run    = analysis == "short" || analysis == "cg-amg";
+        auto c                  = case_1(short_run ? "dynamic" : analysis, top);
         c.output.field_interval = field_interval;
         auto f                  = coarse_fem();
+        if (short_run)
+          {
+            c.time.end_time       = 8e-6;
+            c.output.write_fields = false;
+          }
         if (analysis == "cg-amg")
           f.solver = "cg-amg";
+        if (const char *tolerance = std::getenv("PERIDSIF_TEST_SOLVER_TOLERANCE"))
+          f.solver_tolerance = std::stod(tolerance); // to see the cg-amg test fail
         if (argc > 6)
           {
             f.element_size     = element_size;
@@ -588,19 +601,54 @@ TEST(FemMpi, RunningCrackAndRestartsAgreeOnAnyNumberOfProcesses)
   EXPECT_FALSE(fs::exists(dir / "cut1" / "fem_fields_0003.vtu"));
 }
 
-TEST(FemMpi, RefusalsAndBadInputStopEveryProcess)
+TEST(FemMpi, Case1CgAmgAgreesWithOneProcessAndWithDirect)
 {
-  // Under mpirun -np 2: what runs on one process for now (FEM/Solver =
-  // cg-amg) and a bad input found after meshing (an edge the mesh lacks)
-  // are one line from rank 0 and exit status 1 on every process (mpirun
-  // returns it), never a hang (the runs are under `timeout 600`).
-  const fs::path dir = scratch("refusals");
-  EXPECT_EQ(run(2, "dispatch '" + (dir / "amg").string() + "' cg-amg", dir / "amg.log"), 1);
-  const std::string log = read_file(dir / "amg.log");
-  EXPECT_NE(log.find("error: FEM/Solver = cg-amg runs on one process for now"), std::string::npos)
-    << log;
-  EXPECT_EQ(count_of(log, "error:"), 1u) << log;
+  // Coarse case 1 dynamic to 8 us (118 steps) with FEM/Solver = cg-amg: on
+  // one process (CG + Trilinos ML) and under mpirun -np 2 (CG + hypre's
+  // BoomerAMG on the PETSc matrices), and the distributed direct run (MUMPS)
+  // on 2. Each CG stops at |b - A a| <= 1e-10 |b| (FEM/Solver tolerance), so
+  // each step's acceleration is off by at most cond(A) 1e-10 relative, and
+  // A = M + dt^2/4 K at the Courant step is dominated by the consistent mass
+  // (cond(A) of order 10); the Newmark average acceleration neither damps
+  // nor amplifies these errors, which add over the steps with signs that
+  // vary. Bound: 1e-8 of the peak |K| (100 x the tolerance); measured 2e-10.
+  // A looser CG fails it: the difference follows the tolerance (with
+  // PERIDSIF_TEST_SOLVER_TOLERANCE=1e-7 in the environment: 2.9e-7, 1.8e-7).
+  // Three processes would cost another 25 s on 2 cores, so 2 only.
+  const fs::path dir = scratch("cg-amg");
+  ASSERT_EQ(run(0, "serial '" + (dir / "serial").string() + "' cg-amg", dir / "serial.log"), 0)
+    << read_file(dir / "serial.log");
+  ASSERT_EQ(run(2, "dispatch '" + (dir / "np2").string() + "' cg-amg", dir / "np2.log"), 0)
+    << read_file(dir / "np2.log");
+  ASSERT_EQ(run(2, "dispatch '" + (dir / "direct").string() + "' short", dir / "direct.log"), 0)
+    << read_file(dir / "direct.log");
+  const std::string log2 = read_file(dir / "np2.log");
+  std::cout << log2;
+  EXPECT_NE(log2.find("solver cg-amg (CG + hypre BoomerAMG, PETSc) on 2 MPI processes"), std::string::npos)
+    << log2;
+  EXPECT_NE(log2.find("iterations per solve"), std::string::npos) << log2;
+  std::string header_serial, header;
+  const auto  serial = read_csv(dir / "serial" / "fem_dsif.csv", header_serial);
+  ASSERT_EQ(serial.size(), 81u * 6u); // 81 output times x 2 tips x 3 domains
+  const double p = peak(serial);
+  EXPECT_GT(p, 1e5);
+  const auto np2 = read_csv(dir / "np2" / "fem_dsif.csv", header);
+  EXPECT_EQ(header, header_serial);
+  const auto direct = read_csv(dir / "direct" / "fem_dsif.csv", header);
+  EXPECT_EQ(header, header_serial);
+  const double ds = max_difference(np2, serial, p), dd = max_difference(np2, direct, p);
+  std::cout << "cg-amg: peak |K| " << p << " Pa m^0.5; largest difference / peak: np2 cg-amg vs "
+            << "one-process cg-amg " << ds << ", vs np2 direct " << dd << "\n";
+  EXPECT_LT(ds, 1e-8);
+  EXPECT_LT(dd, 1e-8);
+}
 
+TEST(FemMpi, BadInputStopsEveryProcess)
+{
+  // Under mpirun -np 2: a bad input found after meshing (an edge the mesh
+  // lacks) is one line from rank 0 and exit status 1 on every process
+  // (mpirun returns it), never a hang (the runs are under `timeout 600`).
+  const fs::path dir = scratch("refusals");
   EXPECT_EQ(run(2, "dispatch '" + (dir / "edge").string() + "' dynamic nowhere", dir / "edge.log"), 1);
   const std::string edge = read_file(dir / "edge.log");
   EXPECT_NE(edge.find("error: Loads/Tractions: no edge named 'nowhere'"), std::string::npos) << edge;
