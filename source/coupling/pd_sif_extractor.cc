@@ -766,6 +766,8 @@ namespace peridsif::coupling
         catch (const std::exception &e)
           {
             failure = e.what();
+            if (failure.empty())
+              failure = "the DSIF extraction failed";
           }
         parallel::require_everywhere(failure.empty(), failure);
         std::vector<double> K;

@@ -248,14 +248,16 @@ namespace peridsif::parallel
     const int code    = Zoltan_LB_Partition(zz, &changes, &n_gid, &n_lid, &n_import, &import_gids,
                                             &import_lids, &import_procs, &import_parts, &n_export,
                                             &export_gids, &export_lids, &export_procs, &export_parts);
+    // (ZOLTAN_WARN: a usable partition, e.g. less balanced than asked)
+    const bool                usable = code == ZOLTAN_OK || code == ZOLTAN_WARN;
     std::vector<unsigned int> part(band.size(), rank());
-    if (code == ZOLTAN_OK)
-      for (int k = 0; k < n_export; ++k) // the objects that move; part r lives on rank r
-        part[export_lids[k]] = static_cast<unsigned int>(export_parts[k]);
+    if (usable)
+      for (int k = 0; k < n_export; ++k) // the objects that move, and the process they go to
+        part[export_lids[k]] = static_cast<unsigned int>(export_procs[k]);
     Zoltan_LB_Free_Part(&import_gids, &import_lids, &import_procs, &import_parts);
     Zoltan_LB_Free_Part(&export_gids, &export_lids, &export_procs, &export_parts);
     Zoltan_Destroy(&zz);
-    require_everywhere(code == ZOLTAN_OK, "Zoltan's recursive coordinate bisection failed");
+    require_everywhere(usable, "Zoltan's recursive coordinate bisection failed");
     return part;
   }
 
