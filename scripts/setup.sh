@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(cmake g++ make libdeal.ii-dev gmsh libgmsh-dev libeigen3-dev libgtest-dev
-          numdiff hdf5-tools python3-matplotlib)
+          numdiff hdf5-tools python3-matplotlib procps)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

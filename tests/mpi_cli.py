@@ -9,7 +9,6 @@ import argparse
 import csv
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -23,6 +22,18 @@ def run(command, time_limit=TIME_LIMIT):
     except subprocess.TimeoutExpired:
         raise SystemExit("FAIL (hang): " + " ".join(command))
     return p
+
+
+def kill_session(sid):
+    """SIGKILL every process of session @p sid (a job started with
+    start_new_session) and wait until none is left. mpirun puts each rank in
+    a process group of its own, so killing mpirun's group leaves the ranks
+    running for a while: they went on writing checkpoints, even to the end."""
+    subprocess.run(["pkill", "-KILL", "-s", str(sid)])
+    deadline = time.time() + 60
+    while (subprocess.run(["pgrep", "-s", str(sid)], capture_output=True).returncode == 0
+           and time.time() < deadline):
+        time.sleep(0.02)
 
 
 def read_dsif(path):
@@ -157,10 +168,7 @@ def main():
         while (not os.path.exists(os.path.join(out, "checkpoint.bin")) and job.poll() is None
                and time.time() < deadline):
             time.sleep(0.01)
-        try:
-            os.killpg(job.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+        kill_session(job.pid)
         job.wait()
         p = run(again + [args.cli, "pd", case] + ck_sets + ["--restart", out])
         restarted = next((l for l in p.stdout.splitlines() if l.startswith("restarted from")), "")

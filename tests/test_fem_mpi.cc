@@ -244,7 +244,9 @@ namespace
     const std::string script =
       "setsid " + mpirun + "'" + self + "' --run " + arguments + " > '" + log.string() +
       "' 2>&1 & pid=$!; while [ ! -e '" + marker.string() + "' ]; do kill -0 $pid 2> /dev/null " +
-      "|| exit 1; sleep 0.02; done; kill -9 -- -$pid; wait $pid 2> /dev/null; exit 0";
+      "|| exit 1; sleep 0.02; done; pkill -KILL -s $pid; wait $pid 2> /dev/null; " +
+      "n=0; while pgrep -s $pid > /dev/null && [ $n -lt 3000 ]; do sleep 0.02; n=$((n + 1)); " +
+      "done; exit 0";
     const fs::path file = log.string() + ".sh";
     std::ofstream(file) << script << '\n';
     return std::system(("bash '" + file.string() + "'").c_str()) == 0;
