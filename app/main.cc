@@ -20,6 +20,7 @@
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/growth/crack_growth.h>
+#include <peridsif/solver/crack_recorder.h>
 #include <peridsif/parallel/communication.h>
 #include <peridsif/solver/pd_solver.h>
 
@@ -190,7 +191,16 @@ namespace
       args.output_directory.empty() ? c.output.directory : args.output_directory;
     write_used_parameters(prm, directory);
     solver::PdSolver solver(c, directory);
-    solver.set_crack_growth(parse_growth(prm, args.case_file));
+    const auto       growth = parse_growth(prm, args.case_file);
+    solver.set_crack_growth(growth);
+    std::unique_ptr<solver::CrackRecorder> recorder;
+    if (growth.spontaneous())
+      {
+        recorder = std::make_unique<solver::CrackRecorder>(solver, growth, directory);
+        solver.on_crack_output = [&recorder](const dynamics::State &state) {
+          recorder->record(state);
+        };
+      }
     solver.set_checkpointing({c.output.checkpoint_interval, parameters::case_fingerprint(prm),
                               !args.restart_directory.empty()});
     const auto       extractor =
@@ -208,6 +218,19 @@ namespace
     if (solver.growth())
       std::cout << ", " << extractor->n_rebuilds() << " rebuilds of a running tip's samples";
     std::cout << "); pd_dsif.csv" << std::endl;
+    if (recorder)
+      {
+        std::cout << "fracture: ";
+        if (recorder->initiation_time() < 0.)
+          std::cout << "no crack grew";
+        else
+          std::cout << "growth first seen at t = " << recorder->initiation_time()
+                    << " s, peak tip speed " << recorder->peak_speed() << " m/s, "
+                    << recorder->tips().size() << " tracked tip(s) at the end";
+        std::cout << "; crack_path.csv, damage_map.csv, outline.csv (plots: "
+                     "scripts/plot_crack.py)"
+                  << std::endl;
+      }
     std::cout << "results in " << directory << std::endl;
     return 0;
   }

@@ -74,11 +74,14 @@ namespace peridsif::growth
   {
     using namespace dealii::Patterns;
     prm.enter_subsection("Crack growth");
-    prm.declare_entry("Mode", "none", Selection("none|prescribed"),
+    prm.declare_entry("Mode", "none", Selection("none|prescribed|spontaneous"),
                       "none = stationary cracks; prescribed = the tips of 'Tips' run along "
                       "their paths at the given speed from the start time on (both models: "
                       "the particle model cuts the bonds the tip passes at the exact time it "
-                      "reaches them, the finite element model releases the path's nodes).");
+                      "reaches them, the finite element model releases the path's nodes); "
+                      "spontaneous = the particle model breaks every bond stretched beyond the "
+                      "critical stretch of 'Fracture energy' and tracks the tips (the finite "
+                      "element model keeps the cracks stationary).");
     prm.declare_entry("Tips", "", Anything(),
                       "The running tips, a comma-separated list of tip numbers counted from 1 "
                       "in the order of the cracks and of each crack's tips (the cross-check's "
@@ -94,6 +97,24 @@ namespace peridsif::growth
                       "boundary; or one polyline per running tip, ';' between tips, ',' between "
                       "the points 'x y' (m) the tip passes after its start, e.g. "
                       "'0.01 0, 0.02 0.005; -0.01 0'. The tip stops at its path's end.");
+    prm.declare_entry("Fracture energy", "0", Double(0.),
+                      "Spontaneous: G_c (J/m^2), > 0; the critical stretch follows from it, "
+                      "delta, the influence function and the 2D bulk modulus "
+                      "(growth/bond_failure.h).");
+    prm.declare_entry("Criterion", "critical stretch", Selection("critical stretch"),
+                      "Spontaneous: when a bond breaks. critical stretch = its stretch "
+                      "xi.eta/|xi|^2 passes s_c = sqrt(pi G_c / (4 kappa rho delta)).");
+    prm.declare_entry("No-fail zones", "", Anything(),
+                      "Spontaneous: comma-separated named edges whose particle layer (No-fail "
+                      "layer horizons thick) keeps all its bonds, e.g. loaded edges.");
+    prm.declare_entry("No-fail layer", "1", Double(0.),
+                      "Thickness of the no-fail layers, in horizons.");
+    prm.declare_entry("Damage threshold", "0.25", Double(0., 1.),
+                      "Spontaneous: particles whose new damage (fraction of bonds broken in the "
+                      "run) reaches it form the tracked cracks.");
+    prm.declare_entry("Speed window", "0", Double(0.),
+                      "Spontaneous: the tip speed is the slope of the tip's advance over this "
+                      "much of the last output times (s); 0 = the last two outputs.");
     prm.leave_subsection();
   }
 
@@ -105,9 +126,24 @@ namespace peridsif::growth
     start_time                  = prm.get_double("Start time");
     speed_text                  = text::trim(prm.get("Speed"));
     path_text                   = text::trim(prm.get("Path"));
+    fracture_energy             = prm.get_double("Fracture energy");
+    criterion                   = prm.get("Criterion");
+    no_fail_zones               = text::split_list(prm.get("No-fail zones"), ',');
+    no_fail_layer               = prm.get_double("No-fail layer");
+    damage_threshold            = prm.get_double("Damage threshold");
+    speed_window                = prm.get_double("Speed window");
     prm.leave_subsection();
 
-    mode = mode_text == "prescribed" ? Mode::prescribed : Mode::none;
+    mode = mode_text == "prescribed"  ? Mode::prescribed :
+           mode_text == "spontaneous" ? Mode::spontaneous :
+                                        Mode::none;
+    if (mode == Mode::spontaneous)
+      {
+        require(fracture_energy > 0.,
+                "Crack growth/Fracture energy: Mode = spontaneous needs G_c > 0 (J/m^2)");
+        require(damage_threshold > 0.,
+                "Crack growth/Damage threshold must be > 0 with Mode = spontaneous");
+      }
 
     tips.clear();
     std::set<unsigned int> seen;

@@ -7,6 +7,7 @@
 #include <immintrin.h>
 #endif
 #include <numeric>
+#include <type_traits>
 #include <tbb/parallel_for.h>
 
 namespace peridsif::ospd
@@ -89,6 +90,8 @@ namespace peridsif::ospd
     /// four narrower ones), and its loads from doubles and from floats.
     typedef double Lanes __attribute__((vector_size(B * sizeof(double))));
     typedef float  FloatLanes __attribute__((vector_size(B * sizeof(float))));
+    /// The result of comparing two Lanes: all bits set where true.
+    typedef long long Mask __attribute__((vector_size(B * sizeof(long long))));
     inline Lanes   load(const double *p)
     {
       Lanes v;
@@ -262,10 +265,13 @@ namespace peridsif::ospd
                      const std::vector<double> &a,
                      const std::vector<double> &b,
                      std::vector<double>       &force,
-                     const std::vector<std::uint32_t> *blocks)
+                     const std::vector<std::uint32_t> *blocks,
+                     const StretchScreen              *screen)
   {
     const std::size_t n = bonds.n_particles();
     force.resize(2 * n);
+    std::uint8_t *__restrict flagged = screen ? screen->flagged->data() : nullptr;
+    const double threshold           = screen ? screen->threshold : 0.;
     const double *__restrict x         = px.data();
     const double *__restrict y         = py.data();
     const double *__restrict u         = ux.data();
@@ -280,8 +286,9 @@ namespace peridsif::ospd
     const double *__restrict sc        = st.weight.data();
     const double *__restrict sc2       = st.weight_over_length2.data();
 
-    for_each_block(n, blocks, [&](const std::size_t block) {
-      const std::size_t i0 = block * B;
+    const auto body = [&](const std::size_t block, auto screened) {
+      constexpr bool    screening = decltype(screened)::value;
+      const std::size_t i0        = block * B;
       if (contiguous(bonds, block))
         {
           // (t_ij + t_ji) n V beta = c (a_i + a_j) xi + c/|xi|^2 (b_i + b_j) (xi.eta) xi
@@ -307,6 +314,8 @@ namespace peridsif::ospd
               f[2 * (i0 + l)]     = fx[l];
               f[2 * (i0 + l) + 1] = fy[l];
             }
+          if constexpr (screening)
+            flagged[block] = 0;
           return;
         }
       if (const auto p = padded(bonds, block); p != bonds::BondList::not_padded)
@@ -319,6 +328,7 @@ namespace peridsif::ospd
           const float        *w2 = bonds.slot_weight_over_length2.data();
           const std::int32_t *so = bonds.slot_offset.data();
           Lanes               fx = {}, fy = {};
+          Mask                over = {};
           for (auto k = bonds.padded_slots[p]; k < k1; ++k)
             {
               const std::size_t j0 = i0 + so[k];
@@ -330,16 +340,28 @@ namespace peridsif::ospd
               const Lanes       t  = c * (ai + load(pa + j0)) + c2 * (bi + load(pb + j0)) * xe;
               fx += t * ex;
               fy += t * ey;
+              // xi.eta > threshold |xi|^2, as (xi.eta) c/|xi|^2 > threshold c
+              // (0 > 0 for no bond)
+              if constexpr (screening)
+                over |= xe * c2 > threshold * c;
             }
           for (unsigned int l = 0; l < B; ++l)
             {
               f[2 * (i0 + l)]     = fx[l];
               f[2 * (i0 + l) + 1] = fy[l];
             }
+          if constexpr (screening)
+            {
+              long long any = 0;
+              for (unsigned int l = 0; l < B; ++l)
+                any |= over[l];
+              flagged[block] = any != 0;
+            }
           return;
         }
       const float *__restrict w  = bonds.weight.data() - bonds.weight_shift[block];
       const float *__restrict w2 = bonds.weight_over_length2.data() - bonds.weight_shift[block];
+      bool over = false;
       for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
         {
           const double ui = u[i], vi = v[i], ai = pa[i], bi = pb[i];
@@ -369,12 +391,23 @@ namespace peridsif::ospd
                   const double      t  = w[b] * (ai + pa[j]) + w2[b] * (bi + pb[j]) * xe;
                   fx += t * ex;
                   fy += t * ey;
+                  if constexpr (screening)
+                    over |= xe * w2[b] > threshold * w[b];
                 }
             }
           f[2 * i]     = fx;
           f[2 * i + 1] = fy;
         }
-    });
+      if constexpr (screening)
+        flagged[block] = over;
+    };
+    // the lattice-stencil blocks share their weights and cannot lose a bond
+    // (growth::BondFailure takes breakable particles off the stencil), so
+    // the screen looks at padded blocks and rows only
+    if (screen)
+      for_each_block(n, blocks, [&](const std::size_t block) { body(block, std::true_type()); });
+    else
+      for_each_block(n, blocks, [&](const std::size_t block) { body(block, std::false_type()); });
   }
 
   ForceEvaluator::ForceEvaluator(const bonds::BondList     &bonds,
@@ -443,6 +476,7 @@ namespace peridsif::ospd
         m_ux[i] = displacement[2 * i];
         m_uy[i] = displacement[2 * i + 1];
       }
+    const StretchScreen *screen = m_screen.threshold > 0. ? &m_screen : nullptr;
     const bool overlap = m_distribution && m_distribution->start_ghost_update;
     if (overlap)
       {
@@ -457,9 +491,11 @@ namespace peridsif::ospd
         compute_force_factors(m_material, m_weighted_volume, m_dilatation, m_a, m_b);
         // a ghost's factors need its whole family, which its owner has
         m_distribution->start_ghost_update({&m_a, &m_b});
-        compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force, &m_interior_blocks);
+        compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force, &m_interior_blocks,
+                      screen);
         m_distribution->finish_ghost_update();
-        compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force, &m_boundary_blocks);
+        compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force, &m_boundary_blocks,
+                      screen);
         return;
       }
     const bool exchange = m_distribution && m_distribution->update_ghosts;
@@ -470,7 +506,14 @@ namespace peridsif::ospd
     // a ghost's factors need its whole family, which its owner has
     if (exchange)
       m_distribution->update_ghosts({&m_a, &m_b});
-    compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force);
+    compute_force(m_bonds, m_px, m_py, m_ux, m_uy, m_a, m_b, force, nullptr, screen);
+  }
+
+  void ForceEvaluator::screen_stretch(const double threshold)
+  {
+    m_screen.threshold = threshold;
+    m_screen.flagged   = &m_flagged;
+    m_flagged.assign(threshold > 0. ? (m_bonds.n_particles() + B - 1) / B : 0, 0);
   }
 
   void ForceEvaluator::set_distribution(const Distribution *distribution)

@@ -19,8 +19,11 @@ namespace peridsif::solver
   namespace
   {
     /// The fields output_results() writes, with their components.
-    std::vector<std::pair<std::string, unsigned int>> field_layout()
+    std::vector<std::pair<std::string, unsigned int>> field_layout(const bool spontaneous)
     {
+      if (spontaneous)
+        return {{"displacement", 2}, {"velocity", 2}, {"damage", 1}, {"new_damage", 1},
+                {"stress", 4}};
       return {{"displacement", 2}, {"velocity", 2}, {"damage", 1}, {"stress", 4}};
     }
   } // namespace
@@ -201,6 +204,31 @@ namespace peridsif::solver
     require(m_domain.cracks.empty() || n_cut > 0,
             "the crack cuts no bond: it lies outside the particles or is shorter than the "
             "particle spacing");
+    if (m_growth_parameters.spontaneous())
+      {
+        require(m_parameters.time.analysis == "dynamic",
+                "Crack growth/Mode = spontaneous needs Time/Analysis = dynamic");
+        require(p.surface_correction == "none",
+                "Crack growth/Mode = spontaneous needs Peridynamics/Surface correction = none");
+        // the tracked tips and the crack outputs are not in the checkpoint yet
+        // (the broken bonds are: BondFailure::restore)
+        require(m_checkpoint.interval == 0. && !m_checkpoint.restart,
+                "Crack growth/Mode = spontaneous: checkpoints and --restart are not supported "
+                "yet (set Output/Checkpoint interval = 0)");
+        const double kappa = m_material.lambda_star() + m_material.shear_modulus();
+        const double s_c   = growth::critical_stretch(m_growth_parameters.fracture_energy, kappa,
+                                                    p.horizon(), options.influence);
+        std::vector<Segment2> zones;
+        for (const auto &name : m_growth_parameters.no_fail_zones)
+          {
+            const auto &edge = m_domain.edge(name, "Crack growth/No-fail zones");
+            zones.insert(zones.end(), edge.begin(), edge.end());
+          }
+        m_failure = std::make_unique<growth::BondFailure>(
+          m_bonds, m_positions, s_c,
+          growth::no_fail_flags(m_positions, zones,
+                                m_growth_parameters.no_fail_layer * p.horizon()));
+      }
     if (m_growth_parameters.active())
       {
         require(m_parameters.time.analysis == "dynamic",
@@ -219,11 +247,14 @@ namespace peridsif::solver
     m_forces = std::make_unique<ospd::ForceEvaluator>(m_bonds, m_positions, m_material);
     if (m_local)
       m_forces->set_distribution(&m_local->distribution);
+    if (m_failure)
+      m_forces->screen_stretch(m_failure->screen_threshold());
   }
 
   std::uint64_t PdSolver::cut_bonds_global() const
   {
-    const double n = m_cutter ? double(m_cutter->n_cut()) : 0.;
+    const double n = m_cutter ? double(m_cutter->n_cut()) :
+                     m_failure ? double(m_failure->n_broken()) : 0.;
     return static_cast<std::uint64_t>(m_local ? parallel::sum(n) : n);
   }
 
@@ -307,16 +338,55 @@ namespace peridsif::solver
       run_dynamic();
   }
 
+  std::vector<double> PdSolver::gather_owned(const std::vector<double> &values,
+                                             const unsigned int         components) const
+  {
+    if (!m_local)
+      return values;
+    return m_all_owned->gather(values, components);
+  }
+
+  std::vector<double> PdSolver::new_damage() const
+  {
+    // the fraction of each particle's bonds (pre-crack ones included in the
+    // count) that broke during the run
+    const std::size_t   n = m_bonds.n_particles();
+    std::vector<double> d(n, 0.);
+    if (!m_failure)
+      return d;
+    const auto &broken = m_failure->broken_counts();
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        const double total =
+          static_cast<double>(m_bonds.offsets[i + 1] - m_bonds.offsets[i]) + m_bonds.n_cut[i];
+        d[i] = total > 0. ? broken[i] / total : 0.;
+      }
+    return d;
+  }
+
   void PdSolver::output_results()
   {
+    if (m_failure && on_crack_output)
+      on_crack_output(m_state);
     if (!m_output->write)
       return;
     if (m_local)
       m_forces->update_ghosts(m_state.displacement);
     std::vector<double> stress;
     m_forces->collapsed_stress(m_state.displacement, stress);
-    const auto damage =
-      m_cutter ? bonds::damage(m_bonds, m_cutter->cut_counts()) : bonds::damage(m_bonds);
+    const auto damage = m_cutter  ? bonds::damage(m_bonds, m_cutter->cut_counts()) :
+                        m_failure ? bonds::damage(m_bonds, m_failure->broken_counts()) :
+                                    bonds::damage(m_bonds);
+    if (m_failure)
+      {
+        const auto new_damage = this->new_damage();
+        m_output->fields->write(m_state.time, {{"displacement", 2, &m_state.displacement},
+                                               {"velocity", 2, &m_state.velocity},
+                                               {"damage", 1, &damage},
+                                               {"new_damage", 1, &new_damage},
+                                               {"stress", 4, &stress}});
+        return;
+      }
     m_output->fields->write(m_state.time, {{"displacement", 2, &m_state.displacement},
                                            {"velocity", 2, &m_state.velocity},
                                            {"damage", 1, &damage},
@@ -449,6 +519,8 @@ namespace peridsif::solver
     w.put("force", force);
     w.put("integrator", integrator.accounts());
     w.put("cut bonds", n_cut);
+    if (m_failure)
+      w.put("broken bonds", m_failure->broken_pairs());
     w.put("weighted volumes now", m_sums);
     w.put("next field time", m_output->next_time);
     w.put("field times", m_output->fields ? m_output->fields->times() : std::vector<double>());
@@ -497,6 +569,14 @@ namespace peridsif::solver
     const std::uint64_t n_cut = r.get_integer("cut bonds");
     if (m_cutter)
       m_cutter->cut_until(m_state.time, m_bonds, *m_forces);
+    if (m_failure)
+      {
+        m_failure->restore(r.get_doubles("broken bonds"), {}, *m_forces);
+        // the stretch screen of the checkpoint's step, as the run that wrote
+        // it had it (the same bonds, weighted volumes and displacement)
+        std::vector<double> force;
+        m_forces->evaluate(m_state.displacement, force);
+      }
     require(cut_bonds_global() == n_cut,
             "the checkpoint '" + r.file() + "' does not fit this run: the bonds cut by its time "
             "differ");
@@ -505,7 +585,7 @@ namespace peridsif::solver
     m_output->next_time = r.get_double("next field time");
     const auto field_times = r.get_doubles("field times");
     if (m_output->fields)
-      m_output->fields->resume(field_times, field_layout());
+      m_output->fields->resume(field_times, field_layout(m_failure != nullptr));
     m_next_checkpoint = r.get_double("next checkpoint time");
     m_worst_balance   = r.get_double("worst energy balance");
     m_balance_warned  = r.get_integer("energy balance warned") != 0;
@@ -523,6 +603,28 @@ namespace peridsif::solver
     dynamics::CentralDifference integrator(*m_forces, m_bc, m_volumes, m_material.density,
                                            m_time_step,
                                            [&loads](double t) { return loads.time_factor(t); });
+    if (m_failure)
+      integrator.before_forces = [this, &integrator](double) {
+        const auto start = std::chrono::steady_clock::now();
+        // the neighbours' displacements at the new time: both ends of a bond
+        // across two pieces test the same numbers (bond_failure.h)
+        if (m_local)
+          m_forces->update_ghosts(m_state.displacement);
+        const auto &due        = m_failure->find(m_state.displacement, m_forces->screened_blocks());
+        double      dissipated = 0.;
+        if (!due.empty())
+          {
+            const double before = m_forces->strain_energy(m_state.displacement, m_volumes, due);
+            m_failure->apply(*m_forces);
+            dissipated = before - m_forces->strain_energy(m_state.displacement, m_volumes, due);
+          }
+        if (m_local)
+          integrator.add_dissipated_energy(parallel::sum(dissipated));
+        else if (!due.empty())
+          integrator.add_dissipated_energy(dissipated);
+        m_cut_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      };
     if (m_cutter)
       integrator.before_forces = [this, &integrator](const double t) {
         const auto start = std::chrono::steady_clock::now();
@@ -649,6 +751,8 @@ namespace peridsif::solver
          << " J/m, work of the loads " << e.external_work << " J/m";
     if (m_cutter)
       line << ", dissipated by the cut bonds " << e.dissipated << " J/m";
+    if (m_failure)
+      line << ", dissipated by the broken bonds " << e.dissipated << " J/m";
     line << "; energy balance within " << std::setprecision(3) << 100. * std::abs(m_worst_balance)
          << " % of the energy put in" << (m_balance_warned ? " (ABOVE Output/Energy tolerance)" : "")
          << std::setprecision(6);
@@ -678,6 +782,11 @@ namespace peridsif::solver
         line << "; crack growth: " << std::size_t(counts[0]) << " of " << std::size_t(counts[1])
              << " scheduled bonds cut in " << m_cut_seconds << " s";
       }
+    if (m_failure)
+      line << "; fracture: " << cut_bonds_global() << " directed bonds broken (s_c = "
+           << m_failure->critical_stretch() << "), " << m_cut_seconds << " s breaking ("
+           << std::setprecision(3) << (elapsed > 0. ? 100. * m_cut_seconds / elapsed : 0.)
+           << " % of the steps' time)" << std::setprecision(6);
     log(line.str());
   }
 

@@ -37,8 +37,9 @@ namespace peridsif::growth
   {
     enum class Mode
     {
-      none,      ///< stationary cracks
-      prescribed ///< the listed tips run along their paths at the given speed
+      none,       ///< stationary cracks
+      prescribed, ///< the listed tips run along their paths at the given speed
+      spontaneous ///< the particle model breaks overstretched bonds (bond_failure.h)
     };
     Mode mode = Mode::none;
     /// The running tips, as indices into Domain::tips() (0-based, as the tip
@@ -56,7 +57,21 @@ namespace peridsif::growth
     /// The entries as written (for messages and the used parameters).
     std::string speed_text, path_text;
 
-    bool active() const { return mode != Mode::none; }
+    /// Spontaneous fracture: G_c (J/m^2), the criterion, the named edges
+    /// whose layer of No-fail layer horizons never breaks, and the tip
+    /// tracking's damage threshold and speed window (s).
+    double                   fracture_energy = 0.;
+    std::string              criterion       = "critical stretch";
+    std::vector<std::string> no_fail_zones;
+    double                   no_fail_layer    = 1.;
+    double                   damage_threshold = 0.25;
+    double                   speed_window     = 0.;
+
+    /// Prescribed growth (the tips run along given paths; both models).
+    bool active() const { return mode == Mode::prescribed; }
+    /// Spontaneous fracture (the particle model alone decides; the finite
+    /// element model keeps the crack stationary).
+    bool spontaneous() const { return mode == Mode::spontaneous; }
     /// The largest speed of the history (m/s).
     double max_speed() const;
 

@@ -44,6 +44,23 @@ namespace peridsif::ospd
                              std::vector<double>       &a,
                              std::vector<double>       &b);
 
+  /**
+   * A screen for overstretched bonds that the force pass applies on the
+   * way (growth::BondFailure): it sets @p flagged[block] to 1 when a bond of
+   * the block has xi.eta > @p threshold |xi|^2, tested as
+   * (xi.eta) c/|xi|^2 > threshold c from the bond's two weights (no
+   * division, a zero weight never passes), and to 0 otherwise. Only padded
+   * blocks and rows are screened: lattice-stencil blocks share their
+   * weights and cannot lose a bond, and get 0. The test is in the weights'
+   * single precision, so a caller makes its decision with an exact test on
+   * the flagged blocks and a threshold with a margin below it.
+   */
+  struct StretchScreen
+  {
+    double                     threshold = 0.;
+    std::vector<std::uint8_t> *flagged   = nullptr; ///< one entry per block of 8 particles
+  };
+
   /// Force density f_i (N/m^3 per unit thickness), interleaved, from the
   /// displacement components and the factors of compute_force_factors().
   /// Both passes take an optional list of the aligned blocks of 8 particles
@@ -56,7 +73,8 @@ namespace peridsif::ospd
                      const std::vector<double> &a,
                      const std::vector<double> &b,
                      std::vector<double>       &force,
-                     const std::vector<std::uint32_t> *blocks = nullptr);
+                     const std::vector<std::uint32_t> *blocks = nullptr,
+                     const StretchScreen              *screen = nullptr);
 
   /// Scratch space and the two passes together.
   class ForceEvaluator
@@ -86,6 +104,15 @@ namespace peridsif::ospd
     /// strain_energy() read the neighbours' displacements from their
     /// argument, so a distributed caller updates it first.
     void update_ghosts(std::vector<double> &displacement);
+
+    /**
+     * Screen the bonds for a stretch xi.eta / |xi|^2 above @p threshold in
+     * every evaluate() from now on (see StretchScreen); a threshold <= 0
+     * switches it off. The flags of the last evaluate() are in
+     * screened_blocks().
+     */
+    void screen_stretch(double threshold);
+    const std::vector<std::uint8_t> &screened_blocks() const { return m_flagged; }
 
     const std::vector<double> &weighted_volume() const { return m_weighted_volume; }
     /// Recompute the weighted volume of the listed @p particles from their
@@ -132,5 +159,8 @@ namespace peridsif::ospd
     const Distribution *m_distribution = nullptr;
     // the blocks that read no ghost, and the others (distributed)
     std::vector<std::uint32_t> m_interior_blocks, m_boundary_blocks;
+    // the stretch screen (off while m_screen.threshold <= 0)
+    StretchScreen             m_screen;
+    std::vector<std::uint8_t> m_flagged;
   };
 } // namespace peridsif::ospd

@@ -12,6 +12,7 @@
 #include <peridsif/dynamics/integrator.h>
 #include <peridsif/geometry/domain.h>
 #include <peridsif/growth/bond_cutting.h>
+#include <peridsif/growth/bond_failure.h>
 #include <peridsif/growth/crack_growth.h>
 #include <peridsif/ospd/kernels.h>
 #include <peridsif/parallel/communication.h>
@@ -75,6 +76,20 @@ namespace peridsif::solver
     /// Called at time 0 and after every step of a dynamic run (once at the
     /// end of a quasi-static one), e.g. to extract stress intensity factors.
     std::function<void(const dynamics::State &)> on_step;
+    /// Spontaneous fracture: called at every field output time (Output/Field
+    /// interval, and the end), whether fields are written or not, e.g. to
+    /// track the tips.
+    std::function<void(const dynamics::State &)> on_crack_output;
+    /// Spontaneous fracture: per local particle, the fraction of its bonds
+    /// broken during the run (0 otherwise).
+    std::vector<double> new_damage() const;
+    /// @p values (@p components per local particle) of the whole plate in
+    /// global-id order on rank 0 (empty elsewhere); @p values itself on one
+    /// process. Collective.
+    std::vector<double> gather_owned(const std::vector<double> &values,
+                                     unsigned int               components) const;
+    /// The bond failure of spontaneous fracture (null otherwise).
+    const growth::BondFailure *bond_failure() const { return m_failure.get(); }
 
     const geometry::Domain             &domain() const { return m_domain; }
     /// The particles of this process (distributed: its owned ones, then
@@ -97,6 +112,9 @@ namespace peridsif::solver
     std::shared_ptr<const growth::PrescribedGrowth> growth() const { return m_growth; }
     /// The bond cutter of the prescribed growth (null for stationary cracks).
     const growth::BondCutter *bond_cutter() const { return m_cutter.get(); }
+    /// The particle spacing d and the horizon delta (m).
+    double spacing() const { return m_parameters.peridynamics.particle_spacing; }
+    double horizon() const { return m_parameters.peridynamics.horizon(); }
     /// Time/End time (s).
     double      end_time() const { return m_parameters.time.end_time; }
     double      time_step() const { return m_time_step; }
@@ -168,6 +186,7 @@ namespace peridsif::solver
     growth::CrackGrowthParameters         m_growth_parameters;
     std::shared_ptr<const growth::PrescribedGrowth> m_growth;
     std::unique_ptr<growth::BondCutter>   m_cutter;
+    std::unique_ptr<growth::BondFailure>  m_failure;
     double                                m_cut_seconds = 0.;
     dynamics::BoundaryConditions          m_bc;
     dynamics::State                       m_state;

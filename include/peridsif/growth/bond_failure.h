@@ -1,0 +1,203 @@
+#pragma once
+/**
+ * @file bond_failure.h
+ * Spontaneous fracture in the particle model (Crack growth/Mode =
+ * spontaneous): a bond breaks, for good, when its stretch passes the
+ * critical stretch s_c that the fracture energy G_c gives for the model in
+ * use; the weighted volumes of its particles then follow (Le, Chan &
+ * Schwartz's model normalises the dilatation and the deviatoric part by
+ * them).
+ *
+ * The critical stretch (derivation; RUNNING_CRACKS.md section 4 asks for
+ * the model's own). In the OSPD model of ospd/material.h the strain energy
+ * density of particle i is
+ *   W_i = (kappa - 2 G)/2 theta_i^2 + (4 G/m_i) sum_j c_ij e_ij^2,
+ *   theta_i = (2/m_i) sum_j c_ij |xi| e_ij,  c_ij = omega beta V_j,
+ * kappa = lambda* + G the 2D bulk modulus. W_i is split over the bonds
+ * exactly, W_i = sum_j w_ij, by giving each bond its own deviatoric term
+ * and its share theta_ij = (2/m_i) c_ij |xi| e_ij of the dilatation:
+ *   w_ij = (kappa - 2 G)/2 theta_i theta_ij + (4 G/m_i) c_ij e_ij^2.
+ * At a uniform stretch s (e = s |xi|, theta = 2 s) this is
+ *   w_ij = 2 kappa s^2 c_ij |xi|^2 / m_i
+ * (G drops out: the dilatational and the deviatoric parts add up to the
+ * bulk modulus). The energy to break every bond across a straight line,
+ * per unit length, both ends of each bond counted, is then in the
+ * continuum
+ *   G = 2 int_0^delta dz int_{xi_y < -z} 2 kappa s^2 omega |xi|^2 / m dA
+ *     = (4 kappa s^2 / pi) rho delta,   rho = int_0^1 omega r^4 dr / int_0^1 omega r^3 dr
+ * (m = 2 pi int omega r^3 dr delta^4, and int_0^delta dz over the bonds
+ * below -z gives |xi_y|), so
+ *   s_c = sqrt( pi G_c / (4 kappa rho delta) ),
+ * rho = 4/5 (constant omega), 2/3 (conical), 0.7589 (Gaussian
+ * exp(-|xi|^2/delta^2)). With omega = 1/|xi| (rho = 3/4) it is exactly Ha
+ * & Bobaru's bond-based s_0 in both plane theories, where kappa = 2 G.
+ * tests/test_bond_failure.cc sums w_ij over the bonds of a lattice that
+ * cross a line (partial volumes, the discrete m_i) against G_c. Whether
+ * the energy a running crack releases in this model is G_c is a separate
+ * question, measured in the same tests and in the README.
+ *
+ * The stretch tested is the model's own linearised one, xi.eta / |xi|^2,
+ * in double precision from the positions and displacements, which is the
+ * same number, bit for bit, from both ends of a bond (x_j - x_i and
+ * u_j - u_i change sign exactly): both ends break in the same step, also
+ * when they lie on two processes, without a message. The force pass
+ * screens the bonds on the way (ospd::StretchScreen) at a threshold of
+ * screen_fraction s_c; the bonds of the blocks it flags are tested
+ * exactly before the next force evaluation, at the new displacement. A
+ * bond therefore breaks at the first step at which its stretch is above
+ * s_c after having been above screen_fraction s_c one step before (a
+ * stretch that jumps from below 0.8 s_c to above s_c in one step breaks
+ * one step late).
+ *
+ * Bonds with an end in a no-fail zone (the particles within a layer of
+ * named edges, e.g. the loaded ones) never break. The particles that may
+ * lose bonds are taken off the lattice stencil at set-up (their weights
+ * then live in the bond arrays), once.
+ */
+#include <peridsif/base/point.h>
+#include <peridsif/bonds/bond_list.h>
+#include <peridsif/ospd/kernels.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace peridsif::growth
+{
+  /// rho = int_0^1 omega r^4 dr / int_0^1 omega r^3 dr of an influence function
+  /// (see the file comment).
+  double influence_moment_ratio(bonds::Influence influence);
+
+  /**
+   * The critical stretch of the file comment, s_c = sqrt(pi G_c / (4 kappa
+   * rho delta)).
+   * @param[in] fracture_energy G_c (J/m^2), > 0
+   * @param[in] bulk_modulus kappa = lambda* + G of the 2D theory in use (Pa)
+   * @param[in] horizon delta (m)
+   * @param[in] influence the influence function (for rho)
+   */
+  double critical_stretch(double fracture_energy, double bulk_modulus, double horizon,
+                          bonds::Influence influence);
+
+  /**
+   * The bond's share w_ij (J/m^3, per unit volume of particle i) of W_i for
+   * @p displacement (interleaved), see the file comment: calls
+   * f(bond b, neighbour j, w_ij) for every bond of particle @p i. For tests
+   * and diagnostics.
+   */
+  template <typename F>
+  void for_each_bond_energy(const bonds::BondList &bonds, const std::vector<double> &positions,
+                            const std::vector<double> &displacement,
+                            const std::vector<double> &weighted_volume,
+                            const ospd::Material &material, std::size_t i, F &&f);
+
+  class BondFailure
+  {
+  public:
+    /**
+     * @param[in,out] bonds the bond list (kept by reference): breakable
+     *   particles leave the stencil and the blocks are laid out again (its
+     *   bonds do not change); broken bonds keep their place with zero weights
+     * @param[in] positions reference positions, interleaved (local
+     *   particles: owned, then ghosts)
+     * @param[in] critical_stretch s_c, > 0
+     * @param[in] no_fail one flag per local particle: 1 = in a no-fail zone
+     *   (every bond with an end there is kept); empty = none
+     * @param[in] screen_fraction the screen's threshold as a fraction of
+     *   s_c, in (0, 1]
+     */
+    BondFailure(bonds::BondList &bonds, const std::vector<double> &positions,
+                double critical_stretch, std::vector<std::uint8_t> no_fail,
+                double screen_fraction = 0.8);
+
+    double critical_stretch() const { return m_critical_stretch; }
+    /// The screen's threshold for ospd::ForceEvaluator::screen_stretch().
+    double screen_threshold() const { return m_screen_fraction * m_critical_stretch; }
+
+    /**
+     * Find the bonds to break at @p displacement (interleaved, ghosts
+     * current): those of the particles in the blocks @p flagged (from the
+     * last force pass) whose exact stretch is above s_c. Returns the
+     * particles that would lose a bond (sorted), whose strain energy the
+     * break changes; apply() breaks them.
+     */
+    const std::vector<std::uint32_t> &find(const std::vector<double>        &displacement,
+                                           const std::vector<std::uint8_t> &flagged);
+    /// Break the bonds found by find(): zero weights, then the weighted
+    /// volumes of their particles. @return the number of directed bonds broken
+    std::size_t apply(ospd::ForceEvaluator &forces);
+
+    /// Directed bonds broken so far (on this process's rows).
+    std::size_t n_broken() const { return m_n_broken; }
+    /// Per particle, the bonds broken so far (for the damage field).
+    const std::vector<std::uint32_t> &broken_counts() const { return m_broken_count; }
+    /// Per particle, whether it is in a no-fail zone.
+    const std::vector<std::uint8_t> &no_fail() const { return m_no_fail; }
+
+    /**
+     * The broken bonds as (particle, neighbour) pairs of @p ids (e.g. global
+     * ids; local indices when empty), for checkpoints.
+     */
+    std::vector<double> broken_pairs(const std::vector<std::uint64_t> &ids = {}) const;
+    /// Break the bonds of @p pairs (from broken_pairs() with the same @p ids)
+    /// found in this process's rows. @return how many were broken
+    std::size_t restore(const std::vector<double> &pairs, const std::vector<std::uint64_t> &ids,
+                        ospd::ForceEvaluator &forces);
+
+  private:
+    bonds::BondList           &m_bonds;
+    const std::vector<double> &m_positions;
+    double                     m_critical_stretch;
+    double                     m_screen_fraction;
+    std::vector<std::uint8_t>  m_no_fail;
+    std::vector<std::uint32_t> m_broken_count;
+    std::size_t                m_n_broken = 0;
+    struct Break
+    {
+      std::uint32_t particle;
+      std::uint64_t bond;
+    };
+    std::vector<Break>         m_found;
+    std::vector<std::uint32_t> m_changed;
+    /// Zero the weights of bond @p b of particle @p i (once).
+    bool break_bond(std::uint32_t i, std::uint64_t b);
+  };
+
+  /**
+   * The no-fail flags of the particles at @p positions (interleaved): 1
+   * within @p thickness of the segments @p segments.
+   */
+  std::vector<std::uint8_t> no_fail_flags(const std::vector<double>   &positions,
+                                          const std::vector<Segment2> &segments,
+                                          double                       thickness);
+
+  // ------------------------------------------------------------- implementation
+  template <typename F>
+  void for_each_bond_energy(const bonds::BondList &bonds, const std::vector<double> &positions,
+                            const std::vector<double> &displacement,
+                            const std::vector<double> &weighted_volume,
+                            const ospd::Material &material, const std::size_t i, F &&f)
+  {
+    // the terms of ForceEvaluator::strain_energy(): with xe = xi.eta = |xi| e,
+    // theta = (2/m) sum c xe and c e^2 = (c/|xi|^2) xe^2
+    const double G  = material.shear_modulus();
+    const double lg = material.lambda_star() - G; // kappa - 2 G
+    const double m  = weighted_volume[i];
+    if (!(m > 0.))
+      return;
+    const auto *x = positions.data(), *u = displacement.data();
+    const auto  xe = [&](const std::uint32_t j) {
+      return (x[2 * j] - x[2 * i]) * (u[2 * j] - u[2 * i]) +
+             (x[2 * j + 1] - x[2 * i + 1]) * (u[2 * j + 1] - u[2 * i + 1]);
+    };
+    double sum = 0.;
+    bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c, float) {
+      sum += c * xe(j);
+    });
+    const double theta = 2. * sum / m;
+    bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, const float c,
+                                 const float c2) {
+      const double e = xe(j);
+      f(b, j, 0.5 * lg * theta * (2. * c * e / m) + 4. * G / m * c2 * e * e);
+    });
+  }
+} // namespace peridsif::growth
