@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 
 using namespace peridsif;
@@ -231,7 +232,7 @@ TEST(TipTracking, BranchedCrack)
       ASSERT_EQ(tips.size(), 2u);
       ASSERT_EQ(branches.size(), 3u);
       EXPECT_EQ(branches[0].parent, 0u);
-      EXPECT_FALSE(branches[0].active == false);
+      EXPECT_TRUE(branches[0].active); // the stem, found up to the fork
       for (unsigned int b = 1; b < 3; ++b)
         EXPECT_EQ(branches[b].parent, 0u);
       EXPECT_NE(tips[0].branch, tips[1].branch);
@@ -340,4 +341,181 @@ TEST(TipTracking, CrackAdvancingAtConstantSpeed)
     }
   std::printf("advancing: worst tip error %.2f d, worst speed error %.3f v\n", worst_position,
               worst_speed);
+}
+
+namespace
+{
+  /// A crack that runs at speed v from the pre-crack tip for 15 d, then forks
+  /// into two arms at +-20 degrees that run on at v: its polyline at @p t.
+  std::vector<Segment2> forking_crack(const double t, const double v)
+  {
+    const Point2 tip0{x0, 0.};
+    const double stem = 15. * d, a = v * t;
+    if (a <= stem)
+      return polyline({tip0, tip0 + Point2{a, 0.}});
+    const Point2 fork = tip0 + Point2{stem, 0.};
+    auto         s    = polyline({tip0, fork, fork + heading(20.) * (a - stem)});
+    s.push_back({fork, fork + heading(-20.) * (a - stem)});
+    return s;
+  }
+
+  void expect_same(const std::vector<TrackedTip> &a, const std::vector<TrackedTip> &b)
+  {
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t k = 0; k < a.size(); ++k)
+      {
+        EXPECT_EQ(a[k].id, b[k].id);
+        EXPECT_EQ(a[k].branch, b[k].branch);
+        EXPECT_EQ(a[k].parent, b[k].parent);
+        EXPECT_TRUE(a[k].position == b[k].position);
+        EXPECT_TRUE(a[k].direction == b[k].direction);
+        EXPECT_EQ(a[k].speed, b[k].speed);
+        EXPECT_EQ(a[k].advance, b[k].advance);
+      }
+  }
+
+  void expect_same(const std::vector<growth::Branch> &a, const std::vector<growth::Branch> &b)
+  {
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t k = 0; k < a.size(); ++k)
+      {
+        EXPECT_EQ(a[k].id, b[k].id);
+        EXPECT_EQ(a[k].parent, b[k].parent);
+        EXPECT_EQ(a[k].active, b[k].active);
+        ASSERT_EQ(a[k].path.size(), b[k].path.size());
+        for (std::size_t i = 0; i < a[k].path.size(); ++i)
+          EXPECT_TRUE(a[k].path[i] == b[k].path[i]);
+      }
+  }
+} // namespace
+
+// The same points in another order give the same tips and branches, to the bit.
+TEST(TipTracking, IndependentOfTheOrderOfThePoints)
+{
+  const auto         &lattice = plate();
+  const double        v = 1500., dt = 1.e-6;
+  std::vector<Point2> points;
+  std::vector<double> damage;
+  auto                o = options();
+  o.speed_window        = 4. * dt;
+  TipTracker   in_order({{{x0, 0.}, {1., 0.}}}, o), shuffled({{{x0, 0.}, {1., 0.}}}, o);
+  std::mt19937 random(7);
+  for (int k = 1; k <= 30; ++k)
+    {
+      lattice.damage(polyline({{0., 0.}, {x0, 0.}}), forking_crack(k * dt, v), points, damage);
+      const auto              &a = in_order.update(k * dt, points, damage);
+      std::vector<std::size_t> order(points.size());
+      for (std::size_t i = 0; i < order.size(); ++i)
+        order[i] = i;
+      std::shuffle(order.begin(), order.end(), random);
+      std::vector<Point2> p;
+      std::vector<double> w;
+      for (const auto i : order)
+        {
+          p.push_back(points[i]);
+          w.push_back(damage[i]);
+        }
+      expect_same(a, shuffled.update(k * dt, p, w));
+    }
+  expect_same(in_order.branches(), shuffled.branches());
+}
+
+TEST(TipTracking, BadInputThrows)
+{
+  auto o    = options();
+  o.spacing = -1.e-3;
+  EXPECT_THROW(TipTracker({}, o), Error);
+  o         = options();
+  o.horizon = 0.;
+  EXPECT_THROW(TipTracker({}, o), Error);
+  o                  = options();
+  o.damage_threshold = 1.5;
+  EXPECT_THROW(TipTracker({}, o), Error);
+  o              = options();
+  o.speed_window = -1.;
+  EXPECT_THROW(TipTracker({}, o), Error);
+  EXPECT_THROW(TipTracker({{{0., 0.}, {2., 0.}}}, options()), Error); // not a unit direction
+
+  TipTracker tracker({{{0., 0.}, {1., 0.}}}, options());
+  EXPECT_THROW(tracker.update(1., {{0., 0.}, {d, 0.}}, {0.5}), Error); // sizes differ
+  EXPECT_THROW(tracker.update(1., {{0., 0.}}, {1.5}), Error);          // damage above 1
+  EXPECT_THROW(tracker.update(1., {{NAN, 0.}}, {0.5}), Error);         // not finite
+  tracker.update(1., {{0., 0.}}, {0.5});
+  EXPECT_THROW(tracker.update(1., {{0., 0.}}, {0.5}), Error); // not later
+  EXPECT_THROW(tracker.restore({1., 2., 3.}), Error);         // malformed
+  auto state = tracker.state();
+  state.pop_back();
+  EXPECT_THROW(tracker.restore(state), Error); // truncated
+  TipTracker other({{{0., 0.}, {0., 1.}}}, options());
+  EXPECT_THROW(other.restore(tracker.state()), Error); // other initial tips
+}
+
+// A run that stops at output 12 and continues from the checkpoint gives the
+// same tips and branches as the run that goes on, through the fork.
+TEST(TipTracking, CheckpointRoundTrip)
+{
+  const auto  &lattice = plate();
+  const double v = 1500., dt = 1.e-6;
+  auto         o = options();
+  o.speed_window = 5. * dt;
+  std::vector<Point2>                          points;
+  std::vector<double>                          damage;
+  const std::vector<std::pair<Point2, Point2>> initial{{{x0, 0.}, {1., 0.}}};
+  TipTracker                                   run(initial, o);
+  std::vector<double>                          checkpoint;
+  std::unique_ptr<TipTracker>                  restarted;
+  bool                                         forked = false;
+  for (int k = 0; k <= 30; ++k)
+    {
+      lattice.damage(polyline({{0., 0.}, {x0, 0.}}), forking_crack(k * dt, v), points, damage);
+      const auto &tips = run.update(k * dt, points, damage);
+      if (restarted)
+        {
+          expect_same(tips, restarted->update(k * dt, points, damage));
+          expect_same(run.branches(), restarted->branches());
+        }
+      if (k == 12)
+        {
+          checkpoint = run.state();
+          restarted  = std::make_unique<TipTracker>(initial, o);
+          restarted->restore(checkpoint);
+          expect_same(run.tips(), restarted->tips());
+          EXPECT_EQ(restarted->state(), checkpoint);
+        }
+      // one tip (id 0) before the fork is seen, two after it (ids 1, 2 on
+      // branches 1, 2 forking from the stem)
+      if (tips.size() == 2 && !forked)
+        {
+          forked = true;
+          std::printf("forking run: the fork is seen at output %d, arms %.1f d long\n", k,
+                      (k * dt * v - 15. * d) / d);
+        }
+      if (!forked)
+        {
+          ASSERT_EQ(tips.size(), 1u) << "output " << k;
+          EXPECT_EQ(tips[0].id, 0u);
+        }
+      else
+        {
+          ASSERT_EQ(tips.size(), 2u) << "output " << k;
+          EXPECT_EQ(tips[0].id, 1u);
+          EXPECT_EQ(tips[1].id, 2u);
+          EXPECT_EQ(tips[0].parent, 0u);
+          EXPECT_EQ(tips[1].parent, 0u);
+        }
+    }
+  EXPECT_TRUE(forked);
+  ASSERT_EQ(run.branches().size(), 3u);
+  // the arms' true tips at the end: 30 dt v - 15 d = 30 d from the fork
+  const Point2 fork{x0 + 15. * d, 0.};
+  for (const double side : {20., -20.})
+    {
+      const auto [tip, error] = nearest(run.tips(), fork + heading(side) * (30. * d));
+      EXPECT_LT(error, 2.); // the accuracy asked of the tracker
+      // each arm grows at v; a window of 5 outputs (7.5 d) and errors up to
+      // 0.5 d: 3 e / W = 0.2 v
+      EXPECT_NEAR(tip->speed, v, 0.2 * v);
+      std::printf("forking run: arm %+.0f deg tip error %.2f d, speed error %.3f v\n", side, error,
+                  std::abs(tip->speed - v) / v);
+    }
 }

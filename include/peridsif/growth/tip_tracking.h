@@ -91,9 +91,12 @@
  *
  * Limitations: the fork of a branching is placed where the arms' damage
  * bands separate, a few d downstream of the true branching point (about
- * 3 d / tan(half the angle between the arms)), and an arm counts once it
- * reaches branch_length beyond that; two cracks whose bands touch are one
- * set of damaged points, shared between their roots by geodesic distance;
+ * 3 d / tan(half the angle between the arms): 7 d at +-20 degrees, 4 d at
+ * +-30), and an arm counts once it reaches branch_length beyond that (so a
+ * fork at +-20 degrees is seen once its arms are about 16 d long, delta =
+ * 4 d; until then one tip is reported: between the arms' ends while
+ * their bands touch, then at the end of the farther arm); two cracks
+ * whose bands touch are one set of damaged points, shared between their roots by geodesic distance;
  * the neighbour radius 1.5 d suits lattice-like particle sets.
  */
 #include <peridsif/base/point.h>
