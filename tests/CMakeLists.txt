@@ -59,6 +59,16 @@ if(TARGET peridsif-cli AND PERIDSIF_PYTHON)
             --cli $<TARGET_FILE:peridsif-cli> --source ${PROJECT_SOURCE_DIR})
   set_tests_properties(fuzz_cli PROPERTIES TIMEOUT 1200 LABELS fuzz)
 endif()
+# The plots of spontaneous crack growth (issue 10): scripts/plot_crack.py on
+# synthetic runs (a crack that branches, no growth, many tips, 2 x 10^5 damage
+# rows) and its errors (exit status 1, one line on stderr). About 10 s; needs
+# matplotlib in ${PERIDSIF_PYTHON}. `ctest -L plots` runs it alone.
+if(PERIDSIF_PYTHON AND NOT PERIDSIF_MATPLOTLIB_MISSING)
+  add_test(NAME plot_crack
+    COMMAND ${PERIDSIF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_crack.py
+            --script ${PROJECT_SOURCE_DIR}/scripts/plot_crack.py)
+  set_tests_properties(plot_crack PROPERTIES TIMEOUT 120 LABELS plots)
+endif()
 peridsif_test(test_fem peridsif_fem peridsif_restart peridsif_growth peridsif_ospd peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
 # The distributed FEM model (issue 11): coarse case 1 under mpirun -np 1, 2,
 # 3 against the one-process model; its own main (the runs are children of the
