@@ -238,6 +238,20 @@ namespace peridsif::parameters
                       "Load history f(t): heaviside f = 1 for t >= 0; ramp f = min(1, t / "
                       "ramp time).");
     prm.declare_entry("Ramp time", "0", Double(0.), "Duration of the ramp (s).");
+    prm.declare_entry("Velocities", "", Anything(),
+                      "Prescribed velocities on named edges, 'edge: v_x v_y; edge: v_x v_y' "
+                      "(m/s), each component a number or 'free' (not driven). The driven "
+                      "components of the particles within the constraint layer of the edge "
+                      "follow u = v G(t), G the integral of the velocity time function; the "
+                      "work they do is part of the energy balance. Dynamic analysis of the "
+                      "particle model only; an edge may not also carry a traction or a "
+                      "constraint in a driven component.");
+    prm.declare_entry("Velocity time function", "step", Selection("step|ramp"),
+                      "Velocity history g(t): step g = 1 for t > 0 (the velocity jumps at "
+                      "t = 0+); ramp g = min(1, t / velocity ramp time). The tractions keep "
+                      "their own Time function.");
+    prm.declare_entry("Velocity ramp time", "0", Double(0.),
+                      "Duration of the velocity ramp (s), > 0 with the ramp.");
     prm.declare_entry("Clamped edges", "", Anything(),
                       "Comma-separated named edges whose particle layer is fixed (u = 0).");
     prm.declare_entry("Fixed x edges", "", Anything(),
@@ -266,6 +280,41 @@ namespace peridsif::parameters
                 "Loads/Tractions: '" + item + "' needs two numbers t_x t_y (Pa)");
         tractions.push_back(t);
       }
+    velocities.clear();
+    for (const auto &item : split_list(prm.get("Velocities"), ';'))
+      {
+        const auto colon = item.find(':');
+        require(colon != std::string::npos && colon > 0,
+                "Loads/Velocities: '" + item + "' is not of the form 'edge: v_x v_y'");
+        EdgeVelocity v;
+        v.edge = trim(item.substr(0, colon));
+        std::istringstream       values(item.substr(colon + 1));
+        std::vector<std::string> words;
+        for (std::string word; values >> word;)
+          words.push_back(word);
+        require(words.size() == 2, "Loads/Velocities: '" + item +
+                                     "' needs two components v_x v_y (m/s or 'free')");
+        const auto component = [&](const std::string &word, bool &driven, double &value) {
+          if (word == "free")
+            return;
+          const auto number = text::to_double(word);
+          require(number && std::isfinite(*number),
+                  "Loads/Velocities: '" + item + "': '" + word +
+                    "' is neither a finite velocity (m/s) nor 'free'");
+          driven = true;
+          value  = *number;
+        };
+        component(words[0], v.drive_x, v.vx);
+        component(words[1], v.drive_y, v.vy);
+        require(v.drive_x || v.drive_y,
+                "Loads/Velocities: '" + item + "' drives no component (both are 'free')");
+        for (const auto &other : velocities)
+          require(other.edge != v.edge,
+                  "Loads/Velocities: the edge '" + v.edge + "' is given more than once");
+        velocities.push_back(v);
+      }
+    velocity_time_function = prm.get("Velocity time function");
+    velocity_ramp_time     = prm.get_double("Velocity ramp time");
     time_function    = prm.get("Time function");
     ramp_time        = prm.get_double("Ramp time");
     clamped_edges    = split_list(prm.get("Clamped edges"));
@@ -275,6 +324,24 @@ namespace peridsif::parameters
     prm.leave_subsection();
     require(time_function != "ramp" || ramp_time > 0.,
             "Loads/Ramp time must be > 0 with the ramp time function");
+    require(velocity_time_function != "ramp" || velocity_ramp_time > 0.,
+            "Loads/Velocity ramp time must be > 0 with the ramp velocity time function");
+    // A driven component has its displacement prescribed: a traction or a
+    // constraint on the same edge and component would be overridden silently.
+    const auto listed = [](const std::vector<std::string> &edges, const std::string &edge) {
+      return std::find(edges.begin(), edges.end(), edge) != edges.end();
+    };
+    for (const auto &v : velocities)
+      {
+        const std::string what = "Loads/Velocities: the edge '" + v.edge + "' is driven in ";
+        for (const auto &t : tractions)
+          require(t.edge != v.edge || !((v.drive_x && t.tx != 0.) || (v.drive_y && t.ty != 0.)),
+                  what + "a component that Loads/Tractions also loads");
+        require(!listed(clamped_edges, v.edge),
+                "Loads/Velocities: the edge '" + v.edge + "' is driven and in Loads/Clamped edges");
+        require(!v.drive_x || !listed(fixed_x_edges, v.edge), what + "x and in Loads/Fixed x edges");
+        require(!v.drive_y || !listed(fixed_y_edges, v.edge), what + "y and in Loads/Fixed y edges");
+      }
   }
 
   // -------------------------------------------------------------------- Time
@@ -401,6 +468,9 @@ namespace peridsif::parameters
     time.parse_parameters(prm);
     output.parse_parameters(prm, case_directory);
     benchmark.parse_parameters(prm);
+    require(loads.velocities.empty() || time.analysis == "dynamic",
+            "Loads/Velocities: a prescribed velocity has no static meaning; use Time/Analysis = "
+            "dynamic");
   }
 
   void apply_override(ParameterHandler &prm, const std::string &assignment)

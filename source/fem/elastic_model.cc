@@ -1186,6 +1186,9 @@ namespace peridsif::fem
                                                 to_fracture(material_parameters.plane_condition));
       const double density = material_parameters.density;
       const bool   is_dynamic = case_parameters.time.analysis == "dynamic";
+      require(case_parameters.loads.velocities.empty(),
+              "Loads/Velocities: prescribed velocities are not supported in the FEM model "
+              "(the particle model only)");
 
       // Mesh.
       double max_support = 0.;

@@ -78,12 +78,27 @@ namespace peridsif
       double      ty = 0.;
     };
 
-    /// Subsection "Loads": tractions, constraints and the time function.
+    /// A prescribed velocity (v_x, v_y) in m/s on a named edge; a component
+    /// that is not driven is left free (drive_x, drive_y false).
+    struct EdgeVelocity
+    {
+      std::string edge;
+      bool        drive_x = false;
+      bool        drive_y = false;
+      double      vx      = 0.;
+      double      vy      = 0.;
+    };
+
+    /// Subsection "Loads": tractions, prescribed velocities, constraints and
+    /// the time functions.
     struct Loads
     {
       std::vector<EdgeTraction> tractions;
       std::string               time_function = "heaviside"; ///< heaviside|ramp
       double                    ramp_time     = 0.;          ///< s
+      std::vector<EdgeVelocity> velocities;
+      std::string               velocity_time_function = "step"; ///< step|ramp
+      double                    velocity_ramp_time     = 0.;     ///< s
       std::vector<std::string>  clamped_edges;
       std::vector<std::string>  fixed_x_edges;
       std::vector<std::string>  fixed_y_edges;
