@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace peridsif::dynamics
 {
@@ -18,6 +19,27 @@ namespace peridsif::dynamics
         best            = std::min(best, (p - (s.a + ab * t)).norm());
       }
     return best;
+  }
+
+  double VelocityHistory::factor(const double t) const
+  {
+    if (t <= 0.)
+      return 0.;
+    return ramp_time > 0. ? std::min(1., t / ramp_time) : 1.;
+  }
+
+  double VelocityHistory::integral(const double t) const
+  {
+    if (t <= 0.)
+      return 0.;
+    if (ramp_time > 0.)
+      return t < ramp_time ? 0.5 * t * t / ramp_time : t - 0.5 * ramp_time;
+    return t;
+  }
+
+  double VelocityHistory::rate(const double t) const
+  {
+    return ramp_time > 0. && t >= 0. && t < ramp_time ? 1. / ramp_time : 0.;
   }
 
   namespace
@@ -120,6 +142,50 @@ namespace peridsif::dynamics
     constrain(loads.clamped_edges, true, true, "Clamped edges");
     constrain(loads.fixed_x_edges, true, false, "Fixed x edges");
     constrain(loads.fixed_y_edges, false, true, "Fixed y edges");
+    // Driven edges, after the tractions and constraints: a driven component
+    // that another edge's layer also fixes, loads or drives at another
+    // velocity (at a corner) is refused rather than overridden.
+    if (!loads.velocities.empty())
+      {
+        bc.driven.assign(2 * n, 0);
+        bc.driven_velocity.assign(2 * n, 0.);
+        bc.velocity_history.ramp_time =
+          loads.velocity_time_function == "ramp" ? loads.velocity_ramp_time : 0.;
+        for (const auto &v : loads.velocities)
+          {
+            const auto members = layer(domain.edge(v.edge, "Loads/Velocities"), positions,
+                                       loads.constraint_layer * horizon);
+            require(owned_members(members) > 0., "Loads/Velocities: the edge '" + v.edge +
+                                                   "' has no particle in its constraint layer");
+            double conflicts = 0.;
+            for (const auto i : members)
+              for (const unsigned int c : {0u, 1u})
+                {
+                  if (!(c == 0 ? v.drive_x : v.drive_y))
+                    continue;
+                  const std::size_t k        = 2 * i + c;
+                  const double      velocity = c == 0 ? v.vx : v.vy;
+                  const bool        clash =
+                    bc.driven[k] ? bc.driven_velocity[k] != velocity :
+                                   (bc.fixed[k] != 0 || bc.body_force[k] != 0.);
+                  if (clash && i < n_owned)
+                    conflicts += 1.;
+                  bc.fixed[k]           = 1;
+                  bc.driven[k]          = 1;
+                  bc.driven_velocity[k] = velocity;
+                }
+            conflicts = total(conflicts);
+            require(conflicts == 0.,
+                    "Loads/Velocities: " + std::to_string(static_cast<std::size_t>(conflicts)) +
+                      " driven component(s) of the edge '" + v.edge +
+                      "' lie also in the layer of another edge that constrains, loads or drives "
+                      "them otherwise (at a corner); reduce Loads/Constraint layer or change the "
+                      "edges");
+          }
+        for (std::size_t i = 0; i < n_owned; ++i)
+          bc.n_driven += (bc.driven[2 * i] || bc.driven[2 * i + 1]) ? 1 : 0;
+        bc.n_driven = static_cast<std::size_t>(total(double(bc.n_driven)));
+      }
     bc.n_loaded = std::count(loaded.begin(), loaded.begin() + n_owned, 1);
     for (std::size_t i = 0; i < n_owned; ++i)
       bc.n_constrained += (bc.fixed[2 * i] || bc.fixed[2 * i + 1]) ? 1 : 0;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 #include <sstream>
+#include <utility>
 
 namespace peridsif::dynamics
 {
@@ -87,6 +88,30 @@ namespace peridsif::dynamics
     return 2. / std::sqrt(max_eigenvalue);
   }
 
+  namespace
+  {
+    /// The mean velocities per unit v0 of a driven component over the steps
+    /// before and after the whole step @p t: (G(t) - G(t - dt)) / dt and
+    /// (G(t + dt) - G(t)) / dt, G = 0 before t = 0 (at rest).
+    std::pair<double, double> driven_mean_velocities(const VelocityHistory &history,
+                                                     const double t, const double dt)
+    {
+      const double G = history.integral(t);
+      return {(G - history.integral(t - dt)) / dt, (history.integral(t + dt) - G) / dt};
+    }
+
+    /// The acceleration per unit v0 that the central-difference scheme needs
+    /// to reproduce the prescribed displacements at the whole step @p t,
+    /// (G(t + dt) - 2 G(t) + G(t - dt)) / dt^2: g'(t) on the ramp and after
+    /// it, and the kinks' jumps of g spread over one step (the step's 1/dt at
+    /// t = 0).
+    double driven_acceleration(const VelocityHistory &history, const double t, const double dt)
+    {
+      const auto [before, after] = driven_mean_velocities(history, t, dt);
+      return (after - before) / dt;
+    }
+  } // namespace
+
   CentralDifference::CentralDifference(ospd::ForceEvaluator         &forces,
                                        const BoundaryConditions     &bc,
                                        const std::vector<double>    &volumes,
@@ -109,8 +134,15 @@ namespace peridsif::dynamics
     state.displacement.resize(n2, 0.);
     state.velocity.resize(n2, 0.);
     state.acceleration.assign(n2, 0.);
+    const auto &history = m_bc.velocity_history;
+    const bool  any_driven = !m_bc.driven.empty();
     for (std::size_t k = 0; k < n2; ++k)
-      if (m_bc.fixed[k])
+      if (any_driven && m_bc.driven[k])
+        {
+          state.displacement[k] = m_bc.driven_velocity[k] * history.integral(state.time);
+          state.velocity[k]     = m_bc.driven_velocity[k] * history.factor(state.time);
+        }
+      else if (m_bc.fixed[k])
         state.displacement[k] = state.velocity[k] = 0.;
     if (before_forces)
       before_forces(state.time);
@@ -118,7 +150,9 @@ namespace peridsif::dynamics
     const double load = m_load_factor(state.time);
     for (std::size_t k = 0; k < n2; ++k)
       state.acceleration[k] =
-        m_bc.fixed[k] ? 0. : (state.force[k] + load * m_bc.body_force[k]) / m_density;
+        any_driven && m_bc.driven[k] ? m_bc.driven_velocity[k] * history.rate(state.time) :
+        m_bc.fixed[k]                ? 0. :
+                                       (state.force[k] + load * m_bc.body_force[k]) / m_density;
     m_external_work  = 0.;
     m_dissipated     = 0.;
     const Energy e0  = energy(state);
@@ -154,8 +188,34 @@ namespace peridsif::dynamics
     const Distribution *distribution = m_forces.distribution();
     const std::size_t n_owned = 2 * (distribution ? distribution->owned(n2 / 2) : n2 / 2);
     double            work     = 0.;
+    // Driven components: u = v0 G(t) exactly, the half-step velocity the
+    // mean v0 (G(t + dt) - G(t)) / dt over the step (with the step history
+    // v0 over the first step: the jump at t = 0+ is made in full by u(dt) =
+    // v0 dt), and at whole steps v = v0 g(t), a = v0 g'(t). The driving
+    // force is the one the scheme needs, F = V (rho a_h - f) with a_h the
+    // central difference of the prescribed u (see driven_acceleration());
+    // its work over the step is the trapezoid 1/2 (F(t) + F(t + dt)) du, as
+    // for the body forces, and keeps Energy::balance_error() at round-off
+    // (the step's impulse rho V v0 gives rho V v0^2 / 2, the kinetic energy
+    // it makes).
+    const auto &history    = m_bc.velocity_history;
+    const bool  any_driven = !m_bc.driven.empty();
+    const double G_old = any_driven ? history.integral(state.time) : 0.;
+    const double G_new = any_driven ? history.integral(state.time + dt) : 0.;
+    const double a_old = any_driven ? driven_acceleration(history, state.time, dt) : 0.;
+    const double a_new = any_driven ? driven_acceleration(history, state.time + dt, dt) : 0.;
     for (std::size_t k = 0; k < n2; ++k)
       {
+        if (any_driven && m_bc.driven[k])
+          {
+            const double v0 = m_bc.driven_velocity[k];
+            const double du = v0 * (G_new - G_old);
+            state.velocity[k]     = du / dt;
+            state.displacement[k] = v0 * G_new;
+            if (k < n_owned)
+              work += 0.5 * m_volumes[k / 2] * (m_density * v0 * a_old - state.force[k]) * du;
+            continue;
+          }
         state.velocity[k] += 0.5 * dt * state.acceleration[k];
         const double du = m_bc.fixed[k] ? 0. : dt * state.velocity[k];
         state.displacement[k] += du;
@@ -163,8 +223,6 @@ namespace peridsif::dynamics
         if (k < n_owned)
           work += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
       }
-    if (!distribution || !distribution->sum)
-      m_external_work += work; // (distributed: summed with the probe below)
     if (before_forces)
       before_forces(state.time + dt);
     m_forces.evaluate(state.displacement, state.force);
@@ -174,11 +232,24 @@ namespace peridsif::dynamics
     double probe = 0.;
     for (std::size_t k = 0; k < n2; ++k)
       {
+        if (any_driven && m_bc.driven[k])
+          {
+            const double v0 = m_bc.driven_velocity[k];
+            if (k < n_owned)
+              work += 0.5 * m_volumes[k / 2] * (m_density * v0 * a_new - state.force[k]) * v0 *
+                      (G_new - G_old);
+            state.acceleration[k] = v0 * history.rate(state.time + dt);
+            state.velocity[k]     = v0 * history.factor(state.time + dt);
+            probe += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
+            continue;
+          }
         state.acceleration[k] =
           m_bc.fixed[k] ? 0. : (state.force[k] + load_new * m_bc.body_force[k]) / m_density;
         state.velocity[k] = m_bc.fixed[k] ? 0. : state.velocity[k] + 0.5 * dt * state.acceleration[k];
         probe += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
       }
+    if (!distribution || !distribution->sum)
+      m_external_work += work; // (distributed: summed with the probe below)
     // every process stops at the same step: one sum of the work and the probe
     if (distribution && distribution->sum)
       {
@@ -207,12 +278,26 @@ namespace peridsif::dynamics
     const Distribution *distribution = m_forces.distribution();
     const std::size_t   n2 = 2 * (distribution ? distribution->owned(state.displacement.size() / 2) :
                                                  state.displacement.size() / 2);
+    // A driven component's share of the invariant is 1/2 rho V w_- w_+, its
+    // mean velocities over the steps before and after (v -/+ dt a / 2 but
+    // at the history's kinks): the correction is 1/2 rho V (w_- w_+ - v^2).
+    const bool any_driven = !m_bc.driven.empty();
+    const auto [w_before, w_after] =
+      any_driven ? driven_mean_velocities(m_bc.velocity_history, state.time, m_time_step) :
+                   std::pair<double, double>(0., 0.);
     for (std::size_t k = 0; k < n2; ++k)
       {
         const double V = m_volumes[k / 2];
         e.kinetic += 0.5 * m_density * V * state.velocity[k] * state.velocity[k];
         e.strain -= 0.5 * V * state.force[k] * state.displacement[k];
-        if (k < state.acceleration.size())
+        if (any_driven && m_bc.driven[k])
+          {
+            const double v0 = m_bc.driven_velocity[k];
+            e.scheme_correction += 0.5 * m_density * V *
+                                   (v0 * v0 * w_before * w_after -
+                                    state.velocity[k] * state.velocity[k]);
+          }
+        else if (k < state.acceleration.size())
           e.scheme_correction -= 0.125 * m_time_step * m_time_step * m_density * V *
                                  state.acceleration[k] * state.acceleration[k];
       }
@@ -266,6 +351,10 @@ namespace peridsif::dynamics
                                       std::vector<double>      &u,
                                       const std::function<void(std::size_t, double)> &progress)
   {
+    // (every process alike: n_driven counts the driven particles of all)
+    require(bc.n_driven == 0 && std::count(bc.driven.begin(), bc.driven.end(), 1) == 0,
+            "Loads/Velocities: a prescribed velocity has no static meaning; use Time/Analysis = "
+            "dynamic");
     const std::size_t n2 = bc.fixed.size();
     u.resize(n2, 0.);
     // Fictitious density: stable with dt = 1 when Lambda >= rho lambda_max / 4;

@@ -5,7 +5,8 @@
  * v += dt/2 a; u += dt v; a = (f(u) + b(t)) / rho; v += dt/2 a), the stable
  * time step estimated from the particle set by power iteration on the
  * linearised force operator, and adaptive dynamic relaxation (Kilic &
- * Madenci 2010) for quasi-static solutions.
+ * Madenci 2010) for quasi-static solutions. Driven components
+ * (BoundaryConditions::driven) follow their prescribed motion exactly.
  */
 #include <peridsif/base/parameters.h>
 #include <peridsif/dynamics/boundary_conditions.h>
@@ -81,12 +82,24 @@ namespace peridsif::dynamics
                       std::function<double(double)> load_factor);
 
     /// Set time 0 with the given (or zero) displacement and velocity and
-    /// compute the first acceleration.
+    /// compute the first acceleration (fixed components at rest, driven
+    /// ones at their prescribed u = v0 G(t), v = v0 g(t), a = v0 g'(t)).
     void initialize(State &state);
-    /// Advance one step. Throws InstabilityError at the step where a
-    /// displacement, velocity or acceleration stops being finite, and when
-    /// the energy exceeds what the loads and the initial state put in
-    /// (checked every @p check_interval steps).
+    /**
+     * Advance one step. A driven component moves to u = v0 G(t + dt)
+     * exactly; its half-step velocity is the mean over the step, so the
+     * step history's jump at t = 0+ is made in full over the first step
+     * (u(dt) = v0 dt; v = 0 at t = 0, v0 after). The work of the force that
+     * drives it, F = V (rho a_h - f) with a_h the central difference of the
+     * prescribed displacements (g' but at the history's kinks; the step's
+     * impulse as v0 / dt over the first step), is booked in
+     * Energy::external_work by the trapezoidal rule of the body forces.
+     *
+     * Throws InstabilityError at the step where a displacement, velocity
+     * or acceleration stops being finite, and when the energy exceeds what
+     * the loads and the initial state put in (checked every
+     * @p check_interval steps).
+     */
     void step(State &state);
     /// Energies of @p state (its force must belong to its displacement).
     Energy energy(const State &state) const;
@@ -136,7 +149,8 @@ namespace peridsif::dynamics
    * force of @p bc: fictitious density Lambda >= lambda_max rho / 4 (the
    * scheme is then stable with dt = 1), damping from the Rayleigh quotient of
    * the local stiffness. Stops when max |f + b| <= @p tolerance max |b|;
-   * throws peridsif::Error after @p max_iterations. In a distributed run
+   * throws peridsif::Error after @p max_iterations, and for driven
+   * components (a prescribed velocity has no static meaning). In a distributed run
    * (forces.distribution()) the residual and the damping come from the owned
    * entries of every process (a maximum and two sums per step), so every
    * process takes the same steps.
