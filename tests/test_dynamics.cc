@@ -8,6 +8,8 @@
 #include <peridsif/ospd/kernels.h>
 #include <peridsif/particles/seeding.h>
 
+#include <deal.II/base/parameter_handler.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -374,5 +376,304 @@ TEST(Dynamics, NonFiniteValueStopsTheRunAtItsStep)
     {
       EXPECT_NE(std::string(e.what()).find("step 4 "), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+    }
+}
+
+namespace
+{
+  /// G(t) of the velocity ramp of duration T, written out independently of
+  /// VelocityHistory: t^2 / (2T) on the ramp, t - T/2 after it.
+  double ramp_integral(const double t, const double T)
+  {
+    return t < T ? 0.5 * t * t / T : t - 0.5 * T;
+  }
+} // namespace
+
+TEST(Dynamics, DrivenEdgeFollowsItsVelocityAndKeepsTheEnergyBalance)
+{
+  // The left edge of a 4 x 4 mm plate driven at v0 in x (y free), with the
+  // ramp (T = 1 us, its kink inside a step) and with the step. The driven
+  // components are set to v0 G(t) at every step, not accumulated: they must
+  // equal v0 G(t) to round-off of G itself (tolerance 1e-14 relative), and
+  // v0 g(t) at whole steps. The work of the driving force F = V (rho a_h - f)
+  // closes the balance of the scheme's invariant exactly for the linear
+  // model, the step's impulse included: balance_error() within the 1e-10 of
+  // the step-load test (round-off over 300 steps).
+  const double d      = 2e-4;
+  const auto   domain = rectangle(4e-3, 4e-3);
+  Plate        plate(domain, d);
+  const double v0 = 16.5, T = 1e-6;
+  for (const std::string history : {"ramp", "step"})
+    {
+      parameters::Loads loads;
+      loads.tractions              = {};
+      loads.velocities             = {{"left", true, false, v0, 0.}};
+      loads.velocity_time_function = history;
+      loads.velocity_ramp_time     = history == "ramp" ? T : 0.;
+      const auto bc = dynamics::make_boundary_conditions(domain, plate.positions, plate.volumes, d,
+                                                         plate.horizon, loads);
+      // one horizon of columns: x < 4d, 4 of the 20 columns
+      EXPECT_EQ(bc.n_driven, 4u * 20u);
+      EXPECT_EQ(bc.n_constrained, bc.n_driven);
+      std::size_t n_flags = 0;
+      for (std::size_t i = 0; i < plate.size(); ++i)
+        {
+          EXPECT_EQ(bc.driven[2 * i + 1], 0);
+          if (bc.driven[2 * i])
+            {
+              ++n_flags;
+              EXPECT_EQ(bc.fixed[2 * i], 1);
+              EXPECT_EQ(bc.driven_velocity[2 * i], v0);
+              EXPECT_LT(plate.positions[2 * i], plate.horizon);
+            }
+        }
+      EXPECT_EQ(n_flags, bc.n_driven);
+      const double lambda =
+        dynamics::estimate_max_eigenvalue(*plate.forces, plate.material.density, bc.fixed);
+      const double dt = 0.7 * dynamics::critical_time_step(lambda);
+      dynamics::CentralDifference integrator(*plate.forces, bc, plate.volumes,
+                                             plate.material.density, dt, [](double) { return 1.; });
+      dynamics::State state;
+      integrator.initialize(state);
+      double worst_u = 0., worst_v = 0., worst_balance = 0.;
+      for (int s = 0; s < 300; ++s)
+        {
+          integrator.step(state);
+          const double t = state.time;
+          const double G = history == "ramp" ? ramp_integral(t, T) : t;
+          const double g = history == "ramp" ? std::min(1., t / T) : 1.;
+          for (std::size_t i = 0; i < plate.size(); ++i)
+            if (bc.driven[2 * i])
+              {
+                worst_u = std::max(worst_u, std::abs(state.displacement[2 * i] / (v0 * G) - 1.));
+                worst_v = std::max(worst_v, std::abs(state.velocity[2 * i] / (v0 * g) - 1.));
+              }
+          worst_balance = std::max(worst_balance, std::abs(integrator.energy(state).balance_error()));
+        }
+      const auto e = integrator.energy(state);
+      std::cout << history << " velocity over 300 steps (t = " << state.time
+                << " s): displacement error " << worst_u << ", velocity error " << worst_v
+                << ", work " << e.external_work << " J/m, balance error " << worst_balance
+                << std::endl;
+      EXPECT_GT(state.time, 1.5 * T);
+      EXPECT_GT(e.external_work, 0.);
+      EXPECT_LT(worst_u, 1e-14);
+      EXPECT_LT(worst_v, 1e-14);
+      EXPECT_LT(worst_balance, 1e-10);
+    }
+}
+
+TEST(Dynamics, DrivenEdgeSendsThePlaneWaveOfItsVelocity)
+{
+  // The left edge of a 60 x 12 mm strip driven at v0 = 16.5 m/s in x (ramp
+  // T = 0.5 us, short against the 8 us transit), rollers (u_y = 0 over one
+  // horizon) on the long sides: in the continuum a plane wave of uniaxial
+  // strain, with sigma_xx = -rho c_d v0 and v_x = v0 behind its front (c_d
+  // the plane-strain dilatational speed). At t = 6 us the full-level region
+  // reaches x = c_d (t - T) = 40 mm; averaged over 8 < x < 28 mm (past the
+  // driven layer and the ramp, behind the front's dispersive smear) and
+  // the middle 4 mm of the strip (two horizons from the roller layers).
+  // Tolerance 3 %: the interior's long-wave stiffness is c_d^2 rho up to the
+  // lattice error (< 0.5 %); the ringing that the lattice's dispersion
+  // leaves behind the front averages out over the window but not fully; the
+  // softer PD skin layers along the rollers (the skin effect, fewer bonds)
+  // carry the wave a little slower and pull on the middle through shear.
+  const double L = 0.06, H = 0.012, d = 2e-4;
+  const auto   domain = rectangle(L, H);
+  Plate        plate(domain, d);
+  const double v0 = 16.5, T = 0.5e-6;
+  parameters::Loads loads;
+  loads.tractions              = {};
+  loads.velocities             = {{"left", true, false, v0, 0.}};
+  loads.velocity_time_function = "ramp";
+  loads.velocity_ramp_time     = T;
+  loads.fixed_y_edges          = {"top", "bottom"};
+  const auto bc = dynamics::make_boundary_conditions(domain, plate.positions, plate.volumes, d,
+                                                     plate.horizon, loads);
+  const double lambda =
+    dynamics::estimate_max_eigenvalue(*plate.forces, plate.material.density, bc.fixed);
+  const double dt = 0.7 * dynamics::critical_time_step(lambda);
+  dynamics::CentralDifference integrator(*plate.forces, bc, plate.volumes, plate.material.density,
+                                         dt, [](double) { return 1.; });
+  dynamics::State state;
+  integrator.initialize(state);
+  while (state.time < 6e-6)
+    integrator.step(state);
+  std::vector<double> stress;
+  plate.forces->collapsed_stress(state.displacement, stress);
+  double sxx = 0., vx = 0., n = 0.;
+  for (std::size_t i = 0; i < plate.size(); ++i)
+    {
+      const double x = plate.positions[2 * i], y = plate.positions[2 * i + 1];
+      if (x < 0.008 || x > 0.028 || std::abs(y - 0.5 * H) > 0.002)
+        continue;
+      sxx += stress[4 * i];
+      vx += state.velocity[2 * i];
+      n += 1.;
+    }
+  sxx /= n;
+  vx /= n;
+  const double rho = plate.material.density, c_d = plate.material.dilatational_wave_speed();
+  const auto   e   = integrator.energy(state);
+  std::cout << "plane wave of a driven edge at t = " << state.time << " s: sigma_xx = " << sxx
+            << " Pa (-rho c_d v0 = " << -rho * c_d * v0 << "), v_x = " << vx << " m/s (v0 = " << v0
+            << "), over " << n << " particles; balance error " << e.balance_error() << std::endl;
+  EXPECT_NEAR(sxx / (-rho * c_d * v0), 1., 0.03);
+  EXPECT_NEAR(vx / v0, 1., 0.03);
+  EXPECT_LT(std::abs(e.balance_error()), 1e-10);
+}
+
+TEST(Dynamics, VelocityEntriesAndTheirErrors)
+{
+  // The entries' defaults leave every existing case as it was; each bad
+  // entry is one Error naming it.
+  const auto parse = [](const std::vector<std::pair<std::string, std::string>> &entries) {
+    dealii::ParameterHandler prm;
+    parameters::Loads::declare_parameters(prm);
+    prm.enter_subsection("Loads");
+    for (const auto &[entry, value] : entries)
+      prm.set(entry, value);
+    prm.leave_subsection();
+    parameters::Loads loads;
+    loads.parse_parameters(prm);
+    return loads;
+  };
+  const auto error = [&](const std::vector<std::pair<std::string, std::string>> &entries) {
+    try
+      {
+        parse(entries);
+      }
+    catch (const Error &e)
+      {
+        return std::string(e.what());
+      }
+    return std::string("no error");
+  };
+  const auto defaults = parse({});
+  EXPECT_TRUE(defaults.velocities.empty());
+  EXPECT_EQ(defaults.velocity_time_function, "step");
+  ASSERT_EQ(defaults.tractions.size(), 2u);
+  EXPECT_EQ(defaults.tractions[0].edge, "top");
+
+  const auto kalthoff = parse({{"Tractions", ""},
+                               {"Velocities", "impact: 16.5 free; back: free -1"},
+                               {"Velocity time function", "ramp"},
+                               {"Velocity ramp time", "1e-6"}});
+  ASSERT_EQ(kalthoff.velocities.size(), 2u);
+  EXPECT_EQ(kalthoff.velocities[0].edge, "impact");
+  EXPECT_TRUE(kalthoff.velocities[0].drive_x);
+  EXPECT_FALSE(kalthoff.velocities[0].drive_y);
+  EXPECT_EQ(kalthoff.velocities[0].vx, 16.5);
+  EXPECT_FALSE(kalthoff.velocities[1].drive_x);
+  EXPECT_EQ(kalthoff.velocities[1].vy, -1.);
+  EXPECT_EQ(kalthoff.velocity_ramp_time, 1e-6);
+  // a traction or a roller in the other component of a driven edge is fine
+  EXPECT_EQ(error({{"Velocities", "top: 16.5 free"}, {"Fixed y edges", "top"}}), "no error");
+
+  for (const auto &[entries, expected] :
+       std::vector<std::pair<std::vector<std::pair<std::string, std::string>>, std::string>>{
+         {{{"Velocities", "left 16.5 0"}}, "Loads/Velocities: 'left 16.5 0' is not of the form"},
+         {{{"Velocities", "left: 16.5"}}, "Loads/Velocities: 'left: 16.5' needs two components"},
+         {{{"Velocities", "left: 16.5 0 1"}}, "needs two components"},
+         {{{"Velocities", "left: fast 0"}}, "'fast' is neither a finite velocity"},
+         {{{"Velocities", "left: inf 0"}}, "'inf' is neither a finite velocity"},
+         {{{"Velocities", "left: free free"}}, "drives no component"},
+         {{{"Velocities", "left: 1 0; left: 2 0"}}, "the edge 'left' is given more than once"},
+         {{{"Velocities", "left: 1 0"}, {"Velocity time function", "ramp"}},
+          "Loads/Velocity ramp time must be > 0"},
+         {{{"Velocities", "top: free 1"}}, "the edge 'top' is driven in a component that "
+                                           "Loads/Tractions also loads"},
+         {{{"Velocities", "left: 1 free"}, {"Clamped edges", "left"}},
+          "the edge 'left' is driven and in Loads/Clamped edges"},
+         {{{"Velocities", "left: 1 free"}, {"Fixed x edges", "right, left"}},
+          "driven in x and in Loads/Fixed x edges"},
+         {{{"Velocities", "left: free 0"}, {"Fixed y edges", "left"}},
+          "driven in y and in Loads/Fixed y edges"}})
+    {
+      const std::string message = error(entries);
+      EXPECT_NE(message.find(expected), std::string::npos) << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+
+  // The whole case: a prescribed velocity has no static meaning.
+  {
+    dealii::ParameterHandler prm;
+    parameters::Case::declare_parameters(prm);
+    parameters::apply_override(prm, "Loads/Velocities=left: 1 free");
+    parameters::apply_override(prm, "Time/Analysis=quasi-static");
+    parameters::Case c;
+    try
+      {
+        c.parse_parameters(prm, "");
+        FAIL() << "a quasi-static case with Loads/Velocities was accepted";
+      }
+    catch (const Error &e)
+      {
+        EXPECT_NE(std::string(e.what()).find("Loads/Velocities: a prescribed velocity has no "
+                                             "static meaning"),
+                  std::string::npos)
+          << e.what();
+      }
+  }
+}
+
+TEST(Dynamics, DrivenEdgeConflictsAndQuasiStaticAreRefused)
+{
+  const double      d      = 1e-4;
+  const auto        domain = rectangle(1e-3, 1e-3);
+  Plate             plate(domain, d);
+  parameters::Loads loads;
+  loads.tractions = {};
+  const auto message = [&]() {
+    try
+      {
+        dynamics::make_boundary_conditions(domain, plate.positions, plate.volumes, d,
+                                           plate.horizon, loads);
+      }
+    catch (const Error &e)
+      {
+        return std::string(e.what());
+      }
+    return std::string("no error");
+  };
+  loads.velocities = {{"nowhere", true, false, 1., 0.}};
+  EXPECT_NE(message().find("nowhere"), std::string::npos) << message();
+  // at the corner the left edge's layer meets the top's rollers: driving
+  // y there is refused, driving x only is not
+  loads.velocities    = {{"left", true, true, 1., 0.}};
+  loads.fixed_y_edges = {"top"};
+  EXPECT_NE(message().find("Loads/Velocities: 16 driven component(s) of the edge 'left' lie also "
+                           "in the layer of another edge"),
+            std::string::npos)
+    << message();
+  loads.velocities = {{"left", true, false, 1., 0.}};
+  EXPECT_EQ(message(), "no error");
+  // a traction layer at the corner (the bottom's) in a driven component
+  loads.tractions = {{"bottom", 1e6, 0.}};
+  EXPECT_NE(message().find("Loads/Velocities: 4 driven component(s)"), std::string::npos)
+    << message();
+  // two driven edges meeting at a corner at different velocities
+  loads.tractions  = {};
+  loads.velocities = {{"left", true, false, 1., 0.}, {"bottom", true, false, 2., 0.}};
+  EXPECT_NE(message().find("of the edge 'bottom'"), std::string::npos) << message();
+  loads.velocities = {{"left", true, false, 1., 0.}, {"bottom", true, false, 1., 0.}};
+  EXPECT_EQ(message(), "no error");
+
+  // dynamic relaxation: no static meaning
+  loads.velocities = {{"left", true, false, 1., 0.}};
+  loads.tractions  = {{"right", 1e6, 0.}};
+  const auto bc = dynamics::make_boundary_conditions(domain, plate.positions, plate.volumes, d,
+                                                     plate.horizon, loads);
+  const double lambda =
+    dynamics::estimate_max_eigenvalue(*plate.forces, plate.material.density, bc.fixed);
+  std::vector<double> u;
+  try
+    {
+      dynamics::dynamic_relaxation(*plate.forces, bc, plate.material.density, lambda, 1e-6, 100, u);
+      FAIL() << "dynamic relaxation with a driven edge";
+    }
+  catch (const Error &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("no static meaning"), std::string::npos) << e.what();
     }
 }
