@@ -14,13 +14,13 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/parameters.h>
 #include <peridsif/base/text.h>
+#include <peridsif/coupling/crack_recorder.h>
 #include <peridsif/coupling/dsif_parameters.h>
 #include <peridsif/coupling/pd_sif_extractor.h>
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/growth/crack_growth.h>
-#include <peridsif/solver/crack_recorder.h>
 #include <peridsif/parallel/communication.h>
 #include <peridsif/solver/pd_solver.h>
 
@@ -193,16 +193,30 @@ namespace
     solver::PdSolver solver(c, directory);
     const auto       growth = parse_growth(prm, args.case_file);
     solver.set_crack_growth(growth);
-    std::unique_ptr<solver::CrackRecorder> recorder;
-    if (growth.spontaneous())
-      {
-        recorder = std::make_unique<solver::CrackRecorder>(solver, growth, directory);
-        solver.on_crack_output = [&recorder](const dynamics::State &state) {
-          recorder->record(state);
-        };
-      }
     solver.set_checkpointing({c.output.checkpoint_interval, parameters::case_fingerprint(prm),
                               !args.restart_directory.empty()});
+    if (growth.spontaneous())
+      {
+        // the tips are tracked and K extracted at them (pd_dsif.csv too)
+        coupling::CrackRecorder recorder(solver, growth, dsif, directory);
+        solver.run();
+        if (parallel::rank() != 0)
+          return 0;
+        std::cout << "fracture: ";
+        if (recorder.initiation_time() < 0.)
+          std::cout << "no crack grew";
+        else
+          std::cout << "growth first seen at t = " << recorder.initiation_time()
+                    << " s, peak tip speed " << recorder.peak_speed() << " m/s, "
+                    << recorder.tips().size() << " tracked tip(s) at the end";
+        std::cout << "; DSIF at the tracked tips: " << recorder.n_extractions()
+                  << " extractions, " << recorder.n_skipped() << " q-domains skipped, "
+                  << recorder.seconds() << " s; pd_dsif.csv, crack_path.csv, damage_map.csv, "
+                     "outline.csv (plots: scripts/plot_crack.py)"
+                  << std::endl;
+        std::cout << "results in " << directory << std::endl;
+        return 0;
+      }
     const auto       extractor =
       coupling::attach_to_solver(solver, dsif, c.peridynamics.horizon(), directory);
     solver.run();
@@ -218,19 +232,6 @@ namespace
     if (solver.growth())
       std::cout << ", " << extractor->n_rebuilds() << " rebuilds of a running tip's samples";
     std::cout << "); pd_dsif.csv" << std::endl;
-    if (recorder)
-      {
-        std::cout << "fracture: ";
-        if (recorder->initiation_time() < 0.)
-          std::cout << "no crack grew";
-        else
-          std::cout << "growth first seen at t = " << recorder->initiation_time()
-                    << " s, peak tip speed " << recorder->peak_speed() << " m/s, "
-                    << recorder->tips().size() << " tracked tip(s) at the end";
-        std::cout << "; crack_path.csv, damage_map.csv, outline.csv (plots: "
-                     "scripts/plot_crack.py)"
-                  << std::endl;
-      }
     std::cout << "results in " << directory << std::endl;
     return 0;
   }
@@ -341,6 +342,11 @@ namespace
     declare_all(prm);
     const auto       c = parameters::read_case(prm, case_file, args.overrides);
     solver::PdSolver solver(c, "");
+    // spontaneous fracture: the bond layout of a breaking run, and the cost
+    // of the breaking measured below
+    const auto growth = parse_growth(prm, case_file);
+    if (growth.spontaneous())
+      solver.set_crack_growth(growth);
     const auto       t0 = std::chrono::steady_clock::now();
     solver.setup();
     const double setup_time =
@@ -406,6 +412,42 @@ namespace
             max_force      = std::max(max_force, std::abs(f_reference[k]));
           }
         const double rate = 2. * double(n_bonds) * c.benchmark.steps / seconds;
+        if (auto *failure = solver.bond_failure())
+          {
+            // Bond breaking on top of the force loop: the stretch screen in
+            // the force pass, then the exact test of the blocks it flags
+            // (few in a run: those near the tips), against the same loop
+            // unscreened.
+            auto       &forces = solver.forces();
+            double      plain = 0., screened = 0., tested = 0.;
+            std::size_t n_flagged = 0;
+            arena.execute([&] {
+              const auto time = [&](auto &&body) {
+                const auto start = std::chrono::steady_clock::now();
+                for (unsigned int s = 0; s < c.benchmark.steps; ++s)
+                  body();
+                return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                  .count();
+              };
+              forces.screen_stretch(0.);
+              plain = time([&] { forces.evaluate(u, f); });
+              forces.screen_stretch(failure->screen_threshold());
+              screened = time([&] { forces.evaluate(u, f); });
+              tested   = time([&] {
+                forces.evaluate(u, f);
+                failure->find(u, forces.screened_blocks());
+              });
+              for (const auto flag : forces.screened_blocks())
+                n_flagged += flag;
+            });
+            std::cout << "  threads " << threads << ": bond breaking (Crack growth/Mode = "
+                      << "spontaneous): force loop " << plain / c.benchmark.steps
+                      << " s, with the stretch screen " << screened / c.benchmark.steps
+                      << " s (+" << 100. * (screened - plain) / plain
+                      << " %), with the screen and the exact test of the " << n_flagged
+                      << " flagged blocks " << tested / c.benchmark.steps << " s (+"
+                      << 100. * (tested - plain) / plain << " %)" << std::endl;
+          }
         std::ostringstream line;
         line << "bond_evals_per_second=" << rate << " threads=" << threads
              << " particles=" << n_particles << " bonds=" << n_bonds;

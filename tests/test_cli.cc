@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <cmath>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -495,4 +497,159 @@ TEST(Cli, CrossCheckRestartKeepsCompletedRunsAndContinuesTheCutOne)
   for (const char *file : {"pd_dsif_regular.csv", "pd_dsif_irregular.csv", "fem_dsif.csv"})
     EXPECT_EQ(slurp(cut + "/" + file), slurp(through + "/" + file)) << file;
   EXPECT_EQ(slurp(cut + "/comparison.csv"), slurp(through + "/comparison.csv"));
+}
+
+namespace
+{
+  /// The rows of a crack_path.csv: time, tip, x, y, speed, K_I, K_II, G, branch.
+  struct PathRow
+  {
+    double       time, x, y, speed, K_I, K_II, G;
+    unsigned int tip, branch;
+  };
+
+  std::vector<PathRow> read_crack_path(const std::string &file)
+  {
+    std::ifstream in(file);
+    std::string   line;
+    std::getline(in, line);
+    EXPECT_EQ(line, "time,tip,x,y,speed,K_I,K_II,G,branch");
+    std::vector<PathRow> rows;
+    while (std::getline(in, line))
+      {
+        std::replace(line.begin(), line.end(), ',', ' ');
+        std::istringstream f(line);
+        PathRow            r;
+        std::string        K_I, K_II, G; // may be nan
+        f >> r.time >> r.tip >> r.x >> r.y >> r.speed >> K_I >> K_II >> G >> r.branch;
+        EXPECT_FALSE(f.fail()) << line;
+        r.K_I  = std::strtod(K_I.c_str(), nullptr);
+        r.K_II = std::strtod(K_II.c_str(), nullptr);
+        r.G    = std::strtod(G.c_str(), nullptr);
+        rows.push_back(r);
+      }
+    return rows;
+  }
+
+  /// The number after @p key in @p text.
+  double number_after(const std::string &text, const std::string &key)
+  {
+    const auto at = text.find(key);
+    EXPECT_NE(at, std::string::npos) << "no '" << key << "' in:\n" << text;
+    return at == std::string::npos ? std::nan("") : std::strtod(text.c_str() + at + key.size(), nullptr);
+  }
+} // namespace
+
+TEST(Cli, KalthoffWinklerCracksLeaveTheNotchTipsAsMirrorImages)
+{
+  // CASES.md case 7 at delta = 2 mm (d = 0.5 mm, 80,000 particles), to 40 us:
+  // both cracks start at the notch tips, run away from the centre line at
+  // 60 to 75 deg to the notch direction over their first 20 mm (the issue's
+  // band; RUNNING_CRACKS.md section 5: about 70 deg in the experiment,
+  // 60-70 in simulations), as mirror images within 3 deg (the lattice is
+  // symmetric about y = 100 mm, so they agree to round-off here), below c_R
+  // (2803 m/s). Measured: 61.3 deg both, peak 1869 m/s; at delta = 1 mm
+  // 61.9 deg (README).
+  const std::string dir = work + "/kalthoff";
+  std::filesystem::remove_all(dir);
+  const auto r = run("pd " + source + "/cross_check/kalthoff_winkler.prm" +
+                     " --set \"Peridynamics/Particle spacing=5e-4\" --set \"Time/End time=40e-6\""
+                     " --set \"DSIF/Output interval=1e-6\""
+                     " --set \"DSIF/Domains=A: circle 8e-3 1.2e-2\" -o " + dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.find("ABOVE Output/Energy tolerance"), std::string::npos) << r.out;
+  EXPECT_LT(number_after(r.out, "energy balance within "), 1e-6); // %: round-off
+  const auto rows = read_crack_path(dir + "/crack_path.csv");
+  const double pi = 3.14159265358979323846, c_R = 2803.0, delta = 2e-3;
+  double       angle[2] = {0., 0.};
+  for (const unsigned int tip : {0u, 1u})
+    {
+      const double y_notch = tip == 0 ? 0.075 : 0.125;
+      double       peak = 0.;
+      bool         moved = false, reached = false;
+      for (const auto &row : rows)
+        if (row.tip == tip)
+          {
+            peak = std::max(peak, row.speed);
+            const double dx = row.x - 0.05, dy = row.y - y_notch;
+            if (!moved && std::hypot(dx, dy) > 0.)
+              {
+                moved = true; // the first moved position: at the notch tip
+                EXPECT_LT(std::hypot(dx, dy), 2. * delta) << "tip " << tip;
+              }
+            if (!reached && std::hypot(dx, dy) >= 0.02)
+              {
+                reached = true;
+                angle[tip] = std::atan2(std::abs(dy), dx) * 180. / pi;
+                // away from the centre line y = 100 mm
+                EXPECT_GT(tip == 0 ? -dy : dy, 0.) << "tip " << tip;
+              }
+          }
+      ASSERT_TRUE(reached) << "tip " << tip << " did not grow 20 mm by 40 us";
+      EXPECT_GT(angle[tip], 60.) << "tip " << tip;
+      EXPECT_LT(angle[tip], 75.) << "tip " << tip;
+      EXPECT_LT(peak, c_R) << "tip " << tip;
+    }
+  EXPECT_NEAR(angle[0], angle[1], 3.);
+}
+
+TEST(Cli, GlassPlateCrackStartsAtTheToughnessAndBranches)
+{
+  // CASES.md case 8 at delta = 2 mm (d = 0.5 mm, 16,000 particles), 2 MPa:
+  // the first bond breaks when the K_I of the stationary notch reaches
+  // K_Ic = sqrt(G_0 E) = 0.5231 MPa m^0.5 (plane stress) within 5 %: the
+  // critical stretch comes from G_0 (growth/bond_failure.h), and the
+  // discrete tip field at delta = 2 mm and the K(t) sampled every 0.15 us
+  // (it rises 0.7 % per sample then) leave a few percent (measured: +4.2 %;
+  // -1.8 % at delta = 1 mm). The crack then branches: two new branches whose
+  // parent is the notch's, mirror images about y = 0 (a regular lattice
+  // symmetric about the notch).
+  const std::string dir = work + "/glass";
+  std::filesystem::remove_all(dir);
+  const auto r = run("pd " + source + "/cross_check/glass_branching.prm" +
+                     " --set \"Peridynamics/Particle spacing=5e-4\""
+                     " --set \"DSIF/Domains=A: circle 6e-3 9e-3\" -o " + dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_LT(number_after(r.out, "energy balance within "), 1e-6);
+  const double first_break = number_after(r.out, "the first at t = ");
+  // K_I of the notch tip (tip 0) from pd_dsif.csv, before it moved
+  std::ifstream in(dir + "/pd_dsif.csv");
+  std::string   line;
+  std::getline(in, line);
+  double t0 = 0., K0 = 0., K_at_break = std::nan("");
+  while (std::getline(in, line))
+    {
+      std::replace(line.begin(), line.end(), ',', ' ');
+      std::istringstream f(line);
+      double             t, K_I;
+      unsigned int       tip;
+      std::string        domain;
+      f >> t >> tip >> domain >> K_I;
+      if (tip != 0)
+        continue;
+      if (t >= first_break)
+        {
+          K_at_break = K0 + (K_I - K0) * (first_break - t0) / (t - t0);
+          break;
+        }
+      t0 = t, K0 = K_I;
+    }
+  const double K_Ic = std::sqrt(3.8 * 72e9);
+  EXPECT_NEAR(K_at_break, K_Ic, 0.05 * K_Ic);
+  const auto rows = read_crack_path(dir + "/crack_path.csv");
+  std::set<unsigned int> branches;
+  double                 y_up = 0., y_down = 0., x_end = 0.;
+  for (const auto &row : rows)
+    {
+      branches.insert(row.branch);
+      if (row.time == rows.back().time)
+        {
+          (row.y > 0. ? y_up : y_down) = row.y;
+          x_end = std::max(x_end, row.x);
+        }
+    }
+  EXPECT_GE(branches.size(), 3u); // the notch's branch and two arms
+  EXPECT_GT(y_up, 5e-3);
+  EXPECT_NEAR(y_up, -y_down, 1e-3); // within 2 d
+  EXPECT_GT(x_end, 0.08);
 }

@@ -170,7 +170,7 @@ namespace peridsif::coupling
                                  const std::vector<double> &volumes, const geometry::Domain &domain,
                                  const fracture::ElasticConstants &material, const double density,
                                  const double horizon, const DsifParameters &parameters,
-                                 const Share share)
+                                 const Share share, const bool print_warnings)
       : m_n_particles(volumes.size())
       , m_share(share)
       , m_material(material)
@@ -197,7 +197,7 @@ namespace peridsif::coupling
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     m_spacing  = std::sqrt(std::max(sorted[sorted.size() / 2], 0.));
     m_warnings = check_q_domains(domain, m_frames, parameters.domains, horizon, m_spacing);
-    if (share.part == 0)
+    if (share.part == 0 && print_warnings)
       for (const auto &w : m_warnings)
         std::cerr << "warning: " << w << std::endl;
 
@@ -340,6 +340,16 @@ namespace peridsif::coupling
             throw Error(message.str());
           }
       }
+  }
+
+  void PdSifExtractor::set_speeds(const std::vector<double> &speeds)
+  {
+    require(speeds.size() == m_frames.size(), "DSIF: one speed per tip expected");
+    const double c_R = fracture::wave_speeds(m_material, m_density).rayleigh;
+    for (const double v : speeds)
+      require(std::isfinite(v) && v >= 0. && v < c_R,
+              "DSIF: a tip speed must be >= 0 and below the Rayleigh speed");
+    m_speeds = speeds;
   }
 
   void PdSifExtractor::move_tips(const double time)

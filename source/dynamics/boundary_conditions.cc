@@ -78,6 +78,36 @@ namespace peridsif::dynamics
         }
       return result;
     }
+
+    /**
+     * The particles beside the named edge: within @p thickness of a segment
+     * whose closest point to them is not an end of it (the strip along each
+     * segment without its round ends). A driven segment that ends at a crack
+     * mouth (Kalthoff-Winkler's impact between two notches) then drives no
+     * particle across the crack.
+     */
+    std::vector<std::size_t> strip(const std::vector<Segment2> &segments,
+                                   const std::vector<double>   &positions,
+                                   const double                 thickness)
+    {
+      std::vector<std::size_t> result;
+      for (const auto i : layer(segments, positions, thickness))
+        {
+          const Point2 p{positions[2 * i], positions[2 * i + 1]};
+          for (const auto &s : segments)
+            {
+              const Point2 ab = s.b - s.a;
+              const double L2 = ab.norm_square();
+              const double t  = L2 > 0. ? dot(p - s.a, ab) / L2 : -1.;
+              if (t >= 0. && t <= 1. && std::abs(cross(ab, p - s.a)) < thickness * std::sqrt(L2))
+                {
+                  result.push_back(i);
+                  break;
+                }
+            }
+        }
+      return result;
+    }
   } // namespace
 
   BoundaryConditions make_boundary_conditions(const geometry::Domain    &domain,
@@ -153,7 +183,7 @@ namespace peridsif::dynamics
           loads.velocity_time_function == "ramp" ? loads.velocity_ramp_time : 0.;
         for (const auto &v : loads.velocities)
           {
-            const auto members = layer(domain.edge(v.edge, "Loads/Velocities"), positions,
+            const auto members = strip(domain.edge(v.edge, "Loads/Velocities"), positions,
                                        loads.constraint_layer * horizon);
             require(owned_members(members) > 0., "Loads/Velocities: the edge '" + v.edge +
                                                    "' has no particle in its constraint layer");

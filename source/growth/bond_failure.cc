@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 
 namespace peridsif::growth
 {
@@ -54,13 +55,22 @@ namespace peridsif::growth
     std::vector<std::uint8_t> flags(positions.size() / 2, 0);
     if (segments.empty())
       return flags;
+    // the strip beside each segment, without its round ends (as the driven
+    // layers of dynamics::make_boundary_conditions): a zone that ends at a
+    // crack mouth does not reach across the crack
     for (std::size_t i = 0; i < flags.size(); ++i)
       for (const auto &s : segments)
-        if (distance({positions[2 * i], positions[2 * i + 1]}, s) < thickness)
-          {
-            flags[i] = 1;
-            break;
-          }
+        {
+          const Point2 p{positions[2 * i], positions[2 * i + 1]};
+          const Point2 ab = s.b - s.a;
+          const double L2 = ab.norm_square();
+          const double t  = L2 > 0. ? dot(p - s.a, ab) / L2 : -1.;
+          if (t >= 0. && t <= 1. && distance(p, s) < thickness)
+            {
+              flags[i] = 1;
+              break;
+            }
+        }
     return flags;
   }
 
@@ -103,10 +113,97 @@ namespace peridsif::growth
         bonds::unpad_blocks(bonds);
         bonds::pad_blocks(bonds, n_local);
       }
+    m_initial_stiffness.resize(n);
+    m_initial_volume.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      std::tie(m_initial_stiffness[i], m_initial_volume[i]) = family(i);
+    m_detached.assign(n_local, 0.);
+    if (n_local > n)
+      m_ghost_break.assign(n_local, 0.);
+    if (n_local > n)
+      {
+        m_ghost_rows.resize(n_local - n);
+        for (std::size_t i = 0; i < n; ++i)
+          for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
+            if (bonds.neighbours[b] >= n)
+              m_ghost_rows[bonds.neighbours[b] - n].push_back(static_cast<std::uint32_t>(i));
+      }
   }
 
-  const std::vector<std::uint32_t> &
-  BondFailure::find(const std::vector<double> &u, const std::vector<std::uint8_t> &flagged)
+  std::pair<double, double> BondFailure::family(const std::size_t i) const
+  {
+    double sum = 0., m = 0.;
+    const double *x = m_positions.data();
+    m_bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c, float) {
+      const double ex = x[2 * j] - x[2 * i], ey = x[2 * j + 1] - x[2 * i + 1];
+      sum += c;
+      m += c * (ex * ex + ey * ey);
+    });
+    return {m > 0. ? sum / m : 0., m};
+  }
+
+  const std::vector<std::uint32_t> &BondFailure::find_weakened(const Distribution *distribution)
+  {
+    m_found.clear();
+    m_changed.clear();
+    const std::size_t n = m_broken_count.size();
+    std::vector<std::uint32_t> detached;
+    for (const auto i : m_last_applied)
+      if (i < n && !m_no_fail[i] && m_detached[i] == 0.)
+        {
+          const auto [k, m] = family(i);
+          if (!(k > detach_factor * m_initial_stiffness[i] ||
+                m < detach_fraction * m_initial_volume[i]))
+            continue;
+          m_detached[i] = 1.;
+          detached.push_back(i);
+          ++m_n_detached;
+        }
+    m_last_applied.clear();
+    if (distribution && distribution->update_ghosts)
+      distribution->update_ghosts({&m_detached});
+    // the bonds to break: every breakable bond of a detached row, and the
+    // other end of each (local rows; a ghost's rows on its owner do the same
+    // from the flag)
+    const auto breakable = [&](const std::uint32_t i, const std::uint32_t j,
+                               const float c) { return c != 0.f && !m_no_fail[i] && !m_no_fail[j]; };
+    for (const auto i : detached)
+      m_bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, const float c,
+                                     float) {
+        if (!breakable(i, j, c))
+          return;
+        m_found.push_back({i, b});
+        m_changed.push_back(i);
+        if (j < n && !m_detached[j]) // j's row: its bond to i
+          m_bonds.for_each_weight(j, [&](const std::uint64_t b2, const std::uint32_t k,
+                                         const float c2, float) {
+            if (k == i && c2 != 0.f)
+              {
+                m_found.push_back({j, b2});
+                m_changed.push_back(j);
+              }
+          });
+      });
+    for (std::size_t g = 0; g < m_ghost_rows.size(); ++g)
+      if (m_detached[n + g] != 0. && !m_ghost_rows[g].empty())
+        {
+          const auto ghost = static_cast<std::uint32_t>(n + g);
+          for (const auto j : m_ghost_rows[g])
+            m_bonds.for_each_weight(j, [&](const std::uint64_t b, const std::uint32_t k,
+                                           const float c, float) {
+              if (k == ghost && breakable(j, k, c))
+                {
+                  m_found.push_back({j, b});
+                  m_changed.push_back(j);
+                }
+            });
+        }
+    return sort_found();
+  }
+
+  const std::vector<std::uint32_t> &BondFailure::find(const std::vector<double>        &u,
+                                                      const std::vector<std::uint8_t> &flagged,
+                                                      const Distribution *distribution)
   {
     m_found.clear();
     m_changed.clear();
@@ -114,6 +211,22 @@ namespace peridsif::growth
     const std::size_t  n   = m_broken_count.size();
     const double      *x   = m_positions.data();
     const double       s_c = m_critical_stretch;
+    // xi.eta > s_c |xi|^2, the same operations from both ends: bit-identical
+    const auto over = [&](const std::size_t i, const std::size_t j) {
+      const double ex = x[2 * j] - x[2 * i], ey = x[2 * j + 1] - x[2 * i + 1];
+      const double xe = ex * (u[2 * j] - u[2 * i]) + ey * (u[2 * j + 1] - u[2 * i + 1]);
+      return xe > s_c * (ex * ex + ey * ey);
+    };
+    // the other end's row of bond (i, j), if it is a local row
+    const auto add_reverse = [&](const std::uint32_t i, const std::uint32_t j) {
+      m_bonds.for_each_weight(j, [&](const std::uint64_t b, const std::uint32_t k, const float c,
+                                     float) {
+        if (k == i && c != 0.f)
+          m_found.push_back({j, b});
+      });
+    };
+    if (distribution && distribution->update_ghosts)
+      std::fill(m_ghost_break.begin(), m_ghost_break.end(), 0.);
     // (the bond list is only read here; apply() writes it)
     for (std::size_t block = 0; block < flagged.size(); ++block)
       if (flagged[block])
@@ -121,23 +234,55 @@ namespace peridsif::growth
           {
             if (m_no_fail[i])
               continue;
-            bool lost = false;
             m_bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j,
                                            const float c, float) {
-              if (c == 0.f || m_no_fail[j])
+              if (c == 0.f || m_no_fail[j] || !over(i, j))
                 return;
-              // the same operations from both ends: bit-identical
-              const double ex = x[2 * j] - x[2 * i], ey = x[2 * j + 1] - x[2 * i + 1];
-              const double xe = ex * (u[2 * j] - u[2 * i]) + ey * (u[2 * j + 1] - u[2 * i + 1]);
-              if (xe > s_c * (ex * ex + ey * ey))
-                {
-                  m_found.push_back({static_cast<std::uint32_t>(i), b});
-                  lost = true;
-                }
+              m_found.push_back({static_cast<std::uint32_t>(i), b});
+              // Both ends now, whether or not the screen flagged the other
+              // end's block (a stretch that jumps past s_c from below the
+              // screen's threshold in one step is seen from one end only).
+              if (j < n)
+                add_reverse(static_cast<std::uint32_t>(i), j);
+              else if (!m_ghost_break.empty())
+                m_ghost_break[i] = 1.;
             });
-            if (lost)
-              m_changed.push_back(static_cast<std::uint32_t>(i));
           }
+    // Distributed: the owner of a ghost end learns from the flag of its
+    // partner that a bond across the two pieces broke, and tests the same
+    // bonds with the same numbers.
+    if (distribution && distribution->update_ghosts)
+      {
+        distribution->update_ghosts({&m_ghost_break});
+        for (std::size_t g = 0; g < m_ghost_rows.size(); ++g)
+          if (m_ghost_break[n + g] != 0.)
+            {
+              const auto ghost = static_cast<std::uint32_t>(n + g);
+              for (const auto j : m_ghost_rows[g])
+                m_bonds.for_each_weight(j, [&](const std::uint64_t b, const std::uint32_t k,
+                                               const float c, float) {
+                  if (k == ghost && c != 0.f && !m_no_fail[j] && !m_no_fail[k] && over(j, k))
+                    m_found.push_back({j, b});
+                });
+            }
+      }
+    return sort_found();
+  }
+
+  const std::vector<std::uint32_t> &BondFailure::sort_found()
+  {
+    std::sort(m_found.begin(), m_found.end(), [](const Break &a, const Break &b) {
+      return a.particle != b.particle ? a.particle < b.particle : a.bond < b.bond;
+    });
+    m_found.erase(std::unique(m_found.begin(), m_found.end(),
+                              [](const Break &a, const Break &b) {
+                                return a.particle == b.particle && a.bond == b.bond;
+                              }),
+                  m_found.end());
+    m_changed.clear();
+    for (const auto &f : m_found)
+      if (m_changed.empty() || m_changed.back() != f.particle)
+        m_changed.push_back(f.particle);
     return m_changed;
   }
 
@@ -167,6 +312,7 @@ namespace peridsif::growth
     if (count > 0)
       forces.update_weighted_volume(m_changed);
     m_found.clear();
+    m_last_applied.insert(m_last_applied.end(), m_changed.begin(), m_changed.end());
     return count;
   }
 

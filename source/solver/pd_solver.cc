@@ -604,24 +604,62 @@ namespace peridsif::solver
                                            m_time_step,
                                            [&loads](double t) { return loads.time_factor(t); });
     if (m_failure)
-      integrator.before_forces = [this, &integrator](double) {
+      integrator.before_forces = [this, &integrator](const double t) {
         const auto start = std::chrono::steady_clock::now();
         // the neighbours' displacements at the new time: both ends of a bond
         // across two pieces test the same numbers (bond_failure.h)
         if (m_local)
           m_forces->update_ghosts(m_state.displacement);
-        const auto &due        = m_failure->find(m_state.displacement, m_forces->screened_blocks());
-        double      dissipated = 0.;
-        if (!due.empty())
+        const auto  &due   = m_failure->find(m_state.displacement, m_forces->screened_blocks(),
+                                              m_local ? &m_local->distribution : nullptr);
+        const double n_due = m_local ? parallel::sum(double(due.size())) : double(due.size());
+        if (n_due > 0.)
           {
-            const double before = m_forces->strain_energy(m_state.displacement, m_volumes, due);
+            // The energy the broken bonds take out of the central-difference
+            // scheme's invariant (1/2 rho v_{n-1/2}.v_{n+1/2} + 1/2 u_n.K_n u_n)
+            // when the stiffness changes from K to K' before the forces at
+            // u_{n+1}: 1/2 u_n.(K - K') u_{n+1}, the strain energies' bilinear
+            // form between the two steps' displacements (Q(m) - Q(h), m and h
+            // their half sum and half difference), not 1/2 u_{n+1}.(K - K')
+            // u_{n+1}, which misses by O(dt) per break (measured on the glass
+            // plate: a balance drift of 0.8 % of the energy put in at safety
+            // factor 0.35, 0.4 % at 0.175).
+            const double      dt = integrator.time_step();
+            const std::size_t n2 = m_state.displacement.size();
+            m_mid.resize(n2);
+            m_half.resize(n2);
+            for (std::size_t k = 0; k < n2; ++k)
+              m_half[k] = 0.5 * dt * m_state.velocity[k];
+            if (m_local) // the ghosts' velocities live with their owners
+              m_forces->update_ghosts(m_half);
+            for (std::size_t k = 0; k < n2; ++k)
+              m_mid[k] = m_state.displacement[k] - m_half[k];
+            const auto energy = [&](const std::vector<std::uint32_t> &rows) {
+              return m_forces->strain_energy(m_mid, m_volumes, rows) -
+                     m_forces->strain_energy(m_half, m_volumes, rows);
+            };
+            if (m_first_break < 0. && !due.empty())
+              m_first_break = t;
+            const std::vector<std::uint32_t> rows(due.begin(), due.end());
+            const double before = energy(rows);
             m_failure->apply(*m_forces);
-            dissipated = before - m_forces->strain_energy(m_state.displacement, m_volumes, due);
+            double dissipated = before - energy(rows);
+            // the particles left too stiff for the step by their lost bonds
+            // are detached (BondFailure::find_weakened), in a few rounds
+            for (int round = 0; round < 4; ++round)
+              {
+                const auto weak = m_failure->find_weakened(m_local ? &m_local->distribution :
+                                                                     nullptr);
+                const double n_weak =
+                  m_local ? parallel::sum(double(weak.size())) : double(weak.size());
+                if (n_weak == 0.)
+                  break;
+                const double e0 = energy(weak);
+                m_failure->apply(*m_forces);
+                dissipated += e0 - energy(weak);
+              }
+            integrator.add_dissipated_energy(m_local ? parallel::sum(dissipated) : dissipated);
           }
-        if (m_local)
-          integrator.add_dissipated_energy(parallel::sum(dissipated));
-        else if (!due.empty())
-          integrator.add_dissipated_energy(dissipated);
         m_cut_seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       };
@@ -697,7 +735,32 @@ namespace peridsif::solver
     double callback_seconds = 0.; // the DSIF extraction, when attached
     for (std::size_t s = first_step; s < m_n_steps; ++s)
       {
-        integrator.step(m_state);
+        try
+          {
+            integrator.step(m_state);
+          }
+        catch (const InstabilityError &e)
+          {
+            // say where: the particle of this process that moves fastest
+            std::size_t worst = 0;
+            double      speed = -1.;
+            for (std::size_t i = 0; 2 * i + 1 < m_state.velocity.size(); ++i)
+              {
+                const double v = std::hypot(m_state.velocity[2 * i], m_state.velocity[2 * i + 1]);
+                if (!(v <= speed)) // NaN first
+                  {
+                    speed = v;
+                    worst = i;
+                    if (std::isnan(v))
+                      break;
+                  }
+              }
+            std::ostringstream where;
+            where << e.what() << "; the fastest particle of rank " << parallel::rank()
+                  << " at (" << m_positions[2 * worst] << ", " << m_positions[2 * worst + 1]
+                  << ") m, |v| = " << speed << " m/s";
+            throw InstabilityError(where.str());
+          }
         if (m_state.step % integrator.check_interval == 0)
           check_energy();
         if (on_step)
@@ -783,10 +846,21 @@ namespace peridsif::solver
              << " scheduled bonds cut in " << m_cut_seconds << " s";
       }
     if (m_failure)
-      line << "; fracture: " << cut_bonds_global() << " directed bonds broken (s_c = "
-           << m_failure->critical_stretch() << "), " << m_cut_seconds << " s breaking ("
+      {
+        double first = m_first_break < 0. ? std::numeric_limits<double>::max() : m_first_break;
+        if (m_local)
+          first = -parallel::max(-first);
+        const double detached = m_local ? parallel::sum(double(m_failure->n_detached())) :
+                                          double(m_failure->n_detached());
+        line << "; fracture: " << cut_bonds_global() << " directed bonds broken (s_c = "
+             << m_failure->critical_stretch() << "; " << detached
+             << " particles detached as too stiff for the step), ";
+        if (first < std::numeric_limits<double>::max())
+          line << "the first at t = " << first << " s, ";
+        line << m_cut_seconds << " s breaking ("
            << std::setprecision(3) << (elapsed > 0. ? 100. * m_cut_seconds / elapsed : 0.)
            << " % of the steps' time)" << std::setprecision(6);
+      }
     log(line.str());
   }
 

@@ -113,13 +113,15 @@ namespace peridsif::coupling
      * @param[in] parameters the DSIF subsection
      * @param[in] share which part of every q-domain's samples this extractor
      *   sums (see SampleShare)
+     * @param[in] print_warnings whether part 0 prints the warnings (they are
+     *   in warnings() either way)
      * @throws peridsif::Error if there is no tip or no domain, a domain leaves
      *   the plate, sizes disagree, or an MLS point has too few neighbours
      */
     PdSifExtractor(const std::vector<double> &positions, const std::vector<double> &volumes,
                    const geometry::Domain &domain, const fracture::ElasticConstants &material,
                    double density, double horizon, const DsifParameters &parameters,
-                   Share share = {});
+                   Share share = {}, bool print_warnings = true);
     ~PdSifExtractor();
     PdSifExtractor(PdSifExtractor &&) noexcept;
 
@@ -134,6 +136,14 @@ namespace peridsif::coupling
      * @throws peridsif::Error if a q-domain would leave the plate on the way
      */
     void set_growth(std::shared_ptr<const growth::PrescribedGrowth> growth, double end_time);
+    /**
+     * The tips' speeds (m/s, one per tip, >= 0 and below c_R) for tips that
+     * move without a PrescribedGrowth (e.g. tracked tips of spontaneous
+     * fracture, whose samples are built about their current position): K
+     * then comes from the moving-crack interaction integral at that speed.
+     * @throws peridsif::Error on a size mismatch or a speed out of range
+     */
+    void set_speeds(const std::vector<double> &speeds);
     /// Rebuild the samples of the tips that have moved by @p time (extract()
     /// does it too; call it first when stress_particles() must be current).
     void move_tips(double time);

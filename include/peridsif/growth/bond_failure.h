@@ -43,17 +43,22 @@
  * when they lie on two processes, without a message. The force pass
  * screens the bonds on the way (ospd::StretchScreen) at a threshold of
  * screen_fraction s_c; the bonds of the blocks it flags are tested
- * exactly before the next force evaluation, at the new displacement. A
- * bond therefore breaks at the first step at which its stretch is above
- * s_c after having been above screen_fraction s_c one step before (a
- * stretch that jumps from below 0.8 s_c to above s_c in one step breaks
- * one step late).
+ * exactly before the next force evaluation, at the new displacement, and
+ * a bond found there breaks on both ends at once (a stretch can jump past
+ * s_c from below the screen's threshold in one step, so that one end's
+ * block is flagged and the other's is not: broken on one end only, the bond
+ * would pull on its particle with the other end's factors, 8 G / m_j with
+ * m_j no longer holding it, which blew up Kalthoff-Winkler in the first
+ * version). A bond therefore breaks at the first step at which its
+ * stretch is above s_c after either end's block was flagged one step
+ * before (otherwise one step later).
  *
  * Bonds with an end in a no-fail zone (the particles within a layer of
  * named edges, e.g. the loaded ones) never break. The particles that may
  * lose bonds are taken off the lattice stencil at set-up (their weights
  * then live in the bond arrays), once.
  */
+#include <peridsif/base/distribution.h>
 #include <peridsif/base/point.h>
 #include <peridsif/bonds/bond_list.h>
 #include <peridsif/ospd/kernels.h>
@@ -116,15 +121,56 @@ namespace peridsif::growth
     /**
      * Find the bonds to break at @p displacement (interleaved, ghosts
      * current): those of the particles in the blocks @p flagged (from the
-     * last force pass) whose exact stretch is above s_c. Returns the
-     * particles that would lose a bond (sorted), whose strain energy the
-     * break changes; apply() breaks them.
+     * last force pass) whose exact stretch is above s_c, and the other end
+     * of each (in a local row, or through @p distribution in the ghost's
+     * owner: every process must call this in a distributed run). Returns
+     * the particles that would lose a bond (sorted), whose strain energy
+     * the break changes; apply() breaks them.
      */
     const std::vector<std::uint32_t> &find(const std::vector<double>        &displacement,
-                                           const std::vector<std::uint8_t> &flagged);
+                                           const std::vector<std::uint8_t> &flagged,
+                                           const Distribution *distribution = nullptr);
     /// Break the bonds found by find(): zero weights, then the weighted
     /// volumes of their particles. @return the number of directed bonds broken
     std::size_t apply(ospd::ForceEvaluator &forces);
+
+    /**
+     * After apply(): the particles whose remaining bonds became too stiff
+     * for the time step are detached (all their breakable bonds broken).
+     * Le's model divides the bond forces by the weighted volume m_i, so a
+     * particle left with its short bonds only, m_i small against sum_j c_ij,
+     * gets a stiffness (sum_j c_ij) / m_i = 1 / <|xi|^2> up to (delta/d)^4 / 4
+     * times its intact value: the explicit scheme then goes unstable there
+     * (measured: Kalthoff-Winkler at delta = 1 mm blew up at 28 us without
+     * this). A particle whose (sum_j c_ij) / m_i exceeds detach_factor
+     * times its value at set-up (2 by default: the stable step scales as
+     * 1 / sqrt(stiffness), and the default Time/Safety factor of 0.7 keeps
+     * a margin of 1 / 0.7^2 = 2.04) is such a fragment. A particle on a crack
+     * face keeps half its family, whose ratio is its intact one.
+     *
+     * Finds, among the particles apply() changed, those to detach, and the
+     * bonds to break with them (both ends: the neighbours' rows too; a
+     * distributed run exchanges the flags with @p distribution, and every
+     * process must call this when any does). Returns the rows that would
+     * change; apply() breaks them.
+     */
+    const std::vector<std::uint32_t> &find_weakened(const Distribution *distribution);
+    double detach_factor = 2.;
+    /**
+     * A particle is detached too when its weighted volume falls below
+     * detach_fraction of its value at set-up. Breaking a bond changes the
+     * normalisation of every remaining bond of its particles (W_i divides by
+     * m_i), and where a particle keeps a small remnant of its family the
+     * remnant's energy can grow as bonds go: on Kalthoff-Winkler at
+     * delta = 1 mm the broken bonds took -42,600 J/m out of the balance
+     * (energy created) and the run blew up at 41 us, at particles with m_i
+     * down to 0.07 % to 25 % of m_i0 (m_i from the weights: a particle on
+     * one face of a straight crack keeps 55.7 % of it, the next row 68.3 %;
+     * one cut from two sides about 11 %). 0.4 lies between.
+     */
+    double detach_fraction = 0.4;
+    /// Particles detached so far (this process's rows).
+    std::size_t n_detached() const { return m_n_detached; }
 
     /// Directed bonds broken so far (on this process's rows).
     std::size_t n_broken() const { return m_n_broken; }
@@ -157,14 +203,25 @@ namespace peridsif::growth
       std::uint64_t bond;
     };
     std::vector<Break>         m_found;
-    std::vector<std::uint32_t> m_changed;
+    std::vector<std::uint32_t> m_changed, m_last_applied;
+    // per row, (sum_j c_ij) / m_i at set-up; per local particle, a detach flag
+    std::vector<double>        m_initial_stiffness, m_detached, m_ghost_break;
+    // per ghost (index - n_rows), the rows with a bond to it
+    std::vector<std::vector<std::uint32_t>> m_ghost_rows;
+    std::size_t                m_n_detached = 0;
+    /// (sum_j c_ij) / m_i and m_i of row @p i with its current weights.
+    std::pair<double, double> family(std::size_t i) const;
+    std::vector<double> m_initial_volume;
+    /// m_found sorted and without repeats; m_changed its particles.
+    const std::vector<std::uint32_t> &sort_found();
     /// Zero the weights of bond @p b of particle @p i (once).
     bool break_bond(std::uint32_t i, std::uint64_t b);
   };
 
   /**
    * The no-fail flags of the particles at @p positions (interleaved): 1
-   * within @p thickness of the segments @p segments.
+   * within @p thickness of one of the segments @p segments and beside it
+   * (the closest point of the segment not an end of it).
    */
   std::vector<std::uint8_t> no_fail_flags(const std::vector<double>   &positions,
                                           const std::vector<Segment2> &segments,

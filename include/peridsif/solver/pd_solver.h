@@ -88,8 +88,12 @@ namespace peridsif::solver
     /// process. Collective.
     std::vector<double> gather_owned(const std::vector<double> &values,
                                      unsigned int               components) const;
+    /// Spontaneous fracture: the time at which this process broke its first
+    /// bond (s; -1 while none).
+    double first_break_time() const { return m_first_break; }
     /// The bond failure of spontaneous fracture (null otherwise).
     const growth::BondFailure *bond_failure() const { return m_failure.get(); }
+    growth::BondFailure       *bond_failure() { return m_failure.get(); }
 
     const geometry::Domain             &domain() const { return m_domain; }
     /// The particles of this process (distributed: its owned ones, then
@@ -187,6 +191,8 @@ namespace peridsif::solver
     std::shared_ptr<const growth::PrescribedGrowth> m_growth;
     std::unique_ptr<growth::BondCutter>   m_cutter;
     std::unique_ptr<growth::BondFailure>  m_failure;
+    std::vector<double>                   m_mid, m_half; // scratch of the broken bonds' energy
+    double                                m_first_break = -1.; // time of the first break (s)
     double                                m_cut_seconds = 0.;
     dynamics::BoundaryConditions          m_bc;
     dynamics::State                       m_state;
