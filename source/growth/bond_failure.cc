@@ -76,7 +76,7 @@ namespace peridsif::growth
 
   BondFailure::BondFailure(bonds::BondList &bonds, const std::vector<double> &positions,
                            const double critical_stretch, std::vector<std::uint8_t> no_fail,
-                           const double screen_fraction)
+                           const double screen_fraction, const std::size_t n_rows)
     : m_bonds(bonds)
     , m_positions(positions)
     , m_critical_stretch(critical_stretch)
@@ -91,8 +91,11 @@ namespace peridsif::growth
     if (m_no_fail.empty())
       m_no_fail.assign(n_local, 0);
     require(m_no_fail.size() == n_local, "BondFailure: one no-fail flag per particle expected");
-    const std::size_t n = bonds.n_particles();
-    m_broken_count.assign(n, 0);
+    // the rows: a distributed run's owned particles (the ghosts after them
+    // have empty rows)
+    const std::size_t n = std::min(n_rows, bonds.n_particles());
+    m_n_rows            = n;
+    m_broken_count.assign(bonds.n_particles(), 0);
     // Every particle that may lose a bond leaves the lattice stencil (its
     // weights then live in the bond arrays, where they can be zeroed one by
     // one), with its whole block; the blocks are laid out again.
@@ -146,7 +149,7 @@ namespace peridsif::growth
   {
     m_found.clear();
     m_changed.clear();
-    const std::size_t n = m_broken_count.size();
+    const std::size_t n = m_n_rows;
     std::vector<std::uint32_t> detached;
     for (const auto i : m_last_applied)
       if (i < n && !m_no_fail[i] && m_detached[i] == 0.)
@@ -208,7 +211,7 @@ namespace peridsif::growth
     m_found.clear();
     m_changed.clear();
     const unsigned int B   = bonds::BondList::block_size;
-    const std::size_t  n   = m_broken_count.size();
+    const std::size_t  n   = m_n_rows;
     const double      *x   = m_positions.data();
     const double       s_c = m_critical_stretch;
     // xi.eta > s_c |xi|^2, the same operations from both ends: bit-identical
@@ -323,7 +326,7 @@ namespace peridsif::growth
     const auto          id = [&](const std::size_t k) {
       return ids.empty() ? double(k) : double(ids[k]);
     };
-    const std::size_t n = m_broken_count.size();
+    const std::size_t n = m_n_rows;
     for (std::size_t i = 0; i < n; ++i)
       if (m_broken_count[i] > 0)
         m_bonds.for_each_weight(i, [&](std::uint64_t, const std::uint32_t j, const float c,
@@ -342,7 +345,7 @@ namespace peridsif::growth
                                    ospd::ForceEvaluator             &forces)
   {
     require(pairs.size() % 2 == 0, "the broken bonds of a checkpoint come in pairs");
-    const std::size_t n = m_broken_count.size();
+    const std::size_t n = m_n_rows;
     // local index of each id among the local particles (rows or not)
     std::map<double, std::uint32_t> local;
     const std::size_t               n_local = m_positions.size() / 2;

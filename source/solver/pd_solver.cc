@@ -227,7 +227,8 @@ namespace peridsif::solver
         m_failure = std::make_unique<growth::BondFailure>(
           m_bonds, m_positions, s_c,
           growth::no_fail_flags(m_positions, zones,
-                                m_growth_parameters.no_fail_layer * p.horizon()));
+                                m_growth_parameters.no_fail_layer * p.horizon()),
+          0.8, m_local ? m_local->n_owned : m_volumes.size());
       }
     if (m_growth_parameters.active())
       {

@@ -109,10 +109,13 @@ namespace peridsif::growth
      *   (every bond with an end there is kept); empty = none
      * @param[in] screen_fraction the screen's threshold as a fraction of
      *   s_c, in (0, 1]
+     * @param[in] n_rows the particles with rows (a distributed run's owned
+     *   ones, the ghosts after them); all by default
      */
     BondFailure(bonds::BondList &bonds, const std::vector<double> &positions,
                 double critical_stretch, std::vector<std::uint8_t> no_fail,
-                double screen_fraction = 0.8);
+                double screen_fraction = 0.8,
+                std::size_t n_rows = static_cast<std::size_t>(-1));
 
     double critical_stretch() const { return m_critical_stretch; }
     /// The screen's threshold for ospd::ForceEvaluator::screen_stretch().
@@ -209,6 +212,7 @@ namespace peridsif::growth
     // per ghost (index - n_rows), the rows with a bond to it
     std::vector<std::vector<std::uint32_t>> m_ghost_rows;
     std::size_t                m_n_detached = 0;
+    std::size_t                m_n_rows     = 0;
     /// (sum_j c_ij) / m_i and m_i of row @p i with its current weights.
     std::pair<double, double> family(std::size_t i) const;
     std::vector<double> m_initial_volume;
