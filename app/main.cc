@@ -200,6 +200,7 @@ namespace
         // the tips are tracked and K extracted at them (pd_dsif.csv too)
         coupling::CrackRecorder recorder(solver, growth, dsif, directory);
         solver.run();
+        recorder.finish();
         if (parallel::rank() != 0)
           return 0;
         std::cout << "fracture: ";
@@ -212,7 +213,7 @@ namespace
         std::cout << "; DSIF at the tracked tips: " << recorder.n_extractions()
                   << " extractions, " << recorder.n_skipped() << " q-domains skipped, "
                   << recorder.seconds() << " s; pd_dsif.csv, crack_path.csv, damage_map.csv, "
-                     "outline.csv (plots: scripts/plot_crack.py)"
+                     "outline.csv, fracture_summary.csv (plots: scripts/plot_crack.py)"
                   << std::endl;
         std::cout << "results in " << directory << std::endl;
         return 0;

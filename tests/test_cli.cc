@@ -656,47 +656,32 @@ TEST(Cli, GlassPlateCrackStartsAtTheToughnessAndBranches)
 
 TEST(Cli, ChenPlateCrackStartsWhenTheFemReachesTheToughness)
 {
-  // Issue 10, part 4: Chen's plate (case 4) with G_c chosen so that K_Ic =
-  // 1.5 sigma_0 sqrt(pi a) = 0.13025 MPa m^0.5 (G_c = K_Ic^2 (1 - nu^2) / E =
-  // 0.077192 J/m^2). The FEM with the crack stationary (1 mm elements) gives
-  // the time at which K_I reaches K_Ic; the PD crack, free to grow (d = 0.2
-  // mm), should start within 0.3 us of it. "Start" is the first output time
-  // at which a tracked tip has advanced (by a particle spacing): measured
-  // +0.17 us here (+0.03 us at d = 0.1 mm). The first broken bond comes
-  // earlier, 0.56 us before (at K_I = 0.80 K_Ic at d = 0.1 mm): the README
-  // says so.
+  // Issue 10, part 4: `peridsif cross-check` on Chen's plate (case 4) with
+  // Mode = spontaneous and G_c chosen so that K_Ic = 1.5 sigma_0 sqrt(pi a) =
+  // 0.13025 MPa m^0.5 (G_c = K_Ic^2 (1 - nu^2) / E = 0.077192 J/m^2) runs the
+  // FEM with the crack stationary (1 mm elements) and reports when its K_I
+  // reaches K_Ic, and when the PD crack (d = 0.2 mm) starts: within 0.3 us
+  // of it. "Starts" is the first output time at which a tracked tip has
+  // advanced (by a particle spacing): measured +0.17 us here (+0.03 us at
+  // d = 0.1 mm). The first broken bond comes earlier, 0.56 us before (at
+  // K_I = 0.80 K_Ic at d = 0.1 mm): the README says so.
   const std::string dir = work + "/chen_initiation";
   std::filesystem::remove_all(dir);
-  const std::string chen_case = source + "/cross_check/chen.prm";
-  const auto fem = run("fem " + chen_case + " --set \"FEM/Element size=1e-3\" -o " + dir + "/fem");
-  ASSERT_EQ(fem.status, 0) << fem.err;
-  const double K_Ic = 1.5 * 1e6 * std::sqrt(3.14159265358979323846 * 2.4e-3);
-  std::ifstream in(dir + "/fem/fem_dsif.csv");
-  std::string   line;
-  std::getline(in, line);
-  double t_fem = std::nan(""), t_previous = 0., K_previous = 0.;
-  while (std::getline(in, line) && std::isnan(t_fem))
-    {
-      std::replace(line.begin(), line.end(), ',', ' ');
-      std::istringstream f(line);
-      double             t, K_I;
-      unsigned int       tip;
-      std::string        domain;
-      f >> t >> tip >> domain >> K_I;
-      if (tip != 0 || domain != "A")
-        continue;
-      if (K_I >= K_Ic)
-        t_fem = t_previous + (K_Ic - K_previous) * (t - t_previous) / (K_I - K_previous);
-      t_previous = t, K_previous = K_I;
-    }
-  ASSERT_FALSE(std::isnan(t_fem));
-  const auto pd = run("pd " + chen_case + " --set \"Peridynamics/Particle spacing=2e-4\""
-                      " --set \"Crack growth/Mode=spontaneous\""
-                      " --set \"Crack growth/Fracture energy=0.07719201917946839\""
-                      " --set \"Crack growth/No-fail zones=top, bottom\""
-                      " --set \"Output/Write fields=false\" -o " + dir + "/pd");
-  ASSERT_EQ(pd.status, 0) << pd.err;
-  const double t_pd = number_after(pd.out, "growth first seen at t = ");
-  EXPECT_NEAR(t_pd, t_fem, 0.3e-6) << "FEM K_I = K_Ic at " << t_fem << " s";
-  EXPECT_LT(number_after(pd.out, "the first at t = "), t_pd); // bonds break before the tip moves
+  const auto r = run("cross-check " + source + "/cross_check/chen.prm" +
+                     " --set \"Peridynamics/Particle spacing=2e-4\" --set \"FEM/Element size=1e-3\""
+                     " --set \"Crack growth/Mode=spontaneous\""
+                     " --set \"Crack growth/Fracture energy=0.07719201917946839\""
+                     " --set \"Crack growth/No-fail zones=top, bottom\""
+                     " --set \"Cross check/Arrangements=regular\" --set \"Cross check/Plots=false\""
+                     " --set \"Output/Write fields=false\" -o " + dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NEAR(number_after(r.out, "reaches K_Ic = "), 0.1302, 1e-4) << r.out; // MPa m^0.5
+  const double t_fem  = number_after(r.out, "MPa m^0.5 at ");       // us
+  const double t_pd   = number_after(r.out, "a tip first seen to move "); // us
+  const double broken = number_after(r.out, "first bond broken ");  // us
+  EXPECT_NEAR(t_pd, t_fem, 0.3) << r.out;
+  EXPECT_NEAR(number_after(r.out, " us ("), t_pd - t_fem, 1e-2) << r.out; // the reported difference
+  EXPECT_LT(broken, t_pd); // bonds break before the tip is seen to move
+  EXPECT_NE(slurp(dir + "/report.md").find("## Initiation (spontaneous fracture)"),
+            std::string::npos);
 }

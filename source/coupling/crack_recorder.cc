@@ -359,6 +359,25 @@ namespace peridsif::coupling
     return rows;
   }
 
+  double CrackRecorder::finish()
+  {
+    const double none  = std::numeric_limits<double>::max();
+    double       first = m_solver.first_break_time() < 0. ? none : m_solver.first_break_time();
+    if (m_solver.local_particles())
+      first = -parallel::max(-first);
+    first = first == none ? -1. : first;
+    if (parallel::rank() == 0)
+      {
+        std::filesystem::create_directories(m_directory);
+        std::ofstream out(m_directory + "/fracture_summary.csv");
+        out << std::setprecision(12) << "first_break,growth_seen,peak_speed,tracked_tips\n"
+            << first << ',' << m_initiation_time << ',' << m_peak_speed << ','
+            << (m_tracker ? m_tracker->tips().size() : 0) << '\n';
+        require(static_cast<bool>(out), "cannot write " + m_directory + "/fracture_summary.csv");
+      }
+    return first;
+  }
+
   std::vector<growth::TrackedTip> CrackRecorder::tips() const
   {
     return m_tracker ? m_tracker->tips() : std::vector<growth::TrackedTip>();

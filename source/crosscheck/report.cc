@@ -250,6 +250,26 @@ namespace peridsif::crosscheck
               out << "- **" << a.transient_note << "**\n";
           }
       }
+    if (v.initiation)
+      {
+        const auto &a = *v.initiation;
+        out << "\n## Initiation (spontaneous fracture)\n\n"
+            << "The FEM keeps the cracks stationary; its K_I (q-domain " << v.main_domain
+            << ") first reaches K_Ic = sqrt(G_c E*) = " << fixed(a.K_Ic * 1e-6, 4)
+            << " MPa m^0.5 at "
+            << (a.fem_time < 0. ? std::string("no time") : us(a.fem_time) + " us")
+            << ". The comparison above ends there (or where a PD K stops being finite).\n\n"
+            << "| run | first bond broken (us) | a tip first seen to move (us) | against the FEM (us) |\n"
+            << "|---|---|---|---|\n";
+        for (std::size_t k = 0; k < a.runs.size(); ++k)
+          out << "| " << a.runs[k] << " | "
+              << (a.first_break[k] < 0. ? std::string("never") : us(a.first_break[k])) << " | "
+              << (a.growth_seen[k] < 0. ? std::string("never") : us(a.growth_seen[k])) << " | "
+              << (a.growth_seen[k] >= 0. && a.fem_time >= 0. ?
+                    fixed((a.growth_seen[k] - a.fem_time) * 1e6, 3) :
+                    std::string("-"))
+              << " |\n";
+      }
     out << "\n## Plots\n\n";
     if (!plot_error.empty())
       out << "**The plots were not written:** " << plot_error << "\n";
@@ -326,6 +346,26 @@ namespace peridsif::crosscheck
             if (r.energy_warning)
               out << "  WARNING: the energy balance of this run drifted by " << energy_text(r)
                   << ", beyond Output/Energy tolerance\n";
+          }
+        if (v.initiation)
+          {
+            const auto &a = *v.initiation;
+            out << "  initiation: the FEM's K_I (crack stationary) reaches K_Ic = "
+                << fixed(a.K_Ic * 1e-6, 4) << " MPa m^0.5 at "
+                << (a.fem_time < 0. ? std::string("no time (never)") : us(a.fem_time) + " us")
+                << "\n";
+            for (std::size_t k = 0; k < a.runs.size(); ++k)
+              {
+                out << "  " << std::left << std::setw(24) << a.runs[k] << std::right
+                    << "first bond broken "
+                    << (a.first_break[k] < 0. ? std::string("never") : us(a.first_break[k]) + " us")
+                    << ", a tip first seen to move "
+                    << (a.growth_seen[k] < 0. ? std::string("never") : us(a.growth_seen[k]) + " us");
+                if (a.growth_seen[k] >= 0. && a.fem_time >= 0.)
+                  out << " (" << (a.growth_seen[k] >= a.fem_time ? "+" : "")
+                      << fixed((a.growth_seen[k] - a.fem_time) * 1e6, 3) << " us against the FEM)";
+                out << "\n";
+              }
           }
         if (!v.comparison)
           continue;

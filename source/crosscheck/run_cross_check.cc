@@ -1,10 +1,12 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/base/parameters.h>
 #include <peridsif/base/text.h>
+#include <peridsif/coupling/crack_recorder.h>
 #include <peridsif/coupling/dsif_parameters.h>
 #include <peridsif/coupling/pd_sif_extractor.h>
 #include <peridsif/crosscheck/run_cross_check.h>
 #include <peridsif/fem/fem_parameters.h>
+#include <peridsif/fracture/elastic_constants.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/restart/checkpoint.h>
 #include <peridsif/geometry/mesh_reader.h>
@@ -287,6 +289,86 @@ namespace peridsif::crosscheck
         }
       return out;
     }
+    /**
+     * Copy the DSIF history @p from to @p to up to (without) the first output
+     * time with a K that is not finite: spontaneous fracture skips q-domains
+     * (nan) once cracks grow near others or leave the plate, and the
+     * comparison with the stationary FEM is about the time before.
+     */
+    void copy_finite_times(const fs::path &from, const std::string &to)
+    {
+      std::ifstream in(from);
+      std::string   header, line;
+      require(static_cast<bool>(std::getline(in, header)), "cannot read '" + from.string() + "'");
+      std::vector<std::string> kept{header};
+      std::string              bad_time;
+      while (std::getline(in, line))
+        {
+          const std::string time = line.substr(0, line.find(','));
+          if (!bad_time.empty() && time != bad_time)
+            break;
+          if (line.find("nan") != std::string::npos || line.find("inf") != std::string::npos)
+            {
+              bad_time = time;
+              // drop the rows of this time already kept
+              while (kept.size() > 1 && kept.back().substr(0, kept.back().find(',')) == time)
+                kept.pop_back();
+              break;
+            }
+          kept.push_back(line);
+        }
+      std::ofstream out(to);
+      for (const auto &row : kept)
+        out << row << '\n';
+      require(static_cast<bool>(out), "cannot write '" + to + "'");
+    }
+
+    /// The initiation times of spontaneous fracture (VariantOutcome::Initiation).
+    VariantOutcome::Initiation initiation(const CaseSetup &base, const DsifHistory &fem,
+                                          const std::vector<RunRecord> &runs)
+    {
+      VariantOutcome::Initiation result;
+      const fracture::ElasticConstants material(
+          base.c.material.youngs_modulus, base.c.material.poissons_ratio,
+          base.c.material.plane_condition == PlaneCondition::stress ?
+              fracture::PlaneCondition::stress :
+              fracture::PlaneCondition::strain);
+      result.K_Ic = std::sqrt(base.growth.fracture_energy * material.E_star());
+      const double K0 =
+          base.dsif.reference_stress * std::sqrt(M_PI * base.dsif.normalisation_length);
+      const std::string &domain = fem.domains().front();
+      for (std::size_t tip = 0; tip < fem.n_tips(); ++tip)
+        {
+          const auto K = fem.normalised(tip, domain, 0);
+          for (std::size_t k = 1; k < K.time.size(); ++k)
+            if (K.value[k] * K0 >= result.K_Ic)
+              {
+                const double t = K.time[k - 1] + (result.K_Ic / K0 - K.value[k - 1]) *
+                                                     (K.time[k] - K.time[k - 1]) /
+                                                     (K.value[k] - K.value[k - 1]);
+                if (result.fem_time < 0. || t < result.fem_time)
+                  result.fem_time = t;
+                break;
+              }
+        }
+      for (const auto &r : runs)
+        if (r.name != "fem")
+          {
+            std::ifstream in(fs::path(r.directory) / "fracture_summary.csv");
+            std::string   header, line;
+            double        first = -1., seen = -1.;
+            if (std::getline(in, header) && std::getline(in, line))
+              {
+                std::replace(line.begin(), line.end(), ',', ' ');
+                std::istringstream(line) >> first >> seen;
+              }
+            result.runs.push_back(r.title);
+            result.first_break.push_back(first);
+            result.growth_seen.push_back(seen);
+          }
+      return result;
+    }
+
 
     /// Run one variant: the PD runs, the FEM run, the comparison, plots and report.
     VariantOutcome run_variant(const std::string &case_file, const std::string &label,
@@ -393,12 +475,24 @@ namespace peridsif::crosscheck
               solver::PdSolver solver(s.c, record.directory);
               solver.set_crack_growth(s.growth);
               solver.set_checkpointing({s.c.output.checkpoint_interval, s.fingerprint, resume});
-              const auto extractor = coupling::attach_to_solver(
-                  solver, s.dsif, s.c.peridynamics.horizon(), record.directory);
+              // spontaneous fracture: K at the tracked tips (the recorder
+              // writes pd_dsif.csv); otherwise at the cracks' own tips
+              std::unique_ptr<coupling::CrackRecorder> recorder;
+              std::shared_ptr<coupling::PdSifExtractor> extractor;
+              solver.setup();
+              if (s.growth.spontaneous())
+                recorder = std::make_unique<coupling::CrackRecorder>(solver, s.growth, s.dsif,
+                                                                     record.directory);
+              else
+                extractor = coupling::attach_to_solver(solver, s.dsif,
+                                                       s.c.peridynamics.horizon(),
+                                                       record.directory);
               domain      = solver.domain();
               record.size = thousands(solver.n_particles_global()) + " particles, " +
                             fixed(double(solver.n_bonds_global()) * 1e-6, 2) + " M bonds";
               solver.run();
+              if (recorder)
+                recorder->finish();
               record.time_step      = solver.time_step();
               record.n_steps        = solver.n_steps();
               record.energy_balance = solver.worst_energy_balance();
@@ -411,7 +505,9 @@ namespace peridsif::crosscheck
               throw;
             }
           record.wall_seconds = seconds_since(start);
-          if (parallel::rank() == 0)
+          if (parallel::rank() == 0 && s.growth.spontaneous())
+            copy_finite_times(fs::path(record.directory) / "pd_dsif.csv", record.dsif_file);
+          else if (parallel::rank() == 0)
             fs::copy_file(fs::path(record.directory) / "pd_dsif.csv", record.dsif_file,
                           fs::copy_options::overwrite_existing);
           record.completed = true;
@@ -501,9 +597,22 @@ namespace peridsif::crosscheck
                         base.growth.speed_text +
                         " m/s: does this build's model honour Crack growth?");
           }
-      const Window window{base.cross.window_start, base.cross.window_end > 0.
-                                                       ? base.cross.window_end
-                                                       : base.c.time.end_time};
+      if (base.growth.spontaneous())
+        outcome.initiation = initiation(base, fem_history, outcome.runs);
+      Window window{base.cross.window_start, base.cross.window_end > 0.
+                                                 ? base.cross.window_end
+                                                 : base.c.time.end_time};
+      // spontaneous fracture: the PD histories end where a K stopped being
+      // finite (copy_finite_times); compare up to the earliest such end
+      if (base.growth.spontaneous())
+        {
+          for (const auto &[name, history] : pd)
+            if (!history.times().empty())
+              window.end = std::min(window.end, history.times().back());
+          // and up to the FEM's initiation: the same stationary problem before
+          if (outcome.initiation && outcome.initiation->fem_time > window.start)
+            window.end = std::min(window.end, outcome.initiation->fem_time);
+        }
       double       interval = base.dsif.output_interval;
       if (interval <= 0.)
         {

@@ -64,6 +64,13 @@ namespace peridsif::coupling
                   const DsifParameters &dsif, std::string directory);
     ~CrackRecorder();
 
+    /**
+     * After the run (collective): the time of the first broken bond over
+     * every process (s, -1 if none), and, on rank 0, `fracture_summary.csv`
+     * (`first_break,growth_seen,peak_speed,tracked_tips`) in the output
+     * folder.
+     */
+    double finish();
     /// The tracked tips after the last output (rank 0; empty elsewhere).
     std::vector<growth::TrackedTip> tips() const;
     /// The largest tip speed so far (m/s, rank 0).

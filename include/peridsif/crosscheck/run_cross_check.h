@@ -54,6 +54,18 @@ namespace peridsif::crosscheck
     std::vector<RunRecord>    runs;
     std::vector<std::string>  tip_labels;      ///< "tip 1 at (5.000, 5.000) mm", ...
     std::optional<Comparison> comparison;      ///< absent if a run failed
+    /// Spontaneous fracture (Crack growth/Mode = spontaneous; the FEM keeps
+    /// the cracks stationary): when the FEM's K_I (main q-domain, any tip)
+    /// first reaches K_Ic = sqrt(G_c E*), and when each PD run broke its first
+    /// bond and first saw a tip move (s; -1: never).
+    struct Initiation
+    {
+      double                   K_Ic     = 0.;
+      double                   fem_time = -1.;
+      std::vector<std::string> runs; ///< the PD runs' titles
+      std::vector<double>      first_break, growth_seen;
+    };
+    std::optional<Initiation> initiation;
     std::string               used_parameters; ///< the PD case as run (ShortPRM)
     std::string               main_domain;
     bool                      compared_only = false; ///< the runs are an earlier cross-check's
