@@ -6,6 +6,7 @@ every process with one line and never hang.
 usage: mpi_cli.py --cli PERIDSIF --mpirun MPIRUN --source SOURCE_DIR --work DIR
 """
 import argparse
+import re
 import csv
 import os
 import shutil
@@ -276,6 +277,45 @@ def main():
                         same = same and u == v
         if not same:
             failures.append("cross-check np2: comparison.csv differs from the one-process file")
+
+    # Spontaneous fracture (issue 10) on the glass plate at delta = 2 mm: the
+    # bonds break on both pieces' sides (a flag per ghost), so the crack on 2
+    # processes is the one-process crack up to round-off of the forces (the
+    # sums run in another order), which the breaking amplifies: the first
+    # bond breaks at the same step, the same tips are tracked, and the tips
+    # end within 3 d (measured: 1.2 mm = 2.4 d after 50 mm of growth and a
+    # branching; the one-process crack is symmetric about the notch to
+    # round-off, the distributed one is not); the energy balance closes to
+    # round-off.
+    glass = os.path.join(args.source, "cross_check", "glass_branching.prm")
+    glass_sets = ["--set", "Peridynamics/Particle spacing=5e-4",
+                  "--set", "DSIF/Domains=A: circle 6e-3 9e-3", "--set", "Output/Progress interval=0"]
+    tips = {}
+    for label, prefix in [("serial", []), ("np2", mpirun + ["-np", "2"])]:
+        out = os.path.join(args.work, "glass_" + label)
+        p = run(prefix + [args.cli, "pd", glass] + glass_sets + ["-o", out])
+        if p.returncode != 0:
+            failures.append(f"glass {label}: exit {p.returncode}: {p.stderr.strip()[-400:]}")
+            continue
+        first = re.search(r"the first at t = ([0-9.e+-]+) s", p.stdout)
+        balance = re.search(r"energy balance within ([0-9.e+-]+) %", p.stdout)
+        with open(os.path.join(out, "crack_path.csv")) as f:
+            rows = [l.strip().split(",") for l in f.readlines()[1:]]
+        last = rows[-1][0]
+        end = sorted((float(r[2]), float(r[3])) for r in rows if r[0] == last)
+        tips[label] = (first.group(1) if first else None, end,
+                       float(balance.group(1)) if balance else 1.)
+        print(f"glass {label}: first break {tips[label][0]} s, tips at the end {end}, "
+              f"balance {tips[label][2]} %")
+    if len(tips) == 2:
+        (f1, e1, b1), (f2, e2, b2) = tips["serial"], tips["np2"]
+        if f1 is None or f1 != f2:
+            failures.append(f"glass: first break at {f1} s (1 process) and {f2} s (2)")
+        if len(e1) != len(e2) or any(abs(a[0] - b[0]) > 1.5e-3 or abs(a[1] - b[1]) > 1.5e-3
+                                     for a, b in zip(e1, e2)):
+            failures.append(f"glass: the tips end at {e1} (1 process) and {e2} (2)")
+        if max(b1, b2) > 1e-6:
+            failures.append(f"glass: energy balance {b1} % and {b2} %")
 
     # The benchmark runs on one process: a clear refusal on 2.
     p = run(mpirun + ["-np", "2", args.cli, "benchmark"])

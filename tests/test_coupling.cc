@@ -1309,17 +1309,18 @@ TEST(PdSolverCoupling, RunningCrackCaseFive)
   solver.run();
   {
     // The energy balance with the strain energy of the cut bonds booked as
-    // dissipated: within Output/Energy tolerance's default, 1 %. What is left
-    // is first order in dt (an instantaneous cut inside a central-difference
-    // step: measured 0.79 % at the default step, 0.35 % at half of it, the
-    // same at d = 0.4 and 0.2 mm), against round-off for a stationary crack.
-    // The dissipated energy itself is a few % of the work (so a cut whose
-    // energy was not booked would fail the 1 %).
+    // dissipated: round-off, 1e-10 as for a stationary crack. The cut's
+    // energy is the bilinear form between the two steps' displacements
+    // (PdSolver::step_energy), which is what the cut takes out of the
+    // central-difference invariant; booked at the new displacement alone it
+    // was first order in dt (0.79 % at the default step, 0.35 % at half of
+    // it). The dissipated energy itself is a few % of the work (so a cut
+    // whose energy was not booked would fail by far).
     const auto  &e     = solver.final_energy();
     const double input = e.initial + e.external_work;
     std::cout << "energy balance " << solver.worst_energy_balance() << ", dissipated "
               << e.dissipated / input << " of the work" << std::endl;
-    EXPECT_LT(std::abs(solver.worst_energy_balance()), 0.01);
+    EXPECT_LT(std::abs(solver.worst_energy_balance()), 1e-10);
     EXPECT_GT(e.dissipated / input, 0.02);
     EXPECT_FALSE(solver.energy_balance_exceeded());
   }

@@ -598,6 +598,25 @@ namespace peridsif::solver
     log(line.str());
   }
 
+  void PdSolver::prepare_step_halves(const double dt)
+  {
+    const std::size_t n2 = m_state.displacement.size();
+    m_mid.resize(n2);
+    m_half.resize(n2);
+    for (std::size_t k = 0; k < n2; ++k)
+      m_half[k] = 0.5 * dt * m_state.velocity[k];
+    if (m_local) // the ghosts' velocities live with their owners
+      m_forces->update_ghosts(m_half);
+    for (std::size_t k = 0; k < n2; ++k)
+      m_mid[k] = m_state.displacement[k] - m_half[k];
+  }
+
+  double PdSolver::step_energy(const std::vector<std::uint32_t> &particles) const
+  {
+    return m_forces->strain_energy(m_mid, m_volumes, particles) -
+           m_forces->strain_energy(m_half, m_volumes, particles);
+  }
+
   void PdSolver::run_dynamic()
   {
     const auto                 &loads = m_parameters.loads;
@@ -616,28 +635,9 @@ namespace peridsif::solver
         const double n_due = m_local ? parallel::sum(double(due.size())) : double(due.size());
         if (n_due > 0.)
           {
-            // The energy the broken bonds take out of the central-difference
-            // scheme's invariant (1/2 rho v_{n-1/2}.v_{n+1/2} + 1/2 u_n.K_n u_n)
-            // when the stiffness changes from K to K' before the forces at
-            // u_{n+1}: 1/2 u_n.(K - K') u_{n+1}, the strain energies' bilinear
-            // form between the two steps' displacements (Q(m) - Q(h), m and h
-            // their half sum and half difference), not 1/2 u_{n+1}.(K - K')
-            // u_{n+1}, which misses by O(dt) per break (measured on the glass
-            // plate: a balance drift of 0.8 % of the energy put in at safety
-            // factor 0.35, 0.4 % at 0.175).
-            const double      dt = integrator.time_step();
-            const std::size_t n2 = m_state.displacement.size();
-            m_mid.resize(n2);
-            m_half.resize(n2);
-            for (std::size_t k = 0; k < n2; ++k)
-              m_half[k] = 0.5 * dt * m_state.velocity[k];
-            if (m_local) // the ghosts' velocities live with their owners
-              m_forces->update_ghosts(m_half);
-            for (std::size_t k = 0; k < n2; ++k)
-              m_mid[k] = m_state.displacement[k] - m_half[k];
-            const auto energy = [&](const std::vector<std::uint32_t> &rows) {
-              return m_forces->strain_energy(m_mid, m_volumes, rows) -
-                     m_forces->strain_energy(m_half, m_volumes, rows);
+            prepare_step_halves(integrator.time_step());
+            const auto energy = [this](const std::vector<std::uint32_t> &rows) {
+              return step_energy(rows);
             };
             if (m_first_break < 0. && !due.empty())
               m_first_break = t;
@@ -672,19 +672,17 @@ namespace peridsif::solver
         if (m_local)
           m_forces->update_ghosts(m_state.displacement);
         // The strain energy the cut bonds held, on the particles that lose
-        // one (before and after the cut, at the step's new displacement).
-        const auto due = m_cutter->particles_due(t);
-        double     dissipated = 0.;
-        if (!due.empty())
+        // one (step_energy(), before and after the cut).
+        const auto   due   = m_cutter->particles_due(t);
+        const double n_due = m_local ? parallel::sum(double(due.size())) : double(due.size());
+        if (n_due > 0.)
           {
-            const double before = m_forces->strain_energy(m_state.displacement, m_volumes, due);
+            prepare_step_halves(integrator.time_step());
+            const double before = step_energy(due);
             m_cutter->cut_until(t, m_bonds, *m_forces);
-            dissipated = before - m_forces->strain_energy(m_state.displacement, m_volumes, due);
+            const double dissipated = before - step_energy(due);
+            integrator.add_dissipated_energy(m_local ? parallel::sum(dissipated) : dissipated);
           }
-        if (m_local)
-          integrator.add_dissipated_energy(parallel::sum(dissipated));
-        else if (!due.empty())
-          integrator.add_dissipated_energy(dissipated);
         m_cut_seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       };

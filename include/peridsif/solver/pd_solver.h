@@ -171,6 +171,20 @@ namespace peridsif::solver
     /// stored ones to round-off (peridsif::Error naming @p what otherwise).
     void check_sums(restart::Writer *writer, restart::Reader *reader, const std::string &name,
                     const std::vector<double> &sums, const std::string &what) const;
+    /**
+     * Before a change of the bonds in a step (cut or broken, in the
+     * integrator's before_forces, with u_{n+1} and v_{n+1/2} in the state):
+     * the half sum m and the half difference h of the two steps'
+     * displacements (collective in a distributed run). step_energy() is then
+     * Q(m) - Q(h) = 1/2 u_n.K u_{n+1} over @p particles' strain energy Q: the
+     * energy a change K -> K' takes out of the central-difference invariant
+     * (1/2 rho v_{n-1/2}.v_{n+1/2} + 1/2 u_n.K_n u_n) is its difference before
+     * and after. 1/2 u_{n+1}.(K - K') u_{n+1} misses by O(dt) per change
+     * (measured on the glass plate: a balance drift of 2.6 % of the energy
+     * put in at safety factor 0.7, 0.8 % at 0.35, 0.4 % at 0.175).
+     */
+    void   prepare_step_halves(double dt);
+    double step_energy(const std::vector<std::uint32_t> &particles) const;
     /// The bonds the running crack has cut, over all processes.
     std::uint64_t cut_bonds_global() const;
 
