@@ -231,11 +231,16 @@ TEST(BondFailure, BreaksBothEndsExactlyAboveTheCriticalStretch)
   EXPECT_TRUE(failure.find(uniform_stretch(lattice.positions, 10. * s_c),
                            forces.screened_blocks())
                 .empty());
-  // the checkpoint pairs restore the same bonds
+  // the checkpoint record restores the same bonds, in any labelling of the
+  // particles (here reversed: the bits follow the neighbours' ids)
   auto bonds2 = bonds::build_bonds(lattice.positions, lattice.volumes, {}, options(d));
   growth::BondFailure  failure2(bonds2, lattice.positions, s_c, no_fail);
   ospd::ForceEvaluator forces2(bonds2, lattice.positions, steel);
-  EXPECT_EQ(failure2.restore(failure.broken_pairs(), {}, forces2), broken);
+  std::vector<std::uint64_t> ids(n);
+  for (std::size_t i = 0; i < n; ++i)
+    ids[i] = n - 1 - i;
+  EXPECT_EQ(failure2.restore(failure.checkpoint_record(ids), ids, forces2), broken);
+  EXPECT_EQ(failure2.checkpoint_record(), failure.checkpoint_record());
   for (std::size_t i = 0; i < n; ++i)
     EXPECT_EQ(forces2.weighted_volume()[i], forces.weighted_volume()[i]) << i;
   std::vector<double> f2;

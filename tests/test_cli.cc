@@ -412,14 +412,23 @@ TEST(Cli, RestartAfterKillGivesTheSameDsifFile)
      "pd_dsif.csv"},
     {"pd", "running", running_args, "pd_dsif.csv"},
     // the FEM with its running tip's ties, multipliers and released forces
-    {"fem", "fem_running", running_args, "fem_dsif.csv"}};
+    {"fem", "fem_running", running_args, "fem_dsif.csv"},
+    // spontaneous fracture (glass, delta = 2 mm): killed after its checkpoint
+    // at 10 us, with bonds broken and the tip tracked since 6.5 us; the
+    // broken bonds, the tracker and the crack files come back
+    {"pd", "spontaneous",
+     source + "/cross_check/glass_branching.prm --set \"Peridynamics/Particle spacing=5e-4\""
+       " --set \"DSIF/Domains=A: circle 6e-3 9e-3\" --set \"Output/Checkpoint interval=1e-5\"",
+     "crack_path.csv"}};
   for (const auto &[command, name, arguments, csv] : cases)
     {
       const std::string through = work + "/restart_" + name + "_through",
                         cut     = work + "/restart_" + name + "_cut";
       std::filesystem::remove_all(through);
       std::filesystem::remove_all(cut);
-      const std::string args = command + " " + arguments + " --set \"Output/Checkpoint interval=1e-6\" ";
+      const std::string args =
+        command + " " + arguments +
+        (name == "spontaneous" ? std::string(" ") : " --set \"Output/Checkpoint interval=1e-6\" ");
       ASSERT_EQ(run(args + " -o " + through).status, 0) << name;
       ASSERT_TRUE(run_and_kill_after(args + " -o " + cut, cut + "/checkpoint.bin"))
         << name << ": the run ended before its first checkpoint";
@@ -429,6 +438,9 @@ TEST(Cli, RestartAfterKillGivesTheSameDsifFile)
       ASSERT_EQ(r.status, 0) << name << "\n" << r.err;
       EXPECT_NE(r.out.find("restarted from"), std::string::npos) << r.out;
       EXPECT_EQ(slurp(cut + "/" + csv), full) << name;
+      if (name == "spontaneous")
+        for (const std::string other : {"pd_dsif.csv", "damage_map.csv", "fracture_summary.csv"})
+          EXPECT_EQ(slurp(cut + "/" + other), slurp(through + "/" + other)) << other;
       if (command == "pd")
         EXPECT_EQ(slurp(cut + "/fields.xdmf"), slurp(through + "/fields.xdmf")) << name;
       // restarting a finished run does nothing and changes nothing

@@ -2,6 +2,7 @@
 #include <peridsif/coupling/crack_recorder.h>
 #include <peridsif/fracture/running_crack.h>
 #include <peridsif/parallel/communication.h>
+#include <peridsif/restart/checkpoint.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <chrono>
@@ -64,6 +65,34 @@ namespace peridsif::coupling
         m_next_time += m_dsif.output_interval;
     };
     solver.on_crack_output = [this](const dynamics::State &state) { record_damage(state); };
+    // Checkpoints (rank 0 writes them, every process reads them): the
+    // schedule, the tracker and the length of each file, so that a restarted
+    // run cuts the files back and continues them as the run that wrote the
+    // checkpoint did.
+    solver.on_checkpoint = [this, previous = solver.on_checkpoint](restart::Writer &w) {
+      if (previous)
+        previous(w);
+      const auto length = [](std::ofstream &f) {
+        f.flush();
+        return f.is_open() ? double(f.tellp()) : 0.;
+      };
+      w.put("crack recorder",
+            std::vector<double>{m_next_time, m_peak_speed, m_initiation_time, m_started ? 1. : 0.,
+                                length(m_damage), length(m_path), length(m_sif)});
+      w.put("crack tracker", m_tracker ? m_tracker->state() : std::vector<double>());
+    };
+    solver.on_restart = [this, previous = solver.on_restart](restart::Reader &r) {
+      if (previous)
+        previous(r);
+      const auto values = r.get_doubles("crack recorder");
+      require(values.size() == 7, "the checkpoint '" + r.file() + "' holds no crack recorder");
+      m_next_time       = values[0];
+      m_peak_speed      = values[1];
+      m_initiation_time = values[2];
+      m_resume_lengths  = {values[4], values[5], values[6]};
+      m_resume          = values[3] != 0.;
+      m_tracker_state   = r.get_doubles("crack tracker");
+    };
   }
 
   CrackRecorder::~CrackRecorder() = default;
@@ -77,6 +106,24 @@ namespace peridsif::coupling
       return;
     std::filesystem::create_directories(m_directory);
     const auto &domain = m_solver.domain();
+    if (m_resume)
+      {
+        // a restart: the files of the run so far, cut back to the checkpoint
+        const char *names[3] = {"/damage_map.csv", "/crack_path.csv", "/pd_dsif.csv"};
+        std::ofstream *files[3] = {&m_damage, &m_path, &m_sif};
+        for (int k = 0; k < 3; ++k)
+          {
+            const std::string file = m_directory + names[k];
+            require(std::filesystem::exists(file) &&
+                      std::filesystem::file_size(file) >= m_resume_lengths[k],
+                    "cannot restart: '" + file + "' is missing or shorter than at the checkpoint");
+            std::filesystem::resize_file(file, static_cast<std::uintmax_t>(m_resume_lengths[k]));
+            files[k]->open(file, std::ios::app);
+            require(static_cast<bool>(*files[k]), "cannot write '" + file + "'");
+            *files[k] << std::setprecision(k == 2 ? 10 : 9);
+          }
+      }
+    if (!m_resume)
     {
       std::ofstream outline(m_directory + "/outline.csv");
       outline << std::setprecision(12) << "x0,y0,x1,y1,kind\n";
@@ -90,13 +137,16 @@ namespace peridsif::coupling
         outline << s.a.x << ',' << s.a.y << ',' << s.b.x << ',' << s.b.y << ",crack\n";
       require(static_cast<bool>(outline), "cannot write " + m_directory + "/outline.csv");
     }
-    m_damage.open(m_directory + "/damage_map.csv");
-    m_path.open(m_directory + "/crack_path.csv");
-    m_sif.open(m_directory + "/pd_dsif.csv");
-    require(m_damage && m_path && m_sif, "cannot write the crack outputs into " + m_directory);
-    m_damage << std::setprecision(9) << "time,x,y,damage\n";
-    m_path << std::setprecision(9) << "time,tip,x,y,speed,K_I,K_II,G,branch\n";
-    m_sif << std::setprecision(10) << SifCsvWriter::header() << '\n';
+    if (!m_resume)
+      {
+        m_damage.open(m_directory + "/damage_map.csv");
+        m_path.open(m_directory + "/crack_path.csv");
+        m_sif.open(m_directory + "/pd_dsif.csv");
+        require(m_damage && m_path && m_sif, "cannot write the crack outputs into " + m_directory);
+        m_damage << std::setprecision(9) << "time,x,y,damage\n";
+        m_path << std::setprecision(9) << "time,tip,x,y,speed,K_I,K_II,G,branch\n";
+        m_sif << std::setprecision(10) << SifCsvWriter::header() << '\n';
+      }
 
     std::vector<std::pair<Point2, Point2>> tips;
     for (const auto &crack : domain.cracks)
@@ -108,6 +158,8 @@ namespace peridsif::coupling
     options.damage_threshold = m_growth.damage_threshold;
     options.speed_window     = m_growth.speed_window;
     m_tracker                = std::make_unique<growth::TipTracker>(tips, options);
+    if (m_resume && !m_tracker_state.empty())
+      m_tracker->restore(m_tracker_state);
   }
 
   void CrackRecorder::warn_once(const std::string &key, const std::string &line)
@@ -361,11 +413,7 @@ namespace peridsif::coupling
 
   double CrackRecorder::finish()
   {
-    const double none  = std::numeric_limits<double>::max();
-    double       first = m_solver.first_break_time() < 0. ? none : m_solver.first_break_time();
-    if (m_solver.local_particles())
-      first = -parallel::max(-first);
-    first = first == none ? -1. : first;
+    const double first = m_solver.first_break_global();
     if (parallel::rank() == 0)
       {
         std::filesystem::create_directories(m_directory);

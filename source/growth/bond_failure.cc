@@ -319,61 +319,74 @@ namespace peridsif::growth
     return count;
   }
 
-  std::vector<double> BondFailure::broken_pairs(const std::vector<std::uint64_t> &ids) const
+  namespace
   {
-    // ids up to 2^53 are exact in a double
-    std::vector<double> pairs;
-    const auto          id = [&](const std::size_t k) {
-      return ids.empty() ? double(k) : double(ids[k]);
-    };
-    const std::size_t n = m_n_rows;
-    for (std::size_t i = 0; i < n; ++i)
-      if (m_broken_count[i] > 0)
-        m_bonds.for_each_weight(i, [&](std::uint64_t, const std::uint32_t j, const float c,
-                                       float) {
-          if (c == 0.f && !m_no_fail[i] && !m_no_fail[j])
-            {
-              pairs.push_back(id(i));
-              pairs.push_back(id(j));
-            }
-        });
-    return pairs;
+    /// The bonds of row @p i in the order of their neighbours' ids: (id, bond).
+    std::vector<std::pair<std::uint64_t, std::uint64_t>>
+    row_by_id(const bonds::BondList &bonds, const std::size_t i,
+              const std::vector<std::uint64_t> &ids)
+    {
+      std::vector<std::pair<std::uint64_t, std::uint64_t>> row;
+      bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, float, float) {
+        row.emplace_back(ids.empty() ? std::uint64_t(j) : ids[j], b);
+      });
+      std::sort(row.begin(), row.end());
+      return row;
+    }
+  } // namespace
+
+  std::vector<double> BondFailure::checkpoint_record(const std::vector<std::uint64_t> &ids) const
+  {
+    constexpr unsigned int C = record_components;
+    std::vector<double>    record(C * (m_positions.size() / 2), 0.);
+    for (std::size_t i = 0; i < m_n_rows; ++i)
+      {
+        record[C * i + 4] = m_detached[i];
+        if (m_broken_count[i] == 0)
+          continue;
+        const auto row = row_by_id(m_bonds, i, ids);
+        require(row.size() <= 128, "checkpoints of spontaneous fracture hold families of up to "
+                                   "128 bonds; a particle has " + std::to_string(row.size()));
+        std::uint32_t words[4] = {0, 0, 0, 0};
+        for (std::size_t k = 0; k < row.size(); ++k)
+          {
+            const auto [c, c2] = m_bonds.weights(i, row[k].second);
+            if (c == 0.f && c2 == 0.f && m_broken_count[i] > 0)
+              words[k / 32] |= std::uint32_t(1) << (k % 32);
+          }
+        for (unsigned int w = 0; w < 4; ++w)
+          record[C * i + w] = words[w]; // exact in a double
+      }
+    return record;
   }
 
-  std::size_t BondFailure::restore(const std::vector<double>        &pairs,
+  std::size_t BondFailure::restore(const std::vector<double>        &record,
                                    const std::vector<std::uint64_t> &ids,
                                    ospd::ForceEvaluator             &forces)
   {
-    require(pairs.size() % 2 == 0, "the broken bonds of a checkpoint come in pairs");
-    const std::size_t n = m_n_rows;
-    // local index of each id among the local particles (rows or not)
-    std::map<double, std::uint32_t> local;
-    const std::size_t               n_local = m_positions.size() / 2;
-    for (std::size_t k = 0; k < n_local; ++k)
-      local.emplace(ids.empty() ? double(k) : double(ids[k]), static_cast<std::uint32_t>(k));
+    constexpr unsigned int C = record_components;
+    require(record.size() == C * (m_positions.size() / 2),
+            "the checkpoint's broken bonds do not fit these particles");
     std::size_t count = 0;
     m_changed.clear();
-    for (std::size_t p = 0; p < pairs.size(); p += 2)
+    for (std::size_t i = 0; i < m_n_rows; ++i)
       {
-        const auto i = local.find(pairs[p]), j = local.find(pairs[p + 1]);
-        if (i == local.end() || j == local.end() || i->second >= n)
-          continue; // not a row of this process
-        std::uint64_t bond = ~std::uint64_t(0);
-        m_bonds.for_each_weight(i->second, [&](const std::uint64_t b, const std::uint32_t nb,
-                                               float, float) {
-          if (nb == j->second)
-            bond = b;
-        });
-        require(bond != ~std::uint64_t(0),
-                "the checkpoint names a broken bond that these particles do not have");
-        if (break_bond(i->second, bond))
+        m_detached[i] = record[C * i + 4];
+        if (record[C * i] == 0. && record[C * i + 1] == 0. && record[C * i + 2] == 0. &&
+            record[C * i + 3] == 0.)
+          continue;
+        const auto row  = row_by_id(m_bonds, i, ids);
+        bool       lost = false;
+        for (std::size_t k = 0; k < row.size() && k < 128; ++k)
           {
-            ++count;
-            m_changed.push_back(i->second);
+            const auto word = static_cast<std::uint32_t>(record[C * i + k / 32]);
+            if ((word >> (k % 32)) & 1u)
+              if (break_bond(static_cast<std::uint32_t>(i), row[k].second))
+                ++count, lost = true;
           }
+        if (lost)
+          m_changed.push_back(static_cast<std::uint32_t>(i));
       }
-    std::sort(m_changed.begin(), m_changed.end());
-    m_changed.erase(std::unique(m_changed.begin(), m_changed.end()), m_changed.end());
     if (count > 0)
       forces.update_weighted_volume(m_changed);
     return count;

@@ -210,11 +210,6 @@ namespace peridsif::solver
                 "Crack growth/Mode = spontaneous needs Time/Analysis = dynamic");
         require(p.surface_correction == "none",
                 "Crack growth/Mode = spontaneous needs Peridynamics/Surface correction = none");
-        // the tracked tips and the crack outputs are not in the checkpoint yet
-        // (the broken bonds are: BondFailure::restore)
-        require(m_checkpoint.interval == 0. && !m_checkpoint.restart,
-                "Crack growth/Mode = spontaneous: checkpoints and --restart are not supported "
-                "yet (set Output/Checkpoint interval = 0)");
         const double kappa = m_material.lambda_star() + m_material.shear_modulus();
         const double s_c   = growth::critical_stretch(m_growth_parameters.fracture_energy, kappa,
                                                     p.horizon(), options.influence);
@@ -480,6 +475,15 @@ namespace peridsif::solver
     const auto force        = whole(m_state.force);
     const auto n_cut        = cut_bonds_global();
     const auto m_sums       = weighted_volume_sums();
+    m_first_break_all       = m_failure ? first_break_global() : -1.;
+    // spontaneous fracture: the broken bonds, by the neighbours' global ids
+    // (the same record on any number of processes)
+    constexpr unsigned int C = growth::BondFailure::record_components;
+    m_broken_record.clear();
+    if (m_failure)
+      m_broken_record =
+        m_local ? m_all_owned->gather(m_failure->checkpoint_record(m_local->global_id), C) :
+                  m_failure->checkpoint_record();
     if (m_local)
       {
         // rank 0 writes; whether it could goes to every process
@@ -521,7 +525,10 @@ namespace peridsif::solver
     w.put("integrator", integrator.accounts());
     w.put("cut bonds", n_cut);
     if (m_failure)
-      w.put("broken bonds", m_failure->broken_pairs());
+      {
+        w.put("broken bonds", m_broken_record);
+        w.put("first break", m_first_break_all);
+      }
     w.put("weighted volumes now", m_sums);
     w.put("next field time", m_output->next_time);
     w.put("field times", m_output->fields ? m_output->fields->times() : std::vector<double>());
@@ -572,7 +579,14 @@ namespace peridsif::solver
       m_cutter->cut_until(m_state.time, m_bonds, *m_forces);
     if (m_failure)
       {
-        m_failure->restore(r.get_doubles("broken bonds"), {}, *m_forces);
+        constexpr unsigned int C      = growth::BondFailure::record_components;
+        const auto             record = r.get_doubles("broken bonds");
+        require(record.size() == C * n_particles_global(),
+                "the checkpoint '" + r.file() + "' holds broken bonds of another size");
+        m_failure->restore(m_local ? owned_part(record, C) : record,
+                           m_local ? m_local->global_id : std::vector<std::uint64_t>(),
+                           *m_forces);
+        m_first_break = r.get_double("first break");
         // the stretch screen of the checkpoint's step, as the run that wrote
         // it had it (the same bonds, weighted volumes and displacement)
         std::vector<double> force;
@@ -596,6 +610,14 @@ namespace peridsif::solver
     line << "restarted from " << r.file() << " at step " << m_state.step << " of " << m_n_steps
          << " (t = " << m_state.time << " s)";
     log(line.str());
+  }
+
+  double PdSolver::first_break_global() const
+  {
+    double first = m_first_break < 0. ? std::numeric_limits<double>::max() : m_first_break;
+    if (m_local)
+      first = -parallel::max(-first);
+    return first == std::numeric_limits<double>::max() ? -1. : first;
   }
 
   void PdSolver::prepare_step_halves(const double dt)
@@ -846,15 +868,13 @@ namespace peridsif::solver
       }
     if (m_failure)
       {
-        double first = m_first_break < 0. ? std::numeric_limits<double>::max() : m_first_break;
-        if (m_local)
-          first = -parallel::max(-first);
+        const double first = first_break_global();
         const double detached = m_local ? parallel::sum(double(m_failure->n_detached())) :
                                           double(m_failure->n_detached());
         line << "; fracture: " << cut_bonds_global() << " directed bonds broken (s_c = "
              << m_failure->critical_stretch() << "; " << detached
              << " particles detached as too stiff for the step), ";
-        if (first < std::numeric_limits<double>::max())
+        if (first >= 0.)
           line << "the first at t = " << first << " s, ";
         line << m_cut_seconds << " s breaking ("
            << std::setprecision(3) << (elapsed > 0. ? 100. * m_cut_seconds / elapsed : 0.)

@@ -107,6 +107,9 @@ namespace peridsif::coupling
     double                              m_peak_speed      = 0.;
     double                              m_initiation_time = -1.;
     std::size_t                         m_n_extractions   = 0;
+    // a restart: the files' lengths and the tracker at the checkpoint
+    bool                                m_resume = false;
+    std::vector<double>                 m_resume_lengths, m_tracker_state;
     std::size_t                         m_n_skipped       = 0;
     double                              m_seconds         = 0.;
   };

@@ -182,14 +182,24 @@ namespace peridsif::growth
     /// Per particle, whether it is in a no-fail zone.
     const std::vector<std::uint8_t> &no_fail() const { return m_no_fail; }
 
+    /// Components per particle of checkpoint_record().
+    static constexpr unsigned int record_components = 5;
     /**
-     * The broken bonds as (particle, neighbour) pairs of @p ids (e.g. global
-     * ids; local indices when empty), for checkpoints.
+     * The broken bonds and detached flags for a checkpoint, record_components
+     * values per local particle (ghosts 0): four words of 32 bits, bit k set
+     * when the k-th bond of the particle's row in the order of the
+     * neighbours' @p ids (global ids; local indices when empty) is broken,
+     * and the detached flag. The order of the ids makes the record the same
+     * on any number of processes.
+     * @throws peridsif::Error for a family of more than 128 bonds
      */
-    std::vector<double> broken_pairs(const std::vector<std::uint64_t> &ids = {}) const;
-    /// Break the bonds of @p pairs (from broken_pairs() with the same @p ids)
-    /// found in this process's rows. @return how many were broken
-    std::size_t restore(const std::vector<double> &pairs, const std::vector<std::uint64_t> &ids,
+    std::vector<double> checkpoint_record(const std::vector<std::uint64_t> &ids = {}) const;
+    /**
+     * Break the bonds of a checkpoint_record() (this process's rows, with the
+     * same @p ids) and update the weighted volumes.
+     * @return the number of directed bonds broken
+     */
+    std::size_t restore(const std::vector<double> &record, const std::vector<std::uint64_t> &ids,
                         ospd::ForceEvaluator &forces);
 
   private:

@@ -91,6 +91,8 @@ namespace peridsif::solver
     /// Spontaneous fracture: the time at which this process broke its first
     /// bond (s; -1 while none).
     double first_break_time() const { return m_first_break; }
+    /// The same over every process (collective).
+    double first_break_global() const;
     /// The bond failure of spontaneous fracture (null otherwise).
     const growth::BondFailure *bond_failure() const { return m_failure.get(); }
     growth::BondFailure       *bond_failure() { return m_failure.get(); }
@@ -207,6 +209,8 @@ namespace peridsif::solver
     std::unique_ptr<growth::BondFailure>  m_failure;
     std::vector<double>                   m_mid, m_half; // scratch of the broken bonds' energy
     double                                m_first_break = -1.; // time of the first break (s)
+    mutable double                        m_first_break_all = -1.; // over the processes, at a checkpoint
+    mutable std::vector<double>           m_broken_record; // of a checkpoint, the whole plate
     double                                m_cut_seconds = 0.;
     dynamics::BoundaryConditions          m_bc;
     dynamics::State                       m_state;
