@@ -543,6 +543,34 @@ namespace
     return rows;
   }
 
+  /// K_I of tip @p tip on its first q-domain in the DSIF history @p file,
+  /// linearly interpolated at @p time (NaN beyond its end).
+  double K_I_at(const std::string &file, const double time, const unsigned int tip = 0)
+  {
+    std::ifstream in(file);
+    std::string   line;
+    std::getline(in, line);
+    double      t0 = 0., K0 = 0.;
+    std::string first_domain;
+    while (std::getline(in, line))
+      {
+        std::replace(line.begin(), line.end(), ',', ' ');
+        std::istringstream f(line);
+        double             t, K_I;
+        unsigned int       k;
+        std::string        domain;
+        f >> t >> k >> domain >> K_I;
+        if (first_domain.empty())
+          first_domain = domain;
+        if (k != tip || domain != first_domain)
+          continue;
+        if (t >= time)
+          return K0 + (K_I - K0) * (time - t0) / (t - t0);
+        t0 = t, K0 = K_I;
+      }
+    return std::nan("");
+  }
+
   /// The number after @p key in @p text.
   double number_after(const std::string &text, const std::string &key)
   {
@@ -625,27 +653,7 @@ TEST(Cli, GlassPlateCrackStartsAtTheToughnessAndBranches)
   EXPECT_LT(number_after(r.out, "energy balance within "), 1e-6);
   const double first_break = number_after(r.out, "the first at t = ");
   // K_I of the notch tip (tip 0) from pd_dsif.csv, before it moved
-  std::ifstream in(dir + "/pd_dsif.csv");
-  std::string   line;
-  std::getline(in, line);
-  double t0 = 0., K0 = 0., K_at_break = std::nan("");
-  while (std::getline(in, line))
-    {
-      std::replace(line.begin(), line.end(), ',', ' ');
-      std::istringstream f(line);
-      double             t, K_I;
-      unsigned int       tip;
-      std::string        domain;
-      f >> t >> tip >> domain >> K_I;
-      if (tip != 0)
-        continue;
-      if (t >= first_break)
-        {
-          K_at_break = K0 + (K_I - K0) * (first_break - t0) / (t - t0);
-          break;
-        }
-      t0 = t, K0 = K_I;
-    }
+  const double K_at_break = K_I_at(dir + "/pd_dsif.csv", first_break);
   const double K_Ic = std::sqrt(3.8 * 72e9);
   EXPECT_NEAR(K_at_break, K_Ic, 0.05 * K_Ic);
   const auto rows = read_crack_path(dir + "/crack_path.csv");
@@ -696,4 +704,29 @@ TEST(Cli, ChenPlateCrackStartsWhenTheFemReachesTheToughness)
   EXPECT_LT(broken, t_pd); // bonds break before the tip is seen to move
   EXPECT_NE(slurp(dir + "/report.md").find("## Initiation (spontaneous fracture)"),
             std::string::npos);
+}
+
+TEST(Cli, SlowlyLoadedEdgeCrackStartsAtTheToughness)
+{
+  // Issue 10: a plate loaded quasi-statically with a long edge crack starts
+  // to grow it when the extracted K_I reaches K_Ic, within 5 %. The glass
+  // plate (a 50 mm edge notch in 100 x 40 mm) at delta = 2 mm, its traction
+  // ramped to 2 MPa over 300 us (about 50 transits of a wave across the
+  // plate, so the K of the notch rises smoothly, 0.017 MPa m^0.5 per us):
+  // the first bond breaks at K_I = 0.531 MPa m^0.5, +1.5 % over K_Ic =
+  // sqrt(G_0 E) = 0.5231. The 5 %: the discrete tip field at m = 4 and the
+  // K sampled every us (1 us is 3 % of K_Ic there).
+  const std::string dir = work + "/slow_glass";
+  std::filesystem::remove_all(dir);
+  const auto r = run("pd " + source + "/cross_check/glass_branching.prm" +
+                     " --set \"Peridynamics/Particle spacing=5e-4\""
+                     " --set \"DSIF/Domains=A: circle 6e-3 9e-3\" --set \"Loads/Time function=ramp\""
+                     " --set \"Loads/Ramp time=300e-6\" --set \"Time/End time=80e-6\""
+                     " --set \"DSIF/Output interval=1e-6\" --set \"Output/Field interval=1e-5\""
+                     " -o " + dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const double first_break = number_after(r.out, "the first at t = ");
+  const double K_at_break = K_I_at(dir + "/pd_dsif.csv", first_break);
+  const double K_Ic = std::sqrt(3.8 * 72e9);
+  EXPECT_NEAR(K_at_break, K_Ic, 0.05 * K_Ic) << "first break at " << first_break << " s";
 }
