@@ -380,14 +380,34 @@ namespace peridsif::coupling
     if (!parameters.domains.empty())
       try
         {
+          // The particles within reach of the q-domains' MLS clouds (the
+          // support of q, the MLS support, a spacing to spare), in their
+          // order: the extractor sees the neighbours it would see among all.
+          double reach = 0.;
+          for (const auto &q : parameters.domains)
+            reach = std::max(reach, q.support_radius());
+          reach += parameters.mls_support * delta + 2. * d;
+          std::vector<std::size_t> near;
+          for (std::size_t i = 0; i < m_volumes.size(); ++i)
+            if ((Point2{m_positions[2 * i], m_positions[2 * i + 1]} - tip.position).norm_square() <
+                reach * reach)
+              near.push_back(i);
+          const auto subset = [&](const std::vector<double> &all, const unsigned int c) {
+            std::vector<double> part(c * near.size());
+            for (std::size_t k = 0; k < near.size(); ++k)
+              for (unsigned int j = 0; j < c; ++j)
+                part[c * k + j] = all[c * near[k] + j];
+            return part;
+          };
           const auto &pd = m_solver.material();
-          PdSifExtractor extractor(m_positions, m_volumes, plate,
+          PdSifExtractor extractor(subset(m_positions, 2), subset(m_volumes, 1), plate,
                                    fracture::ElasticConstants(pd.youngs_modulus, pd.poissons_ratio,
                                                               plane_of(pd.plane_condition)),
                                    pd.density, delta, parameters, {}, false);
           if (tip.speed > 0.)
             extractor.set_speeds({tip.speed});
-          computed = extractor.extract(state.time, m_u, m_v, m_a, m_stress);
+          computed = extractor.extract(state.time, subset(m_u, 2), subset(m_v, 2), subset(m_a, 2),
+                                       subset(m_stress, 4));
           ++m_n_extractions;
         }
       catch (const Error &e)

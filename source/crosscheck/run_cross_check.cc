@@ -307,7 +307,17 @@ namespace peridsif::crosscheck
           const std::string time = line.substr(0, line.find(','));
           if (!bad_time.empty() && time != bad_time)
             break;
-          if (line.find("nan") != std::string::npos || line.find("inf") != std::string::npos)
+          // the K columns (4 to 7: K_I, K_II and their normalised values)
+          bool              finite = true;
+          std::stringstream fields(line);
+          std::string       field;
+          for (int column = 0; std::getline(fields, field, ','); ++column)
+            if (column >= 3 && column <= 6)
+              {
+                const auto value = text::to_double(field);
+                finite           = finite && value && std::isfinite(*value);
+              }
+          if (!finite)
             {
               bad_time = time;
               // drop the rows of this time already kept
