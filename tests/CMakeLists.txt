@@ -124,9 +124,11 @@ if(PERIDSIF_SANITIZE)
     "*:-MlsDiffraction.LambdaChoiceOnCrackTipField:MlsTiming.*")
   peridsif_sanitize_test(test_ospd "*")
   peridsif_sanitize_test(test_growth "*")
+  peridsif_sanitize_test(test_bond_failure "*")
+  peridsif_sanitize_test(test_tip_tracking "*")
   peridsif_sanitize_test(test_restart "*")
   peridsif_sanitize_test(test_dynamics
-    "Dynamics.FreeVibrationConservesEnergy:Dynamics.BoundaryConditionErrors:Dynamics.StepLoadKeepsTheEnergyBalanceToRoundOff:Dynamics.NonFiniteValueStopsTheRunAtItsStep")
+    "Dynamics.FreeVibrationConservesEnergy:Dynamics.BoundaryConditionErrors:Dynamics.StepLoadKeepsTheEnergyBalanceToRoundOff:Dynamics.NonFiniteValueStopsTheRunAtItsStep:Dynamics.DrivenEdgeFollowsItsVelocityAndKeepsTheEnergyBalance:Dynamics.VelocityEntriesAndTheirErrors:Dynamics.DrivenEdgeConflictsAndQuasiStaticAreRefused")
   peridsif_sanitize_test(test_coupling
     "DsifParameters.*:SkinEffectRule.*:SifCsvWriter.*:PdSifExtractor.*:Westergaard.*:PdSolverCoupling.RestartAfterAFailureGivesTheSameCsv")
   peridsif_sanitize_test(test_fem
