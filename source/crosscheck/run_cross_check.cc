@@ -291,45 +291,60 @@ namespace peridsif::crosscheck
     }
     /**
      * Copy the DSIF history @p from to @p to up to (without) the first output
-     * time with a K that is not finite: spontaneous fracture skips q-domains
-     * (nan) once cracks grow near others or leave the plate, and the
-     * comparison with the stationary FEM is about the time before.
+     * time at which a K is not finite or the tips are no longer those of the
+     * first output time: spontaneous fracture skips q-domains (nan) once
+     * cracks grow near others or leave the plate, and a branching starts new
+     * tips; the comparison with the stationary FEM is about the time before.
      */
     void copy_finite_times(const fs::path &from, const std::string &to)
     {
       std::ifstream in(from);
       std::string   header, line;
       require(static_cast<bool>(std::getline(in, header)), "cannot read '" + from.string() + "'");
-      std::vector<std::string> kept{header};
-      std::string              bad_time;
+      // the rows of each output time, in order
+      std::vector<std::pair<std::string, std::vector<std::string>>> times;
       while (std::getline(in, line))
         {
           const std::string time = line.substr(0, line.find(','));
-          if (!bad_time.empty() && time != bad_time)
-            break;
-          // the K columns (4 to 7: K_I, K_II and their normalised values)
-          bool              finite = true;
-          std::stringstream fields(line);
-          std::string       field;
-          for (int column = 0; std::getline(fields, field, ','); ++column)
-            if (column >= 3 && column <= 6)
-              {
-                const auto value = text::to_double(field);
-                finite           = finite && value && std::isfinite(*value);
-              }
-          if (!finite)
-            {
-              bad_time = time;
-              // drop the rows of this time already kept
-              while (kept.size() > 1 && kept.back().substr(0, kept.back().find(',')) == time)
-                kept.pop_back();
-              break;
-            }
-          kept.push_back(line);
+          if (times.empty() || times.back().first != time)
+            times.push_back({time, {}});
+          times.back().second.push_back(line);
         }
-      std::ofstream out(to);
-      for (const auto &row : kept)
-        out << row << '\n';
+      // (tip, domain) of a row, and whether its K columns (4 to 7) are finite
+      const auto key = [](const std::string &row, bool &finite) {
+        std::stringstream        fields(row);
+        std::string              field;
+        std::vector<std::string> columns;
+        while (std::getline(fields, field, ','))
+          columns.push_back(field);
+        finite = columns.size() >= 7;
+        for (std::size_t c = 3; c < 7 && c < columns.size(); ++c)
+          {
+            const auto value = text::to_double(columns[c]);
+            finite           = finite && value && std::isfinite(*value);
+          }
+        return columns.size() >= 3 ? columns[1] + "," + columns[2] : row;
+      };
+      std::vector<std::string> first_keys;
+      std::ofstream            out(to);
+      out << header << '\n';
+      for (const auto &[time, rows] : times)
+        {
+          std::vector<std::string> keys;
+          bool                     all_finite = true;
+          for (const auto &row : rows)
+            {
+              bool finite = true;
+              keys.push_back(key(row, finite));
+              all_finite = all_finite && finite;
+            }
+          if (first_keys.empty())
+            first_keys = keys;
+          if (!all_finite || keys != first_keys)
+            break;
+          for (const auto &row : rows)
+            out << row << '\n';
+        }
       require(static_cast<bool>(out), "cannot write '" + to + "'");
     }
 
