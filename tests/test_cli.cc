@@ -730,3 +730,24 @@ TEST(Cli, SlowlyLoadedEdgeCrackStartsAtTheToughness)
   const double K_Ic = std::sqrt(3.8 * 72e9);
   EXPECT_NEAR(K_at_break, K_Ic, 0.05 * K_Ic) << "first break at " << first_break << " s";
 }
+
+TEST(Cli, GlassPlateCrossCheckStopsAtInitiationAndNewTips)
+{
+  // `peridsif cross-check` of the glass plate at delta = 2 mm: the PD crack
+  // branches (new tips) and its q-domains leave the plate (nan K) later on;
+  // the comparison with the stationary FEM runs up to the FEM's K_I = K_Ic
+  // (6.10 us), where the two are the same problem, and its four scored
+  // checks pass (measured: RMS 1.8 % of the FEM's K_I peak).
+  const std::string dir = work + "/glass_cross_check";
+  std::filesystem::remove_all(dir);
+  const auto r = run("cross-check " + source + "/cross_check/glass_branching.prm" +
+                     " --set \"Peridynamics/Particle spacing=5e-4\""
+                     " --set \"DSIF/Domains=A: circle 6e-3 9e-3\" --set \"Cross check/Plots=false\""
+                     " -o " + dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NEAR(number_after(r.out, "reaches K_Ic = "), 0.5231, 1e-4) << r.out;
+  const double t_fem = number_after(r.out, "MPa m^0.5 at ");
+  EXPECT_NE(r.out.find("to " + std::string(std::to_string(t_fem)).substr(0, 4)), std::string::npos)
+    << r.out; // the window ends there
+  EXPECT_NE(r.out.find("all 4 scored checks within their tolerances"), std::string::npos) << r.out;
+}
