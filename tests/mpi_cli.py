@@ -302,7 +302,10 @@ def main():
         with open(os.path.join(out, "crack_path.csv")) as f:
             rows = [l.strip().split(",") for l in f.readlines()[1:]]
         last = rows[-1][0]
-        end = sorted((float(r[2]), float(r[3])) for r in rows if r[0] == last)
+        # the tips in the order of y (the two arms of the branching lie on
+        # either side of the notch line; their x may differ by round-off)
+        end = sorted(((float(r[2]), float(r[3])) for r in rows if r[0] == last),
+                     key=lambda p: (p[1], p[0]))
         tips[label] = (first.group(1) if first else None, end,
                        float(balance.group(1)) if balance else 1.)
         print(f"glass {label}: first break {tips[label][0]} s, tips at the end {end}, "
