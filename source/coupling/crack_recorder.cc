@@ -20,14 +20,6 @@ namespace peridsif::coupling
   {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
-    double distance(const Point2 &p, const Segment2 &s)
-    {
-      const Point2 ab = s.b - s.a;
-      const double L2 = ab.norm_square();
-      const double t  = L2 > 0. ? std::clamp(dot(p - s.a, ab) / L2, 0., 1.) : 0.;
-      return (p - (s.a + ab * t)).norm();
-    }
-
     fracture::PlaneCondition plane_of(const PlaneCondition plane)
     {
       return plane == PlaneCondition::stress ? fracture::PlaneCondition::stress :
@@ -325,7 +317,7 @@ namespace peridsif::coupling
     for (std::size_t c = 0; c < plate.cracks.size(); ++c)
       if (!own.count(c))
         for (const auto &s : plate.cracks[c].segments())
-          clearance = std::min(clearance, distance(tip.position, s));
+          clearance = std::min(clearance, geometry::distance_to_segment(tip.position, s));
 
     // The q-domains: shrunk to clear the other cracks by d, skipped below the
     // skin rule or where they leave the plate.

@@ -12,12 +12,7 @@ namespace peridsif::dynamics
   {
     double best = std::numeric_limits<double>::max();
     for (const auto &s : segments)
-      {
-        const Point2 ab = s.b - s.a;
-        const double l2 = ab.norm_square();
-        const double t  = l2 > 0. ? std::clamp(dot(p - s.a, ab) / l2, 0., 1.) : 0.;
-        best            = std::min(best, (p - (s.a + ab * t)).norm());
-      }
+      best = std::min(best, geometry::distance_to_segment(p, s));
     return best;
   }
 
@@ -79,13 +74,8 @@ namespace peridsif::dynamics
       return result;
     }
 
-    /**
-     * The particles beside the named edge: within @p thickness of a segment
-     * whose closest point to them is not an end of it (the strip along each
-     * segment without its round ends). A driven segment that ends at a crack
-     * mouth (Kalthoff-Winkler's impact between two notches) then drives no
-     * particle across the crack.
-     */
+    /// The particles beside the named edge (geometry::beside_segment of one
+    /// of its segments).
     std::vector<std::size_t> strip(const std::vector<Segment2> &segments,
                                    const std::vector<double>   &positions,
                                    const double                 thickness)
@@ -94,17 +84,10 @@ namespace peridsif::dynamics
       for (const auto i : layer(segments, positions, thickness))
         {
           const Point2 p{positions[2 * i], positions[2 * i + 1]};
-          for (const auto &s : segments)
-            {
-              const Point2 ab = s.b - s.a;
-              const double L2 = ab.norm_square();
-              const double t  = L2 > 0. ? dot(p - s.a, ab) / L2 : -1.;
-              if (t >= 0. && t <= 1. && std::abs(cross(ab, p - s.a)) < thickness * std::sqrt(L2))
-                {
-                  result.push_back(i);
-                  break;
-                }
-            }
+          if (std::any_of(segments.begin(), segments.end(), [&](const Segment2 &s) {
+                return geometry::beside_segment(p, s, thickness);
+              }))
+            result.push_back(i);
         }
       return result;
     }

@@ -535,4 +535,20 @@ namespace peridsif::geometry
     const int o_b = exact_orientation(p, q, b);
     return !(o_a == o_b && o_a != 0);
   }
+
+  double distance_to_segment(const Point2 &p, const Segment2 &s)
+  {
+    const Point2 ab = s.b - s.a;
+    const double l2 = ab.norm_square();
+    const double t  = l2 > 0. ? std::clamp(dot(p - s.a, ab) / l2, 0., 1.) : 0.;
+    return (p - (s.a + ab * t)).norm();
+  }
+
+  bool beside_segment(const Point2 &p, const Segment2 &s, const double thickness)
+  {
+    const Point2 ab = s.b - s.a;
+    const double l2 = ab.norm_square();
+    const double t  = l2 > 0. ? dot(p - s.a, ab) / l2 : -1.;
+    return t >= 0. && t <= 1. && distance_to_segment(p, s) < thickness;
+  }
 } // namespace peridsif::geometry

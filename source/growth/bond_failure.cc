@@ -1,4 +1,5 @@
 #include <peridsif/base/exceptions.h>
+#include <peridsif/geometry/domain.h>
 #include <peridsif/growth/bond_failure.h>
 
 #include <algorithm>
@@ -8,17 +9,6 @@
 
 namespace peridsif::growth
 {
-  namespace
-  {
-    double distance(const Point2 &p, const Segment2 &s)
-    {
-      const Point2 ab = s.b - s.a;
-      const double L2 = ab.norm_square();
-      const double t  = L2 > 0. ? std::clamp(dot(p - s.a, ab) / L2, 0., 1.) : 0.;
-      return (p - (s.a + ab * t)).norm();
-    }
-  } // namespace
-
   double influence_moment_ratio(const bonds::Influence influence)
   {
     // composite Simpson on [0, 1]: omega is smooth there, 2000 intervals
@@ -55,22 +45,16 @@ namespace peridsif::growth
     std::vector<std::uint8_t> flags(positions.size() / 2, 0);
     if (segments.empty())
       return flags;
-    // the strip beside each segment, without its round ends (as the driven
-    // layers of dynamics::make_boundary_conditions): a zone that ends at a
-    // crack mouth does not reach across the crack
+    // the strip beside each segment (as the driven layers of
+    // dynamics::make_boundary_conditions): a zone that ends at a crack mouth
+    // does not reach across the crack
     for (std::size_t i = 0; i < flags.size(); ++i)
-      for (const auto &s : segments)
-        {
-          const Point2 p{positions[2 * i], positions[2 * i + 1]};
-          const Point2 ab = s.b - s.a;
-          const double L2 = ab.norm_square();
-          const double t  = L2 > 0. ? dot(p - s.a, ab) / L2 : -1.;
-          if (t >= 0. && t <= 1. && distance(p, s) < thickness)
-            {
-              flags[i] = 1;
-              break;
-            }
-        }
+      {
+        const Point2 p{positions[2 * i], positions[2 * i + 1]};
+        flags[i] = std::any_of(segments.begin(), segments.end(), [&](const Segment2 &s) {
+          return geometry::beside_segment(p, s, thickness);
+        });
+      }
     return flags;
   }
 

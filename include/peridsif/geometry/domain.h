@@ -142,6 +142,18 @@ namespace peridsif::geometry
    */
   bool segments_intersect(const Point2 &p, const Point2 &q, const Point2 &a, const Point2 &b);
 
+  /// Distance from @p p to the closed segment @p s (m).
+  double distance_to_segment(const Point2 &p, const Segment2 &s);
+
+  /**
+   * Whether @p p lies in the strip beside @p s: within @p thickness of it,
+   * with its closest point of @p s not an end (the layer along the segment
+   * without its round ends). A layer of an edge that ends at a crack mouth
+   * (Kalthoff-Winkler's impact between two notches) then does not reach
+   * across the crack. Driven edges and no-fail zones use it.
+   */
+  bool beside_segment(const Point2 &p, const Segment2 &s, double thickness);
+
   /**
    * Whether the crack segment [@p a, @p b] separates the points @p p and
    * @p q: the one crack-crossing rule of the library (bonds are cut by it,
