@@ -432,12 +432,11 @@ TEST(Ospd, PaddedBlocksGiveTheForcesOfTheRowLoops)
   // An irregular plate (beta = 0.3) with a crack: most blocks of 8 take the
   // padded layout, slots cut by the crack or beyond the cutoff carrying zero
   // weights. The same bond list moved back to the row layout runs the
-  // gathered row loops. The padded loop adds the same terms per particle in
-  // the same (neighbour index) order, the empty slots adding exact zeros, so
-  // the two differ only where the compiler fuses multiply-adds differently
-  // in the vector and the scalar loop: a few ulps of the largest terms,
-  // hence 1e-12 of max |f| (with GCC 12 and AVX-512 they are bitwise
-  // equal). Results for 1 and 2 threads are identical.
+  // gathered row loops. The padded loop adds the same terms per particle,
+  // the empty slots adding exact zeros, in four partial sums (slot mod 4)
+  // where the row loop keeps one, so the two differ by the round-off of
+  // the largest terms: 1e-12 of max |f| for ~60 terms. Results for 1 and 2
+  // threads are identical.
   const double d = 1e-4;
   Lattice      lattice(48, d, 0.3, 17);
   const std::vector<Segment2> cracks = {{{1.2e-3, 2.0e-3}, {3.4e-3, 2.9e-3}}};

@@ -6,6 +6,7 @@
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #endif
+#include <algorithm>
 #include <numeric>
 #include <type_traits>
 #include <tbb/parallel_for.h>
@@ -110,6 +111,27 @@ namespace peridsif::ospd
 #endif
     }
 
+    /**
+     * sum_{k in [k0, k1)} term(k) over 8 lanes, in four partial sums
+     * (k mod 4, then (s0 + s1) + (s2 + s3)): one running sum would wait
+     * for each add's latency, four keep the adders busy. The order is
+     * fixed, so the result is too.
+     */
+    template <unsigned int N, typename Term>
+    inline void sum_in_four(const std::size_t k0, const std::size_t k1, Lanes (&sum)[N],
+                            const Term &term)
+    {
+      Lanes       s[4][N] = {};
+      std::size_t k       = k0;
+      for (; k + 4 <= k1; k += 4)
+        for (unsigned int r = 0; r < 4; ++r)
+          term(k + r, s[r]);
+      for (unsigned int r = 0; k < k1; ++k, ++r)
+        term(k, s[r]);
+      for (unsigned int c = 0; c < N; ++c)
+        sum[c] = (s[0][c] + s[1][c]) + (s[2][c] + s[3][c]);
+    }
+
     /// Ask for the weights 2 KiB ahead of @p p in a padded weight stream:
     /// the padded loops are bound by these streams, and the hardware
     /// prefetcher alone leaves them short (measured on case 1 irregular:
@@ -126,6 +148,7 @@ namespace peridsif::ospd
       return block < bonds.padded_index.size() ? bonds.padded_index[block] :
                                                  bonds::BondList::not_padded;
     }
+
   } // namespace
 
   void compute_weighted_volume(const bonds::BondList     &bonds,
@@ -167,20 +190,15 @@ namespace peridsif::ospd
       if (contiguous(bonds, block))
         {
           // theta_i = (2/m) sum_k c_k xi_k . (u_{j_k + l} - u_{i0 + l}), 8 lanes l
-          double        s[B] = {};
-          const double *ui = u + i0, *vi = v + i0;
-          const auto    b0 = bonds.offsets[i0];
-          for (std::size_t k = 0; k < K; ++k)
-            {
-              const std::size_t j0 = nb[b0 + k];
-              const double     *uj = u + j0, *vj = v + j0;
-              const double      ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k];
-#pragma omp simd
-              for (unsigned int l = 0; l < B; ++l)
-                s[l] += c * (ex * (uj[l] - ui[l]) + ey * (vj[l] - vi[l]));
-            }
+          const Lanes ui = load(u + i0), vi = load(v + i0);
+          const auto  b0 = bonds.offsets[i0];
+          Lanes       s[1];
+          sum_in_four(0, K, s, [&](const std::size_t k, Lanes(&acc)[1]) {
+            const std::size_t j0 = nb[b0 + k];
+            acc[0] += sc[k] * (sxi[2 * k] * (load(u + j0) - ui) + sxi[2 * k + 1] * (load(v + j0) - vi));
+          });
           for (unsigned int l = 0; l < B; ++l)
-            dilatation[i0 + l] = 2. * s[l] / weighted_volume[i0 + l];
+            dilatation[i0 + l] = 2. * s[0][l] / weighted_volume[i0 + l];
           return;
         }
       if (const auto p = padded(bonds, block); p != bonds::BondList::not_padded)
@@ -192,19 +210,18 @@ namespace peridsif::ospd
           const auto    k1 = bonds.padded_slots[p + 1];
           const float  *w  = bonds.slot_weight.data();
           const std::int32_t *so = bonds.slot_offset.data();
-          Lanes         s    = {};
-          for (auto k = bonds.padded_slots[p]; k < k1; ++k)
-            {
-              const std::size_t j0 = i0 + so[k];
-              const Lanes       c  = load(w + B * k);
-              prefetch_ahead(w + B * k);
-              s += c * ((load(x + j0) - xi) * (load(u + j0) - ui) +
-                        (load(y + j0) - yi) * (load(v + j0) - vi));
-            }
+          Lanes s[1];
+          sum_in_four(bonds.padded_slots[p], k1, s, [&](const std::size_t k, Lanes(&acc)[1]) {
+            const std::size_t j0 = i0 + so[k];
+            const Lanes       c  = load(w + B * k);
+            prefetch_ahead(w + B * k);
+            acc[0] += c * ((load(x + j0) - xi) * (load(u + j0) - ui) +
+                           (load(y + j0) - yi) * (load(v + j0) - vi));
+          });
           for (unsigned int l = 0; l < B; ++l)
             {
               const double m     = weighted_volume[i0 + l];
-              dilatation[i0 + l] = m > 0. ? 2. * s[l] / m : 0.;
+              dilatation[i0 + l] = m > 0. ? 2. * s[0][l] / m : 0.;
             }
           return;
         }
@@ -292,27 +309,21 @@ namespace peridsif::ospd
       if (contiguous(bonds, block))
         {
           // (t_ij + t_ji) n V beta = c (a_i + a_j) xi + c/|xi|^2 (b_i + b_j) (xi.eta) xi
-          double        fx[B] = {}, fy[B] = {};
-          const double *ui = u + i0, *vi = v + i0, *ai = pa + i0, *bi = pb + i0;
-          const auto    b0 = bonds.offsets[i0];
-          for (std::size_t k = 0; k < K; ++k)
-            {
-              const std::size_t j0 = nb[b0 + k];
-              const double *uj = u + j0, *vj = v + j0, *aj = pa + j0, *bj = pb + j0;
-              const double  ex = sxi[2 * k], ey = sxi[2 * k + 1], c = sc[k], c2 = sc2[k];
-#pragma omp simd
-              for (unsigned int l = 0; l < B; ++l)
-                {
-                  const double xe = ex * (uj[l] - ui[l]) + ey * (vj[l] - vi[l]);
-                  const double t  = c * (ai[l] + aj[l]) + c2 * (bi[l] + bj[l]) * xe;
-                  fx[l] += t * ex;
-                  fy[l] += t * ey;
-                }
-            }
+          const Lanes ui = load(u + i0), vi = load(v + i0), ai = load(pa + i0), bi = load(pb + i0);
+          const auto  b0 = bonds.offsets[i0];
+          Lanes       sum[2];
+          sum_in_four(0, K, sum, [&](const std::size_t k, Lanes(&acc)[2]) {
+            const std::size_t j0 = nb[b0 + k];
+            const double      ex = sxi[2 * k], ey = sxi[2 * k + 1];
+            const Lanes       xe = ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi);
+            const Lanes t = sc[k] * (ai + load(pa + j0)) + sc2[k] * (bi + load(pb + j0)) * xe;
+            acc[0] += t * ex;
+            acc[1] += t * ey;
+          });
           for (unsigned int l = 0; l < B; ++l)
             {
-              f[2 * (i0 + l)]     = fx[l];
-              f[2 * (i0 + l) + 1] = fy[l];
+              f[2 * (i0 + l)]     = sum[0][l];
+              f[2 * (i0 + l) + 1] = sum[1][l];
             }
           if constexpr (screening)
             flagged[block] = 0;
@@ -327,28 +338,27 @@ namespace peridsif::ospd
           const float        *w  = bonds.slot_weight.data();
           const float        *w2 = bonds.slot_weight_over_length2.data();
           const std::int32_t *so = bonds.slot_offset.data();
-          Lanes               fx = {}, fy = {};
+          Lanes               sum[2];
           Mask                over = {};
-          for (auto k = bonds.padded_slots[p]; k < k1; ++k)
-            {
-              const std::size_t j0 = i0 + so[k];
-              const Lanes       c = load(w + B * k), c2 = load(w2 + B * k);
-              prefetch_ahead(w + B * k);
-              prefetch_ahead(w2 + B * k);
-              const Lanes       ex = load(x + j0) - xi, ey = load(y + j0) - yi;
-              const Lanes       xe = ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi);
-              const Lanes       t  = c * (ai + load(pa + j0)) + c2 * (bi + load(pb + j0)) * xe;
-              fx += t * ex;
-              fy += t * ey;
-              // xi.eta > threshold |xi|^2, as (xi.eta) c/|xi|^2 > threshold c
-              // (0 > 0 for no bond)
-              if constexpr (screening)
-                over |= xe * c2 > threshold * c;
-            }
+          sum_in_four(bonds.padded_slots[p], k1, sum, [&](const std::size_t k, Lanes(&acc)[2]) {
+            const std::size_t j0 = i0 + so[k];
+            const Lanes       c = load(w + B * k), c2 = load(w2 + B * k);
+            prefetch_ahead(w + B * k);
+            prefetch_ahead(w2 + B * k);
+            const Lanes ex = load(x + j0) - xi, ey = load(y + j0) - yi;
+            const Lanes xe = ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi);
+            const Lanes t  = c * (ai + load(pa + j0)) + c2 * (bi + load(pb + j0)) * xe;
+            acc[0] += t * ex;
+            acc[1] += t * ey;
+            // xi.eta > threshold |xi|^2, as (xi.eta) c/|xi|^2 > threshold c
+            // (0 > 0 for no bond)
+            if constexpr (screening)
+              over |= xe * c2 > threshold * c;
+          });
           for (unsigned int l = 0; l < B; ++l)
             {
-              f[2 * (i0 + l)]     = fx[l];
-              f[2 * (i0 + l) + 1] = fy[l];
+              f[2 * (i0 + l)]     = sum[0][l];
+              f[2 * (i0 + l) + 1] = sum[1][l];
             }
           if constexpr (screening)
             {
@@ -408,6 +418,58 @@ namespace peridsif::ospd
       for_each_block(n, blocks, [&](const std::size_t block) { body(block, std::true_type()); });
     else
       for_each_block(n, blocks, [&](const std::size_t block) { body(block, std::false_type()); });
+  }
+
+  BondLoopCost bond_loop_cost(const bonds::BondList &bonds)
+  {
+    // flops per bond and pass, by loop (see the loops above): the lattice
+    // loops take xi from the stencil, the others form it from positions
+    constexpr double lattice_dilatation = 7., lattice_force = 15.;
+    constexpr double gathered_extra     = 2.; // xi = x_j - x_i
+    // bytes per particle and evaluation: displacement in and split (32),
+    // dilatation (u, v, m in, theta out: 32), factors (m, theta in, a, b
+    // out: 32), force (u, v, a, b in, f out: 48); positions in both passes
+    // where xi is formed (32)
+    constexpr double particle_bytes = 144., position_bytes = 32.;
+    const std::size_t n = bonds.n_particles(), n_blocks = (n + B - 1) / B;
+    BondLoopCost      cost;
+    cost.bond_evaluations = 2. * double(bonds.n_bonds());
+    for (std::size_t block = 0; block < n_blocks; ++block)
+      {
+        const std::size_t i0 = block * B, i1 = std::min(n, i0 + B);
+        const double      n_bonds = double(bonds.offsets[i1] - bonds.offsets[i0]);
+        cost.bytes += particle_bytes * double(i1 - i0);
+        if (contiguous(bonds, block))
+          {
+            cost.flops += n_bonds * (lattice_dilatation + lattice_force);
+            continue;
+          }
+        cost.bytes += position_bytes * double(i1 - i0);
+        if (const auto p = padded(bonds, block); p != bonds::BondList::not_padded)
+          {
+            const double slots = double(bonds.padded_slots[p + 1] - bonds.padded_slots[p]);
+            // per slot: its offset in both passes, c in both, c/|xi|^2 in the force pass
+            cost.bytes += slots * (2. * 4. + 3. * 4. * B);
+            cost.flops += slots * B *
+                          (lattice_dilatation + lattice_force + 2. * gathered_extra);
+            continue;
+          }
+        for (std::size_t i = i0; i < i1; ++i)
+          {
+            const double row = double(bonds.offsets[i + 1] - bonds.offsets[i]);
+            if (bonds.on_stencil[i])
+              {
+                cost.bytes += row * 2. * 4.; // the neighbour, in both passes
+                cost.flops += row * (lattice_dilatation + lattice_force);
+              }
+            else
+              {
+                cost.bytes += row * (2. * 4. + 3. * 4.); // neighbours, c twice, c/|xi|^2
+                cost.flops += row * (lattice_dilatation + lattice_force + 2. * gathered_extra);
+              }
+          }
+      }
+    return cost;
   }
 
   ForceEvaluator::ForceEvaluator(const bonds::BondList     &bonds,
