@@ -27,7 +27,7 @@ include(GNUInstallDirs)
 # The library: one object library per module (source/<module>/*.cc), each
 # listing the modules it depends on, joined into the shared library peridsif.
 # Tests link only the modules they exercise.
-set(PERIDSIF_MODULES base restart geometry particles parallel bonds ospd dynamics growth meshfree fracture fem coupling io solver crosscheck)
+set(PERIDSIF_MODULES base perf restart geometry particles parallel bonds ospd dynamics growth meshfree fracture fem coupling io solver crosscheck)
 set(PERIDSIF_MODULE_TARGETS)
 function(peridsif_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/source/${name}/*.cc)
@@ -53,8 +53,9 @@ endforeach()
 # The bond kernels: vectorised loops (omp simd without the OpenMP runtime);
 # reassociation is allowed there, which changes no result between thread
 # counts since every particle's sum runs in one fixed order.
-set_source_files_properties(source/ospd/kernels.cc PROPERTIES COMPILE_OPTIONS
-  "-O3;-fopenmp-simd;-fno-math-errno;-fno-trapping-math;-mprefer-vector-width=512")
+# The machine's limits are measured with the same options (the widest vectors).
+set_source_files_properties(source/ospd/kernels.cc source/perf/machine_limits.cc PROPERTIES
+  COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-math-errno;-fno-trapping-math;-mprefer-vector-width=512")
 
 # The plots of the cross-check: Debian's interpreter, which has matplotlib
 # once python3-matplotlib is installed (the python3 first on PATH may not).

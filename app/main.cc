@@ -21,7 +21,9 @@
 #include <peridsif/fem/fem_parameters.h>
 #include <peridsif/fem/run_fem.h>
 #include <peridsif/growth/crack_growth.h>
+#include <peridsif/ospd/kernels.h>
 #include <peridsif/parallel/communication.h>
+#include <peridsif/perf/machine_limits.h>
 #include <peridsif/solver/pd_solver.h>
 
 #include <deal.II/base/exceptions.h>
@@ -33,6 +35,8 @@
 
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -333,6 +337,15 @@ namespace
     return 0;
   }
 
+  /// The processor time of this process so far (s), all threads.
+  double process_cpu_seconds()
+  {
+    rusage usage;
+    getrusage(RUSAGE_SELF, &usage);
+    return double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+           1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  }
+
   int run_benchmark(const Arguments &args)
   {
     const std::string case_file =
@@ -396,13 +409,15 @@ namespace
     for (const unsigned int threads : thread_counts)
       {
         tbb::task_arena arena(static_cast<int>(threads));
-        double          seconds = 0.;
+        double          seconds = 0., cpu_seconds = 0.;
         arena.execute([&] {
           solver.forces().evaluate(u, f); // warm-up
-          const auto start = std::chrono::steady_clock::now();
+          const double cpu_start = process_cpu_seconds();
+          const auto   start     = std::chrono::steady_clock::now();
           for (unsigned int s = 0; s < c.benchmark.steps; ++s)
             solver.forces().evaluate(u, f);
           seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          cpu_seconds = process_cpu_seconds() - cpu_start;
         });
         if (f_reference.empty())
           f_reference = f;
@@ -451,14 +466,80 @@ namespace
           }
         std::ostringstream line;
         line << "bond_evals_per_second=" << rate << " threads=" << threads
+             << " cpu_share=" << cpu_seconds / (seconds * threads)
              << " particles=" << n_particles << " bonds=" << n_bonds;
+        // On a shared machine the threads may not get their cores: the
+        // processor time they got says how far (TBB's idle workers spin a
+        // little, so a share somewhat above 1 can happen).
         std::cout << "  threads " << threads << ": " << c.benchmark.steps << " force evaluations in "
                   << seconds << " s, " << c.benchmark.steps / seconds
                   << " steps/s, max |f - f(1st thread count)| / max |f| = "
-                  << (max_force > 0. ? max_difference / max_force : 0.) << std::endl;
+                  << (max_force > 0. ? max_difference / max_force : 0.) << "; processor time "
+                  << cpu_seconds << " s, " << cpu_seconds / (seconds * threads)
+                  << " of the threads' wall time" << std::endl;
+        // The physical limits of this loop, measured now with as many
+        // threads: the bytes it must stream at the STREAM bandwidth, and its
+        // flops at the multiply-add peak (ospd::bond_loop_cost: a model).
+        const auto   cost      = ospd::bond_loop_cost(bl);
+        const double bandwidth = perf::stream_triad_bandwidth(threads);
+        const double peak      = perf::peak_flops(threads);
+        const double bytes     = cost.bytes / cost.bond_evaluations;
+        const double flops     = cost.flops / cost.bond_evaluations;
+        std::cout << "  threads " << threads << ": limits: memory " << bandwidth * 1e-9
+                  << " GB/s (STREAM triad) / " << bytes << " bytes per bond evaluation = "
+                  << bandwidth / bytes << " bond evaluations/s, reached "
+                  << 100. * rate * bytes / bandwidth << " %; compute " << peak * 1e-9
+                  << " GFlop/s (multiply-add peak) / " << flops << " flops per bond evaluation = "
+                  << peak / flops << " bond evaluations/s, reached " << 100. * rate * flops / peak
+                  << " %" << std::endl;
+        line << " memory_fraction=" << rate * bytes / bandwidth
+             << " compute_fraction=" << rate * flops / peak;
         last = line.str();
         if (threads != thread_counts.back())
           std::cout << last << std::endl;
+        if (threads == thread_counts.back() && c.benchmark.run_steps > 0 &&
+            !growth.spontaneous() && c.time.analysis == "dynamic")
+          {
+            // One complete step: the case's own run, cut to Run steps
+            // steps, with the DSIF of the case (no fields written), against
+            // the force evaluation alone at this thread count.
+            auto cut = c;
+            cut.time.end_time =
+              std::min(c.time.end_time, (c.benchmark.run_steps + 0.5) * solver.time_step());
+            cut.output.write_fields = false;
+            const auto directory =
+              std::filesystem::temp_directory_path() /
+              ("peridsif-benchmark-" + std::to_string(::getpid()));
+            // the run's files go, whether it ends or throws
+            const struct Scratch
+            {
+              std::filesystem::path path;
+              ~Scratch()
+              {
+                std::error_code ignored;
+                std::filesystem::remove_all(path, ignored);
+              }
+            } scratch{directory};
+            solver::PdSolver run(cut, directory.string());
+            run.set_crack_growth(growth);
+            std::shared_ptr<coupling::PdSifExtractor> extractor;
+            arena.execute([&] {
+              run.setup();
+              extractor = coupling::attach_to_solver(run, parse_dsif(prm, case_file),
+                                                     c.peridynamics.horizon(), directory.string());
+              run.run();
+            });
+            const double per_step = run.loop_seconds() / double(run.n_steps());
+            const double force    = seconds / c.benchmark.steps;
+            std::cout << "  threads " << threads << ": one complete step of the run (" << run.n_steps()
+                      << " steps: forces, integration, boundary conditions, "
+                      << (extractor ? extractor->n_extractions() : std::size_t(0))
+                      << " DSIF extractions) " << per_step << " s against " << force
+                      << " s for the force evaluation alone: " << per_step / force
+                      << " times; the DSIF " << run.callback_seconds() / run.n_steps()
+                      << " s per step" << std::endl;
+            last += " step_over_force=" + std::to_string(per_step / force);
+          }
       }
     std::cout << last << std::endl;
     return 0;

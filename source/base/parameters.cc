@@ -428,6 +428,10 @@ namespace peridsif::parameters
                       "Force evaluations timed per thread count by 'peridsif benchmark'.");
     prm.declare_entry("Threads", "1,2", Anything(),
                       "Comma-separated thread counts to time, the last one reported last.");
+    prm.declare_entry("Run steps", "200", Integer(0),
+                      "Complete steps of the case's own run (forces, integration, boundary "
+                      "conditions, the DSIF when due) timed by 'peridsif benchmark' with the last "
+                      "thread count, beside the force loop alone; 0: none.");
     prm.leave_subsection();
   }
 
@@ -436,6 +440,7 @@ namespace peridsif::parameters
     prm.enter_subsection("Benchmark");
     steps   = prm.get_integer("Steps");
     threads = prm.get("Threads");
+    run_steps = prm.get_integer("Run steps");
     prm.leave_subsection();
     const auto counts = split_list(threads);
     require(!counts.empty(), "Benchmark/Threads: at least one thread count is needed");

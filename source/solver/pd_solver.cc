@@ -820,6 +820,8 @@ namespace peridsif::solver
             log(line.str());
           }
       }
+    m_loop_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    m_callback_seconds = callback_seconds;
     output_results();
     check_energy();
     if (checkpoint_interval > 0.)

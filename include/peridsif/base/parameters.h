@@ -144,6 +144,7 @@ namespace peridsif
     {
       unsigned int steps = 20;
       std::string  threads = "1,2";
+      unsigned int run_steps = 200; ///< complete steps of the case's run timed (0: none)
 
       static void declare_parameters(dealii::ParameterHandler &prm);
       void        parse_parameters(dealii::ParameterHandler &prm);

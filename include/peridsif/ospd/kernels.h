@@ -76,6 +76,24 @@ namespace peridsif::ospd
                      const std::vector<std::uint32_t> *blocks = nullptr,
                      const StretchScreen              *screen = nullptr);
 
+  /**
+   * What one force evaluation (the dilatation pass, the factors and the
+   * force pass) must move and compute, by the loops the bond list sends
+   * each block to: the bytes that stream from memory (the bond arrays
+   * read, the per-particle arrays read and written once per pass; a
+   * neighbour's values are taken to come from the caches, as the blocks
+   * run in index order) and the floating-point operations (a multiply-add
+   * counts 2; empty padded slots count, as they are computed). A model for
+   * the benchmark's limits, not a measurement.
+   */
+  struct BondLoopCost
+  {
+    double bytes            = 0.;
+    double flops            = 0.;
+    double bond_evaluations = 0.; ///< 2 per directed bond (one per pass)
+  };
+  BondLoopCost bond_loop_cost(const bonds::BondList &bonds);
+
   /// Scratch space and the two passes together.
   class ForceEvaluator
   {

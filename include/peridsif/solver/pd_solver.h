@@ -126,6 +126,11 @@ namespace peridsif::solver
     double      time_step() const { return m_time_step; }
     double      critical_time_step() const { return m_critical_time_step; }
     std::size_t n_steps() const { return m_n_steps; }
+    /// The last dynamic run's time-stepping loop (s): every step with its
+    /// boundary conditions, the on_step callbacks (the DSIF) and field
+    /// output, set-up and the final output aside; and the callbacks' share.
+    double loop_seconds() const { return m_loop_seconds; }
+    double callback_seconds() const { return m_callback_seconds; }
     /// The largest drift of the energy balance of the run so far
     /// (dynamics::Energy::balance_error(), signed), and whether it went
     /// beyond Output/Energy tolerance.
@@ -219,6 +224,8 @@ namespace peridsif::solver
     double                                m_time_step          = 0.;
     std::size_t                           m_n_steps            = 0;
     double                                m_setup_seconds      = 0.;
+    double                                m_loop_seconds       = 0.;
+    double                                m_callback_seconds   = 0.;
     CheckpointOptions                     m_checkpoint;
     std::vector<double>                   m_setup_weighted_volume_sums;
     double                                m_next_checkpoint            = 0.;
