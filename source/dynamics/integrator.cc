@@ -1,7 +1,10 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/dynamics/integrator.h>
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -9,6 +12,32 @@
 
 namespace peridsif::dynamics
 {
+  namespace
+  {
+    /**
+     * body(k0, k1, sums) over [0, @p n) in chunks of a fixed length, in
+     * parallel; the chunks' sums are added in chunk order, so the totals do
+     * not depend on the number of threads.
+     */
+    template <std::size_t N, typename Body>
+    std::array<double, N> chunked_sums(const std::size_t n, const Body &body)
+    {
+      constexpr std::size_t                chunk    = 8192; // components
+      const std::size_t                    n_chunks = (n + chunk - 1) / chunk;
+      std::vector<std::array<double, N>>   partial(n_chunks);
+      tbb::parallel_for(std::size_t(0), n_chunks, [&](const std::size_t c) {
+        std::array<double, N> sums{};
+        body(c * chunk, std::min(n, (c + 1) * chunk), sums);
+        partial[c] = sums;
+      });
+      std::array<double, N> total{};
+      for (const auto &sums : partial)
+        for (std::size_t i = 0; i < N; ++i)
+          total[i] += sums[i];
+      return total;
+    }
+  } // namespace
+
   double estimate_max_eigenvalue(ospd::ForceEvaluator            &forces,
                                  const double                     density,
                                  const std::vector<std::uint8_t> &fixed,
@@ -204,50 +233,59 @@ namespace peridsif::dynamics
     const double G_new = any_driven ? history.integral(state.time + dt) : 0.;
     const double a_old = any_driven ? driven_acceleration(history, state.time, dt) : 0.;
     const double a_new = any_driven ? driven_acceleration(history, state.time + dt, dt) : 0.;
-    for (std::size_t k = 0; k < n2; ++k)
-      {
-        if (any_driven && m_bc.driven[k])
-          {
-            const double v0 = m_bc.driven_velocity[k];
-            const double du = v0 * (G_new - G_old);
-            state.velocity[k]     = du / dt;
-            state.displacement[k] = v0 * G_new;
-            if (k < n_owned)
-              work += 0.5 * m_volumes[k / 2] * (m_density * v0 * a_old - state.force[k]) * du;
-            continue;
-          }
-        state.velocity[k] += 0.5 * dt * state.acceleration[k];
-        const double du = m_bc.fixed[k] ? 0. : dt * state.velocity[k];
-        state.displacement[k] += du;
-        // trapezoidal work of the body force over the step (owned particles)
-        if (k < n_owned)
-          work += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
-      }
+    // the particles' updates are independent: in parallel, the work summed in fixed chunks
+    const auto work_before = chunked_sums<1>(n2, [&](const std::size_t k0, const std::size_t k1,
+                                                     std::array<double, 1> &sums) {
+      for (std::size_t k = k0; k < k1; ++k)
+        {
+          if (any_driven && m_bc.driven[k])
+            {
+              const double v0 = m_bc.driven_velocity[k];
+              const double du = v0 * (G_new - G_old);
+              state.velocity[k]     = du / dt;
+              state.displacement[k] = v0 * G_new;
+              if (k < n_owned)
+                sums[0] += 0.5 * m_volumes[k / 2] * (m_density * v0 * a_old - state.force[k]) * du;
+              continue;
+            }
+          state.velocity[k] += 0.5 * dt * state.acceleration[k];
+          const double du = m_bc.fixed[k] ? 0. : dt * state.velocity[k];
+          state.displacement[k] += du;
+          // trapezoidal work of the body force over the step (owned particles)
+          if (k < n_owned)
+            sums[0] += 0.5 * (load_old + load_new) * m_bc.body_force[k] * du * m_volumes[k / 2];
+        }
+    });
+    work += work_before[0];
     if (before_forces)
       before_forces(state.time + dt);
     m_forces.evaluate(state.displacement, state.force);
     // x * 0 is 0 for every finite x and NaN for NaN and inf: one sum tells
     // whether any value of the step stopped being finite (the padded kernels
     // read unbonded neighbours, so a NaN must not spread silently).
-    double probe = 0.;
-    for (std::size_t k = 0; k < n2; ++k)
-      {
-        if (any_driven && m_bc.driven[k])
-          {
-            const double v0 = m_bc.driven_velocity[k];
-            if (k < n_owned)
-              work += 0.5 * m_volumes[k / 2] * (m_density * v0 * a_new - state.force[k]) * v0 *
-                      (G_new - G_old);
-            state.acceleration[k] = v0 * history.rate(state.time + dt);
-            state.velocity[k]     = v0 * history.factor(state.time + dt);
-            probe += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
-            continue;
-          }
-        state.acceleration[k] =
-          m_bc.fixed[k] ? 0. : (state.force[k] + load_new * m_bc.body_force[k]) / m_density;
-        state.velocity[k] = m_bc.fixed[k] ? 0. : state.velocity[k] + 0.5 * dt * state.acceleration[k];
-        probe += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
-      }
+    const auto after = chunked_sums<2>(n2, [&](const std::size_t k0, const std::size_t k1,
+                                               std::array<double, 2> &sums) {
+      for (std::size_t k = k0; k < k1; ++k)
+        {
+          if (any_driven && m_bc.driven[k])
+            {
+              const double v0 = m_bc.driven_velocity[k];
+              if (k < n_owned)
+                sums[0] += 0.5 * m_volumes[k / 2] * (m_density * v0 * a_new - state.force[k]) * v0 *
+                        (G_new - G_old);
+              state.acceleration[k] = v0 * history.rate(state.time + dt);
+              state.velocity[k]     = v0 * history.factor(state.time + dt);
+              sums[1] += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
+              continue;
+            }
+          state.acceleration[k] =
+            m_bc.fixed[k] ? 0. : (state.force[k] + load_new * m_bc.body_force[k]) / m_density;
+          state.velocity[k] = m_bc.fixed[k] ? 0. : state.velocity[k] + 0.5 * dt * state.acceleration[k];
+          sums[1] += (state.velocity[k] + state.displacement[k] + state.force[k]) * 0.;
+        }
+    });
+    work += after[0];
+    double probe = after[1];
     if (!distribution || !distribution->sum)
       m_external_work += work; // (distributed: summed with the probe below)
     // every process stops at the same step: one sum of the work and the probe
@@ -285,22 +323,27 @@ namespace peridsif::dynamics
     const auto [w_before, w_after] =
       any_driven ? driven_mean_velocities(m_bc.velocity_history, state.time, m_time_step) :
                    std::pair<double, double>(0., 0.);
-    for (std::size_t k = 0; k < n2; ++k)
-      {
-        const double V = m_volumes[k / 2];
-        e.kinetic += 0.5 * m_density * V * state.velocity[k] * state.velocity[k];
-        e.strain -= 0.5 * V * state.force[k] * state.displacement[k];
-        if (any_driven && m_bc.driven[k])
-          {
-            const double v0 = m_bc.driven_velocity[k];
-            e.scheme_correction += 0.5 * m_density * V *
-                                   (v0 * v0 * w_before * w_after -
-                                    state.velocity[k] * state.velocity[k]);
-          }
-        else if (k < state.acceleration.size())
-          e.scheme_correction -= 0.125 * m_time_step * m_time_step * m_density * V *
-                                 state.acceleration[k] * state.acceleration[k];
-      }
+    const auto sums = chunked_sums<3>(n2, [&](const std::size_t k0, const std::size_t k1,
+                                              std::array<double, 3> &s) {
+      for (std::size_t k = k0; k < k1; ++k)
+        {
+          const double V = m_volumes[k / 2];
+          s[0] += 0.5 * m_density * V * state.velocity[k] * state.velocity[k];
+          s[1] -= 0.5 * V * state.force[k] * state.displacement[k];
+          if (any_driven && m_bc.driven[k])
+            {
+              const double v0 = m_bc.driven_velocity[k];
+              s[2] += 0.5 * m_density * V *
+                      (v0 * v0 * w_before * w_after - state.velocity[k] * state.velocity[k]);
+            }
+          else if (k < state.acceleration.size())
+            s[2] -= 0.125 * m_time_step * m_time_step * m_density * V * state.acceleration[k] *
+                    state.acceleration[k];
+        }
+    });
+    e.kinetic           = sums[0];
+    e.strain            = sums[1];
+    e.scheme_correction = sums[2];
     if (distribution && distribution->sum)
       {
         std::vector<double> sums{e.kinetic, e.strain, e.scheme_correction};

@@ -266,12 +266,14 @@ namespace peridsif::ospd
     b.resize(n);
     const double G  = material.shear_modulus();
     const double lg = material.lambda_star() - G;
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        const double m     = weighted_volume[i];
-        a[i]           = m > 0. ? 2. * lg * dilatation[i] / m : 0.;
-        b[i]           = m > 0. ? 8. * G / m : 0.;
-      }
+    for_each_block(n, [&](const std::size_t block) {
+      for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
+        {
+          const double m = weighted_volume[i];
+          a[i]           = m > 0. ? 2. * lg * dilatation[i] / m : 0.;
+          b[i]           = m > 0. ? 8. * G / m : 0.;
+        }
+    });
   }
 
   void compute_force(const bonds::BondList     &bonds,
@@ -533,11 +535,13 @@ namespace peridsif::ospd
                                 std::vector<double>       &force)
   {
     const std::size_t n = m_bonds.n_particles();
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        m_ux[i] = displacement[2 * i];
-        m_uy[i] = displacement[2 * i + 1];
-      }
+    for_each_block(n, [&](const std::size_t block) {
+      for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
+        {
+          m_ux[i] = displacement[2 * i];
+          m_uy[i] = displacement[2 * i + 1];
+        }
+    });
     const StretchScreen *screen = m_screen.threshold > 0. ? &m_screen : nullptr;
     const bool overlap = m_distribution && m_distribution->start_ghost_update;
     if (overlap)
