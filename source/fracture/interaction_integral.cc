@@ -46,66 +46,98 @@ namespace peridsif::fracture
             "interaction integral samples: give both velocity and velocity_gradient, or neither");
   }
 
-  SifPair interaction_integral(const Samples &samples, const TipFrame &frame, const QDomain &domain,
-                               const ElasticConstants &material, InteractionIntegralTerms *terms,
-                               const double tip_speed, const double density,
-                               const double near_tip_exclusion)
+  PreparedInteractionIntegral prepare_interaction_integral(
+    const std::vector<Point2> &position, const std::vector<double> &weight, const TipFrame &frame,
+    const QDomain &domain, const ElasticConstants &material, const double tip_speed,
+    const double density, const double near_tip_exclusion)
   {
-    samples.validate();
+    require(weight.size() == position.size(),
+            "interaction integral samples: weight has " + std::to_string(weight.size()) +
+                " entries for " + std::to_string(position.size()) + " positions");
     domain.validate();
     material.validate();
     require(std::isfinite(tip_speed) && tip_speed >= 0.,
             "interaction integral: the tip speed must be finite and >= 0, got " +
                 std::to_string(tip_speed) + " m/s");
+    PreparedInteractionIntegral prepared(frame, domain, material);
+    prepared.tip_speed          = tip_speed;
+    prepared.density            = density;
+    prepared.near_tip_exclusion = near_tip_exclusion;
+    prepared.n_samples          = position.size();
     if (tip_speed > 0.)
-      return internal::moving_tip_interaction_integral(samples, frame, domain, material, terms,
-                                                       tip_speed, density, near_tip_exclusion);
-
-    const bool dynamic         = !samples.acceleration.empty();
-    const bool with_body_force = !samples.body_force.empty();
-
-    double      M_grad[2] = {0., 0.}, M_inertia[2] = {0., 0.}, M_body[2] = {0., 0.};
-    std::size_t n_used = 0, n_at_tip = 0;
-
-    for (std::size_t p = 0; p < samples.size(); ++p)
       {
-        const Point2 x = frame.to_local(samples.position[p]);
+        internal::prepare_moving_tip(prepared, position, weight);
+        return prepared;
+      }
+
+    for (std::size_t p = 0; p < position.size(); ++p)
+      {
+        const Point2 x = frame.to_local(position[p]);
         if (!domain.in_support(x))
           continue;
         if (x.x == 0. && x.y == 0.)
           {
-            ++n_at_tip;
+            ++prepared.n_skipped_at_tip;
             continue;
           }
-        ++n_used;
+        prepared.index.push_back(p);
+        prepared.weight.push_back(weight[p]);
+        prepared.inertia_weight.push_back(weight[p]);
+        prepared.q.push_back(domain.value(x));
+        prepared.grad_q.push_back(domain.gradient(x));
+        for (unsigned int mode = 0; mode < 2; ++mode)
+          prepared.williams[mode].push_back(
+            williams_field_local(x, mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.}, material));
+      }
+    // K = (E* / 2) M (THEORY.md sec. 2, the seed's Eq. 20 corrected).
+    const double factor = 0.5 * material.E_star();
+    prepared.factor     = {factor, factor};
+    return prepared;
+  }
 
-        const double  q      = domain.value(x);
-        const Point2  grad_q = domain.gradient(x);
-        const Tensor2 sigma  = frame.tensor_to_local(samples.stress[p]);
-        const Tensor2 grad_u = frame.tensor_to_local(samples.displacement_gradient[p]);
-        const double  e12    = 0.5 * (grad_u[1] + grad_u[2]);
-        const Tensor2 eps    = {{grad_u[0], e12, e12, grad_u[3]}};
-        const Point2  inertia_force =
+  SifPair interaction_integral(const PreparedInteractionIntegral &prepared, const Samples &samples,
+                               InteractionIntegralTerms *terms)
+  {
+    samples.validate();
+    require(samples.size() == prepared.n_samples,
+            "interaction integral: " + std::to_string(samples.size()) +
+                " samples for an integral prepared for " + std::to_string(prepared.n_samples));
+    if (prepared.tip_speed > 0.)
+      return internal::moving_tip_interaction_integral(prepared, samples, terms);
+
+    const TipFrame &frame           = prepared.frame;
+    const bool      dynamic         = !samples.acceleration.empty();
+    const bool      with_body_force = !samples.body_force.empty();
+
+    double M_grad[2] = {0., 0.}, M_inertia[2] = {0., 0.}, M_body[2] = {0., 0.};
+
+    for (std::size_t k = 0; k < prepared.index.size(); ++k)
+      {
+        const std::size_t p      = prepared.index[k];
+        const double      q      = prepared.q[k];
+        const Point2     &grad_q = prepared.grad_q[k];
+        const Tensor2     sigma  = frame.tensor_to_local(samples.stress[p]);
+        const Tensor2     grad_u = frame.tensor_to_local(samples.displacement_gradient[p]);
+        const double      e12    = 0.5 * (grad_u[1] + grad_u[2]);
+        const Tensor2     eps    = {{grad_u[0], e12, e12, grad_u[3]}};
+        const Point2      inertia_force =
             dynamic ? frame.vector_to_local(samples.acceleration[p]) * samples.density[p]
                      : Point2{0., 0.};
         const Point2 body =
             with_body_force ? frame.vector_to_local(samples.body_force[p]) : Point2{0., 0.};
 
-        const double w = samples.weight[p];
+        const double w = prepared.weight[k];
         for (unsigned int mode = 0; mode < 2; ++mode)
           {
-            const SifPair              unit = mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.};
-            const WilliamsField        aux  = williams_field_local(x, unit, material);
-            const internal::PointTerms t =
-                internal::point_terms(sigma, grad_u, eps, aux, q, grad_q, inertia_force, body);
+            const internal::PointTerms t = internal::point_terms(
+              sigma, grad_u, eps, prepared.williams[mode][k], q, grad_q, inertia_force, body);
             M_grad[mode] += w * t.q_gradient;
             M_inertia[mode] += w * t.inertia;
             M_body[mode] += w * t.body_force;
           }
       }
 
-    // K = (E* / 2) M (THEORY.md sec. 2, the seed's Eq. 20 corrected).
-    const double factor = 0.5 * material.E_star();
+    const double factor = prepared.factor.K_I;
     if (terms != nullptr)
       {
         terms->q_gradient       = {factor * M_grad[0], factor * M_grad[1]};
@@ -113,10 +145,22 @@ namespace peridsif::fracture
         terms->body_force       = {factor * M_body[0], factor * M_body[1]};
         terms->kinetic          = {0., 0.};
         terms->transient        = {0., 0.};
-        terms->n_used           = n_used;
-        terms->n_skipped_at_tip = n_at_tip;
+        terms->n_used           = prepared.index.size();
+        terms->n_skipped_at_tip = prepared.n_skipped_at_tip;
       }
     return {factor * (M_grad[0] + M_inertia[0] + M_body[0]),
             factor * (M_grad[1] + M_inertia[1] + M_body[1])};
+  }
+
+  SifPair interaction_integral(const Samples &samples, const TipFrame &frame, const QDomain &domain,
+                               const ElasticConstants &material, InteractionIntegralTerms *terms,
+                               const double tip_speed, const double density,
+                               const double near_tip_exclusion)
+  {
+    samples.validate();
+    return interaction_integral(prepare_interaction_integral(samples.position, samples.weight, frame,
+                                                             domain, material, tip_speed, density,
+                                                             near_tip_exclusion),
+                                samples, terms);
   }
 } // namespace peridsif::fracture

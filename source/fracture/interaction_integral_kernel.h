@@ -41,14 +41,20 @@ namespace peridsif::fracture::internal
   }
 
   /**
-   * interaction_integral() for a moving tip (@p tip_speed > 0) over validated
-   * samples, domain and material (RUNNING_CRACKS.md sec. 3): the running-crack
-   * auxiliary fields, the kinetic and transient terms, K = E* M / (2 A(v)).
-   * Checks the density, the speed (< c_R) and that the samples carry
-   * accelerations and velocities.
+   * prepare_interaction_integral() for a moving tip (@p prepared: its
+   * arguments set, tip_speed > 0) over positions and weights of equal size
+   * (RUNNING_CRACKS.md sec. 3): checks the exclusion radius, the density and
+   * the speed (< c_R); the running-crack auxiliary fields, the near-tip
+   * exclusion of the q dA terms, K = E* M / (2 A(v)).
    */
-  SifPair moving_tip_interaction_integral(const Samples &samples, const TipFrame &frame,
-                                          const QDomain &domain, const ElasticConstants &material,
-                                          InteractionIntegralTerms *terms, double tip_speed,
-                                          double density, double near_tip_exclusion);
+  void prepare_moving_tip(PreparedInteractionIntegral &prepared, const std::vector<Point2> &position,
+                          const std::vector<double> &weight);
+
+  /**
+   * interaction_integral(prepared, samples) for a moving tip over validated
+   * samples of the prepared size: the kinetic and transient terms besides the
+   * stationary ones. Checks that the samples carry accelerations and velocities.
+   */
+  SifPair moving_tip_interaction_integral(const PreparedInteractionIntegral &prepared,
+                                          const Samples &samples, InteractionIntegralTerms *terms);
 } // namespace peridsif::fracture::internal

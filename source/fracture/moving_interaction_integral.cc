@@ -1,9 +1,10 @@
-// The moving-tip branch of interaction_integral() (RUNNING_CRACKS.md sec. 3). It
-// lives in its own file, and repeats the stationary loop's per-sample set-up
-// rather than sharing it, so that the stationary branch compiles exactly as
-// before: with -march=native GCC contracts products into FMAs, and factoring the
-// set-up (or a second call site of point_terms in the same file) changed its
-// last bits (checked against the previous build on 24 stationary cases).
+// The moving-tip branch of prepare_interaction_integral() and
+// interaction_integral() (RUNNING_CRACKS.md sec. 3). It lives in its own file,
+// and repeats the stationary loop's per-sample set-up rather than sharing it,
+// so that the stationary branch keeps its own code: with -march=native GCC
+// contracts products into FMAs, and factoring the set-up (or a second call site
+// of point_terms in the same file) changed its last bits (checked against the
+// previous build on 24 stationary cases).
 #include <peridsif/base/exceptions.h>
 #include <peridsif/fracture/analytic.h>
 #include <peridsif/fracture/running_crack.h>
@@ -53,12 +54,16 @@ namespace peridsif::fracture::internal
     }
   } // namespace
 
-  SifPair moving_tip_interaction_integral(const Samples &samples, const TipFrame &frame,
-                                          const QDomain &domain, const ElasticConstants &material,
-                                          InteractionIntegralTerms *terms, const double tip_speed,
-                                          const double density, const double near_tip_exclusion)
+  void prepare_moving_tip(PreparedInteractionIntegral &prepared, const std::vector<Point2> &position,
+                          const std::vector<double> &weight)
   {
-    const double inner = domain.inner_radius();
+    const QDomain          &domain             = prepared.domain;
+    const TipFrame         &frame              = prepared.frame;
+    const ElasticConstants &material           = prepared.material;
+    const double            near_tip_exclusion = prepared.near_tip_exclusion;
+    const double            density            = prepared.density;
+    const double            tip_speed          = prepared.tip_speed;
+    const double            inner              = domain.inner_radius();
     require(std::isfinite(near_tip_exclusion) && near_tip_exclusion >= 0. &&
               near_tip_exclusion <= inner,
             "interaction integral: the near-tip exclusion radius (" +
@@ -70,49 +75,68 @@ namespace peridsif::fracture::internal
                 std::to_string(density) + " kg/m^3");
     const WaveSpeeds speeds = wave_speeds(material, density);
     check_running_crack_speed(tip_speed, speeds);
-    require(!samples.acceleration.empty() && !samples.velocity.empty(),
-            "interaction integral: a moving tip needs acceleration, density, velocity and "
-            "velocity_gradient samples");
-    const bool with_body_force = !samples.body_force.empty();
 
-    double      M_grad[2] = {0., 0.}, M_inertia[2] = {0., 0.}, M_body[2] = {0., 0.};
-    double      M_kinetic[2] = {0., 0.}, M_transient[2] = {0., 0.};
-    std::size_t n_used = 0, n_at_tip = 0;
-
-    for (std::size_t p = 0; p < samples.size(); ++p)
+    for (std::size_t p = 0; p < position.size(); ++p)
       {
-        const Point2 x = frame.to_local(samples.position[p]);
+        const Point2 x = frame.to_local(position[p]);
         if (!domain.in_support(x))
           continue;
         if (x.x == 0. && x.y == 0.)
           {
-            ++n_at_tip;
+            ++prepared.n_skipped_at_tip;
             continue;
           }
-        ++n_used;
+        const double w = weight[p];
+        prepared.index.push_back(p);
+        prepared.weight.push_back(w);
+        // inside the exclusion the inertia and transient terms are left out
+        prepared.inertia_weight.push_back(x.norm_square() < exclusion2 ? 0. : w);
+        prepared.q.push_back(domain.value(x));
+        prepared.grad_q.push_back(domain.gradient(x));
+        for (unsigned int mode = 0; mode < 2; ++mode)
+          prepared.running[mode].push_back(running_crack_field_local(
+            x, mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.}, tip_speed, material, speeds));
+      }
 
-        const double  q             = domain.value(x);
-        const Point2  grad_q        = domain.gradient(x);
-        const Tensor2 sigma         = frame.tensor_to_local(samples.stress[p]);
-        const Tensor2 grad_u        = frame.tensor_to_local(samples.displacement_gradient[p]);
-        const double  e12           = 0.5 * (grad_u[1] + grad_u[2]);
-        const Tensor2 eps           = {{grad_u[0], e12, e12, grad_u[3]}};
-        const double  rho           = samples.density[p];
-        const Point2  inertia_force = frame.vector_to_local(samples.acceleration[p]) * rho;
-        const Point2  body =
+    // K = E* M / (2 A(v)) (RUNNING_CRACKS.md sec. 3).
+    const SifPair A = running_crack_velocity_factors(tip_speed, material, speeds);
+    prepared.factor = {0.5 * material.E_star() / A.K_I, 0.5 * material.E_star() / A.K_II};
+  }
+
+  SifPair moving_tip_interaction_integral(const PreparedInteractionIntegral &prepared,
+                                          const Samples &samples, InteractionIntegralTerms *terms)
+  {
+    require(!samples.acceleration.empty() && !samples.velocity.empty(),
+            "interaction integral: a moving tip needs acceleration, density, velocity and "
+            "velocity_gradient samples");
+    const TipFrame &frame           = prepared.frame;
+    const bool      with_body_force = !samples.body_force.empty();
+
+    double M_grad[2] = {0., 0.}, M_inertia[2] = {0., 0.}, M_body[2] = {0., 0.};
+    double M_kinetic[2] = {0., 0.}, M_transient[2] = {0., 0.};
+
+    for (std::size_t k = 0; k < prepared.index.size(); ++k)
+      {
+        const std::size_t p             = prepared.index[k];
+        const double      q             = prepared.q[k];
+        const Point2     &grad_q        = prepared.grad_q[k];
+        const Tensor2     sigma         = frame.tensor_to_local(samples.stress[p]);
+        const Tensor2     grad_u        = frame.tensor_to_local(samples.displacement_gradient[p]);
+        const double      e12           = 0.5 * (grad_u[1] + grad_u[2]);
+        const Tensor2     eps           = {{grad_u[0], e12, e12, grad_u[3]}};
+        const double      rho           = samples.density[p];
+        const Point2      inertia_force = frame.vector_to_local(samples.acceleration[p]) * rho;
+        const Point2      body =
             with_body_force ? frame.vector_to_local(samples.body_force[p]) : Point2{0., 0.};
         const Point2  velocity      = frame.vector_to_local(samples.velocity[p]);
         const Tensor2 grad_velocity = frame.tensor_to_local(samples.velocity_gradient[p]);
 
-        const double w = samples.weight[p];
-        // inside the exclusion the inertia and transient terms are left out
-        const double w_q = x.norm_square() < exclusion2 ? 0. : w;
+        const double w   = prepared.weight[k];
+        const double w_q = prepared.inertia_weight[k];
         for (unsigned int mode = 0; mode < 2; ++mode)
           {
-            const SifPair           unit = mode == 0 ? SifPair{1., 0.} : SifPair{0., 1.};
-            const RunningCrackField aux =
-                running_crack_field_local(x, unit, tip_speed, material, speeds);
-            const PointTerms t =
+            const RunningCrackField &aux = prepared.running[mode][k];
+            const PointTerms         t =
                 point_terms(sigma, grad_u, eps, aux, q, grad_q, inertia_force, body);
             const MovingPointTerms m =
                 moving_point_terms(rho, grad_u, velocity, grad_velocity, aux, q, grad_q);
@@ -124,10 +148,8 @@ namespace peridsif::fracture::internal
           }
       }
 
-    // K = E* M / (2 A(v)) (RUNNING_CRACKS.md sec. 3).
-    const SifPair A         = running_crack_velocity_factors(tip_speed, material, speeds);
-    const double  factor[2] = {0.5 * material.E_star() / A.K_I, 0.5 * material.E_star() / A.K_II};
-    const auto    scaled    = [&factor](const double(&part)[2]) {
+    const double factor[2] = {prepared.factor.K_I, prepared.factor.K_II};
+    const auto   scaled    = [&factor](const double(&part)[2]) {
       return SifPair{factor[0] * part[0], factor[1] * part[1]};
     };
     if (terms != nullptr)
@@ -137,8 +159,8 @@ namespace peridsif::fracture::internal
         terms->body_force       = scaled(M_body);
         terms->kinetic          = scaled(M_kinetic);
         terms->transient        = scaled(M_transient);
-        terms->n_used           = n_used;
-        terms->n_skipped_at_tip = n_at_tip;
+        terms->n_used           = prepared.index.size();
+        terms->n_skipped_at_tip = prepared.n_skipped_at_tip;
       }
     return {factor[0] * (M_grad[0] + M_inertia[0] + M_body[0] + M_kinetic[0] + M_transient[0]),
             factor[1] * (M_grad[1] + M_inertia[1] + M_body[1] + M_kinetic[1] + M_transient[1])};

@@ -10,8 +10,10 @@
 #include <peridsif/base/point.h>
 #include <peridsif/fracture/elastic_constants.h>
 #include <peridsif/fracture/q_domain.h>
+#include <peridsif/fracture/running_crack.h>
 #include <peridsif/fracture/sif_pair.h>
 #include <peridsif/fracture/tip_frame.h>
+#include <peridsif/fracture/williams.h>
 
 #include <cstddef>
 #include <vector>
@@ -80,7 +82,9 @@ namespace peridsif::fracture
    * R^T, grad u' = R grad u R^T, u_tt' = R u_tt, b' = R b). The auxiliary
    * fields are Williams fields with the material's plane condition. Samples
    * outside the support of q are skipped, and so are samples exactly at the tip
-   * (counted in @p terms). The loop over samples allocates nothing.
+   * (counted in @p terms). It is prepare_interaction_integral() over the
+   * samples' positions and weights followed by the sums of
+   * interaction_integral(prepared, samples).
    *
    * Moving tip (@p tip_speed = v > 0, RUNNING_CRACKS.md sec. 3; the q-domain
    * moves with the tip): the auxiliary fields are the running-crack fields at
@@ -134,4 +138,66 @@ namespace peridsif::fracture
                                const ElasticConstants   &material,
                                InteractionIntegralTerms *terms = nullptr, double tip_speed = 0.,
                                double density = 0., double near_tip_exclusion = 0.);
+
+  /**
+   * What interaction_integral() derives from the sample positions and weights
+   * alone, for one tip frame, q-domain, material and tip speed: which samples
+   * lie in the support of q (and not at the tip), their weights, q, grad q and
+   * the auxiliary fields of both unit modes at them. Made once by
+   * prepare_interaction_integral(), it serves any number of sampled fields at
+   * the same points (e.g. the output times of a run whose tip stays put):
+   * interaction_integral(prepared, samples) then only rotates the actual
+   * fields into the tip frame and sums.
+   */
+  struct PreparedInteractionIntegral
+  {
+    PreparedInteractionIntegral(const TipFrame &frame, const QDomain &domain,
+                                const ElasticConstants &material)
+      : frame(frame)
+      , domain(domain)
+      , material(material)
+    {}
+
+    TipFrame         frame;
+    QDomain          domain;
+    ElasticConstants material;
+    double           tip_speed          = 0.; ///< v (m/s); 0 = a stationary tip
+    double           density            = 0.; ///< rho of the auxiliary fields (moving tip)
+    double           near_tip_exclusion = 0.; ///< r_c (m) (moving tip)
+    std::size_t      n_samples          = 0;  ///< the samples it was prepared for
+    std::size_t      n_skipped_at_tip   = 0;  ///< of them exactly at the tip
+    /// Per sample used (in the support of q, not at the tip), in the samples' order:
+    std::vector<std::size_t> index;          ///< its index among the n_samples
+    std::vector<double>      weight;         ///< w
+    std::vector<double>      inertia_weight; ///< w, or 0 inside the near-tip exclusion (moving tip)
+    std::vector<double>      q;              ///< q
+    std::vector<Point2>      grad_q;         ///< grad q (tip frame)
+    /// The auxiliary fields of (K_I, K_II)^aux = (1, 0) and (0, 1) (tip frame): Williams
+    /// fields of a stationary tip; running-crack fields of a moving one (then williams is empty).
+    std::vector<WilliamsField>     williams[2];
+    std::vector<RunningCrackField> running[2];
+    SifPair                        factor; ///< K per unit M: E*/2, or E*/(2 A(v)) for a moving tip
+  };
+
+  /**
+   * The part of interaction_integral() that depends on the sample positions
+   * @p position and weights @p weight only (the arguments and checks are those
+   * of interaction_integral(); the fields are not needed).
+   * @throws peridsif::Error if the sizes disagree, the domain or material is
+   *   invalid, or (moving tip) the speed, density or exclusion radius is out of range
+   */
+  PreparedInteractionIntegral prepare_interaction_integral(
+    const std::vector<Point2> &position, const std::vector<double> &weight, const TipFrame &frame,
+    const QDomain &domain, const ElasticConstants &material, double tip_speed = 0.,
+    double density = 0., double near_tip_exclusion = 0.);
+
+  /**
+   * interaction_integral() of @p samples at the points @p prepared was made
+   * for: the samples' positions and weights are not read again (those of
+   * @p prepared count), their fields are. The sums allocate nothing.
+   * @throws peridsif::Error if the samples' sizes disagree with each other or
+   *   with @p prepared, or (moving tip) the samples lack velocities or accelerations
+   */
+  SifPair interaction_integral(const PreparedInteractionIntegral &prepared, const Samples &samples,
+                               InteractionIntegralTerms *terms = nullptr);
 } // namespace peridsif::fracture
