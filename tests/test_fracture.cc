@@ -1118,6 +1118,68 @@ TEST(InteractionIntegral, ZeroTipSpeedIsTheStationaryIntegral)
     }
 }
 
+TEST(InteractionIntegral, PreparedOnceServesManyFields)
+{
+  // Prepared once for the sample points, the integral of any fields there is
+  // that of interaction_integral(samples, ...) (the same sums: EXPECT_EQ),
+  // for a stationary and a moving tip; a prepared integral refuses samples
+  // of another size. Its linear form (interaction_integral_coefficients())
+  // gives the same K to round-off (1e-13 of |K|: sums in another order).
+  const ElasticConstants elastic = material(PlaneCondition::strain);
+  const double           speed   = 0.3 * wave_speeds(elastic, seed_rho).rayleigh;
+  for (const QDomain &domain : test_domains())
+    for (const double v : {0., speed})
+      {
+        const TipFrame frame({5e-3, 5e-3}, {1., 1.});
+        Samples        samples = v > 0. ? running_samples(frame, domain, {1.2e6, 0.7e6}, v, elastic) :
+                                          williams_samples(frame, domain, {1.2e6, 0.7e6}, elastic, true);
+        samples.body_force.assign(samples.size(), Point2{2e3, -1e3});
+        const PreparedInteractionIntegral prepared = prepare_interaction_integral(
+          samples.position, samples.weight, frame, domain, elastic, v, seed_rho, 0.);
+        for (int state = 0; state < 3; ++state)
+          {
+            for (std::size_t p = 0; p < samples.size(); ++p)
+              {
+                samples.acceleration[p] = samples.acceleration[p] * (1. + 0.1 * state) +
+                                          Point2{3e5 * std::sin(0.1 * p + state), -5e5};
+                samples.stress[p][1] += 1e3 * state * std::cos(0.3 * p);
+                samples.displacement_gradient[p][2] *= 1. + 0.01 * state;
+              }
+            InteractionIntegralTerms direct_terms, prepared_terms;
+            const SifPair            direct =
+              interaction_integral(samples, frame, domain, elastic, &direct_terms, v, seed_rho);
+            const SifPair K = interaction_integral(prepared, samples, &prepared_terms);
+            EXPECT_EQ(K.K_I, direct.K_I);
+            EXPECT_EQ(K.K_II, direct.K_II);
+            EXPECT_EQ(prepared_terms.inertia.K_II, direct_terms.inertia.K_II);
+            EXPECT_EQ(prepared_terms.n_used, direct_terms.n_used);
+            if (v > 0.)
+              continue;
+            const InteractionIntegralCoefficients c = interaction_integral_coefficients(prepared);
+            double M[2] = {0., 0.};
+            for (unsigned int mode = 0; mode < 2; ++mode)
+              for (std::size_t k = 0; k < prepared.index.size(); ++k)
+                {
+                  const auto       &a = c.of_mode[mode][k];
+                  const std::size_t p = prepared.index[k];
+                  const Point2      f = samples.acceleration[p] * samples.density[p];
+                  for (unsigned int j = 0; j < 4; ++j)
+                    M[mode] += a.stress[j] * samples.stress[p][j] +
+                               a.displacement_gradient[j] * samples.displacement_gradient[p][j];
+                  M[mode] += dot(a.inertia_force, f) + dot(a.body_force, samples.body_force[p]);
+                }
+            EXPECT_NEAR(prepared.factor.K_I * M[0], K.K_I, 1e-13 * std::abs(K.K_I));
+            EXPECT_NEAR(prepared.factor.K_II * M[1], K.K_II, 1e-13 * std::abs(K.K_II));
+          }
+        Samples fewer = samples;
+        fewer.resize(samples.size() - 1, true, true, true);
+        EXPECT_THROW(interaction_integral(prepared, fewer), Error);
+      }
+  const PreparedInteractionIntegral moving = prepare_interaction_integral(
+    {}, {}, TipFrame({0., 0.}, {1., 0.}), test_domains()[0], elastic, speed, seed_rho, 0.);
+  EXPECT_THROW(interaction_integral_coefficients(moving), Error);
+}
+
 TEST(InteractionIntegral, SlowTipUsesWilliamsFields)
 {
   // Below 1e-3 c_R the auxiliary fields are Williams': a Williams field with

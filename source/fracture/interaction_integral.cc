@@ -152,6 +152,59 @@ namespace peridsif::fracture
             factor * (M_grad[1] + M_inertia[1] + M_body[1])};
   }
 
+  InteractionIntegralCoefficients interaction_integral_coefficients(
+    const PreparedInteractionIntegral &prepared)
+  {
+    require(prepared.tip_speed == 0.,
+            "interaction integral: the linear form of the fields is that of a stationary tip");
+    const TipFrame                 &frame = prepared.frame;
+    const std::size_t               n     = prepared.index.size();
+    InteractionIntegralCoefficients result;
+    for (auto &c : result.of_mode)
+      c.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        const double w = prepared.weight[k];
+        // the integrand of interaction_integral(prepared, samples) for unit
+        // fields, one entry at a time (it is linear in each)
+        for (unsigned int j = 0; j < 12; ++j)
+          {
+            Tensor2 sigma_global{{0., 0., 0., 0.}}, grad_global{{0., 0., 0., 0.}};
+            Point2  inertia_global{0., 0.}, body_global{0., 0.};
+            if (j < 4)
+              sigma_global[j] = 1.;
+            else if (j < 8)
+              grad_global[j - 4] = 1.;
+            else if (j < 10)
+              (j == 8 ? inertia_global.x : inertia_global.y) = 1.;
+            else
+              (j == 10 ? body_global.x : body_global.y) = 1.;
+            const Tensor2 sigma         = frame.tensor_to_local(sigma_global);
+            const Tensor2 grad_u        = frame.tensor_to_local(grad_global);
+            const double  e12           = 0.5 * (grad_u[1] + grad_u[2]);
+            const Tensor2 eps           = {{grad_u[0], e12, e12, grad_u[3]}};
+            const Point2  inertia_force = frame.vector_to_local(inertia_global);
+            const Point2  body          = frame.vector_to_local(body_global);
+            for (unsigned int mode = 0; mode < 2; ++mode)
+              {
+                const internal::PointTerms t =
+                  internal::point_terms(sigma, grad_u, eps, prepared.williams[mode][k],
+                                        prepared.q[k], prepared.grad_q[k], inertia_force, body);
+                InteractionIntegralCoefficients::AtSample &c = result.of_mode[mode][k];
+                if (j < 4)
+                  c.stress[j] = w * t.q_gradient;
+                else if (j < 8)
+                  c.displacement_gradient[j - 4] = w * t.q_gradient;
+                else if (j < 10)
+                  (j == 8 ? c.inertia_force.x : c.inertia_force.y) = w * t.inertia;
+                else
+                  (j == 10 ? c.body_force.x : c.body_force.y) = w * t.body_force;
+              }
+          }
+      }
+    return result;
+  }
+
   SifPair interaction_integral(const Samples &samples, const TipFrame &frame, const QDomain &domain,
                                const ElasticConstants &material, InteractionIntegralTerms *terms,
                                const double tip_speed, const double density,

@@ -200,4 +200,36 @@ namespace peridsif::fracture
    */
   SifPair interaction_integral(const PreparedInteractionIntegral &prepared, const Samples &samples,
                                InteractionIntegralTerms *terms = nullptr);
+
+  /**
+   * M of a stationary tip as a linear form of the sampled fields: for each
+   * sample used (in the order of PreparedInteractionIntegral::index) and each
+   * auxiliary mode, the coefficients (global frame, the weight included) with
+   * which its fields enter M, so that interaction_integral(prepared, samples)
+   * is, to round-off,
+   *   K_mode = factor_mode sum_k [ c.stress : sigma + c.displacement_gradient : grad u
+   *                                + c.inertia_force . rho u_tt + c.body_force . b ]
+   * (sigma, grad u row-major; the first two make the q_gradient term, the
+   * others the inertia and body_force terms). They are the integrand's
+   * values for unit fields, for a caller that folds them once with its own
+   * interpolation of the fields (the FE shape functions).
+   */
+  struct InteractionIntegralCoefficients
+  {
+    struct AtSample
+    {
+      Tensor2 stress;
+      Tensor2 displacement_gradient;
+      Point2  inertia_force;
+      Point2  body_force;
+    };
+    std::vector<AtSample> of_mode[2]; ///< [mode][k]: (K_I, K_II)^aux = (1, 0), (0, 1)
+  };
+
+  /**
+   * The InteractionIntegralCoefficients of @p prepared.
+   * @throws peridsif::Error for a moving tip (prepared.tip_speed > 0)
+   */
+  InteractionIntegralCoefficients interaction_integral_coefficients(
+    const PreparedInteractionIntegral &prepared);
 } // namespace peridsif::fracture
