@@ -17,7 +17,11 @@
 #include <peridsif/geometry/mesh_reader.h>
 #include <peridsif/growth/crack_growth.h>
 
+#include "../source/fem/fem_internal.h"
+
 #include <deal.II/base/parameter_handler.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/fe/mapping_q.h>
 
 #include <gtest/gtest.h>
 
@@ -443,6 +447,129 @@ TEST(FemStatic, ConvergesUnderRefinement)
     }
   EXPECT_GT(errors_I.front() / errors_I.back(), 4.);
   EXPECT_GT(errors_II.front() / errors_II.back(), 4.);
+}
+
+TEST(FemSamples, StoredShapeFunctionsMatchFEValuesBitForBit)
+{
+  // The sample points of a tip frame and q-domain are made once
+  // (internal::SamplePoints: positions, weights, shape values and gradients);
+  // evaluating a field there must give what FEValues gives at the same
+  // points (internal::CellSampler), bit for bit, for any nodal field, on both
+  // rules (the iterated one at the tip and the kinks of q, the plain one
+  // elsewhere) and both degrees.
+  const double        L = 0.01, angle = 30.;
+  fem::FemMeshOptions options;
+  options.geometry.file     = williams_square_geo(L, angle);
+  options.element_size      = 1e-3;
+  options.tip_element_size  = 2e-4;
+  options.refinement_radius = 3e-3;
+  dealii::Triangulation<2>                          triangulation;
+  std::map<std::string, dealii::types::boundary_id> ids;
+  const auto domain = fem::create_cracked_mesh(options, triangulation, ids);
+  const fracture::TipFrame frame(domain.cracks[0].tips[0], domain.cracks[0].tip_directions[0]);
+  for (const unsigned int degree : {1u, 2u})
+    for (const auto &d : {fracture::QDomain::make_circle("A", 1e-3, 2e-3),
+                          fracture::QDomain::make_square("C", 2e-3, 4e-3)})
+      {
+        const dealii::FESystem<2> fe(dealii::FE_Q<2>(degree), 2);
+        const dealii::MappingQ<2> mapping(1);
+        dealii::DoFHandler<2>     dof_handler(triangulation);
+        dof_handler.distribute_dofs(fe);
+        dealii::Vector<double> u(dof_handler.n_dofs()), a(u), v(u);
+        for (std::size_t i = 0; i < u.size(); ++i)
+          {
+            u[i] = 1e-6 * std::sin(1.3 * i + 0.2);
+            a[i] = i % 7 == 0 ? 0. : 1e3 * std::cos(0.7 * i);
+            v[i] = std::sin(0.11 * i * i);
+          }
+        const fem::internal::SamplePoints<2> points(mapping, fe, degree, dof_handler, frame, d);
+        EXPECT_TRUE(points.tip_in_mesh);
+        std::vector<Tensor2> grad_u, grad_v;
+        std::vector<Point2>  acc, vel;
+        points.gradients(u, grad_u);
+        points.gradients(v, grad_v);
+        points.values(a, acc);
+        points.values(v, vel);
+
+        fem::internal::CellSampler<2> sampler(mapping, fe, degree, frame, d);
+        bool                          tip_in_mesh = false;
+        std::size_t                   k = 0, mismatches = 0;
+        const auto same_tensor = [](const dealii::Tensor<2, 2> &g, const Tensor2 &t) {
+          return g[0][0] == t[0] && g[0][1] == t[1] && g[1][0] == t[2] && g[1][1] == t[3];
+        };
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          sampler.sample(cell, u, &a, &v, tip_in_mesh,
+                         [&](const Point2 &x, const double JxW, const unsigned int q) {
+                           ASSERT_LT(k, points.size());
+                           const bool same =
+                             x == points.position[k] && JxW == points.weight[k] &&
+                             same_tensor(sampler.gradients[q], grad_u[k]) &&
+                             same_tensor(sampler.velocity_gradients[q], grad_v[k]) &&
+                             sampler.accelerations[q][0] == acc[k].x &&
+                             sampler.accelerations[q][1] == acc[k].y &&
+                             sampler.velocities[q][0] == vel[k].x &&
+                             sampler.velocities[q][1] == vel[k].y;
+                           mismatches += same ? 0 : 1;
+                           ++k;
+                         });
+        EXPECT_TRUE(tip_in_mesh);
+        EXPECT_EQ(k, points.size()) << "degree " << degree << ", domain " << d.name;
+        EXPECT_EQ(mismatches, 0u) << "degree " << degree << ", domain " << d.name << ", of " << k;
+      }
+}
+
+TEST(FemSamples, LinearFormOfAStationaryTipIsTheInteractionIntegral)
+{
+  // A stationary tip's K comes from the interaction integral folded once
+  // with the shape functions into a linear form of the nodal displacements
+  // and accelerations; it must give fracture::interaction_integral() over
+  // the sampled fields, term by term, to round-off (1e-13 of |K|: the same
+  // products summed in another order).
+  const double        L = 0.01, angle = 30.;
+  fem::FemMeshOptions options;
+  options.geometry.file     = williams_square_geo(L, angle);
+  options.element_size      = 1e-3;
+  options.tip_element_size  = 2e-4;
+  options.refinement_radius = 3e-3;
+  dealii::Triangulation<2>                          triangulation;
+  std::map<std::string, dealii::types::boundary_id> ids;
+  const auto domain = fem::create_cracked_mesh(options, triangulation, ids);
+  const fracture::TipFrame frame(domain.cracks[0].tips[0], domain.cracks[0].tip_directions[0]);
+  const auto               material = seed_material();
+  const fracture::SifPair  imposed{1e6, 0.6e6};
+  fem::ElasticModel<2>     model(triangulation, material, 5000., 2);
+  model.add_dirichlet(ids.at("outer"), true, true, [&](const Point2 &x) {
+    return fracture::williams_field(x, frame, imposed, material).displacement;
+  });
+  model.setup_system();
+  model.assemble_system();
+  model.solve_static();
+  const dealii::Vector<double> &u = model.displacement();
+  dealii::Vector<double>        a(u.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    a[i] = 1e12 * u[i] * std::cos(0.01 * i);
+  for (const auto &d : {fracture::QDomain::make_circle("A", 1e-3, 2e-3),
+                        fracture::QDomain::make_square("C", 2e-3, 4e-3)})
+    for (const dealii::Vector<double> *acceleration :
+         std::vector<const dealii::Vector<double> *>{&a, nullptr})
+      for (int twice = 0; twice < 2; ++twice) // made, then kept
+        {
+          fracture::InteractionIntegralTerms linear_terms, direct_terms;
+          const fracture::SifPair K = model.interaction_integral(frame, d, u, acceleration, &linear_terms);
+          const fracture::SifPair direct = fracture::interaction_integral(
+            model.samples(frame, d, u, acceleration), frame, d, material, &direct_terms);
+          const double scale = std::abs(direct.K_I) + std::abs(direct.K_II);
+          EXPECT_NEAR(K.K_I, direct.K_I, 1e-13 * scale) << d.name;
+          EXPECT_NEAR(K.K_II, direct.K_II, 1e-13 * scale) << d.name;
+          EXPECT_NEAR(linear_terms.q_gradient.K_I, direct_terms.q_gradient.K_I, 1e-13 * scale);
+          EXPECT_NEAR(linear_terms.inertia.K_II, direct_terms.inertia.K_II, 1e-13 * scale);
+          EXPECT_EQ(linear_terms.n_used, direct_terms.n_used);
+          EXPECT_EQ(linear_terms.n_skipped_at_tip, direct_terms.n_skipped_at_tip);
+          if (acceleration != nullptr)
+            {
+              EXPECT_GT(std::abs(direct_terms.inertia.K_I), 1e-3 * scale) << "inertia untested";
+            }
+        }
 }
 
 TEST(FemStatic, BadDomainAndTip)

@@ -339,6 +339,10 @@ namespace peridsif::fem
   template <int dim>
   void ElasticModel<dim>::setup_system()
   {
+    {
+      const std::lock_guard<std::mutex> lock(stationary_mutex);
+      stationary_integrals.clear();
+    }
     dof_handler.distribute_dofs(fe);
     setup_constraints();
     dealii::DynamicSparsityPattern dsp(dof_handler.n_dofs(), dof_handler.n_dofs());
@@ -838,6 +842,185 @@ namespace peridsif::fem
     return samples(frame, domain, solution, dynamic ? &acceleration_vector : nullptr);
   }
 
+  namespace
+  {
+    /// The sample points of @p frame and @p domain if a cell holds the tip; else peridsif::Error.
+    template <int dim>
+    internal::SamplePoints<dim>
+    sample_points(const dealii::Mapping<dim> &mapping, const dealii::FESystem<dim> &fe,
+                  const unsigned int degree, const dealii::DoFHandler<dim> &dof_handler,
+                  const fracture::TipFrame &frame, const fracture::QDomain &domain)
+    {
+      internal::SamplePoints<dim> points(mapping, fe, degree, dof_handler, frame, domain);
+      if (!points.tip_in_mesh)
+        {
+          std::ostringstream message;
+          message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
+                  << ") lies outside the FE mesh";
+          throw Error(message.str());
+        }
+      return points;
+    }
+
+    /// The fields at @p points (ElasticModel::samples()).
+    template <int dim>
+    fracture::Samples fields_at(const internal::SamplePoints<dim>  &points,
+                                const fracture::ElasticConstants   &material,
+                                const double                        density,
+                                const dealii::Vector<double>       &displacement_field,
+                                const dealii::Vector<double>       *acceleration_field,
+                                const dealii::Vector<double>       *velocity_field)
+    {
+      fracture::Samples result;
+      result.position = points.position;
+      result.weight   = points.weight;
+      points.gradients(displacement_field, result.displacement_gradient);
+      result.stress.resize(points.size());
+      for (std::size_t k = 0; k < points.size(); ++k)
+        result.stress[k] = material.stress(result.displacement_gradient[k]);
+      if (acceleration_field)
+        {
+          points.values(*acceleration_field, result.acceleration);
+          result.density.assign(points.size(), density);
+        }
+      if (velocity_field)
+        {
+          points.values(*velocity_field, result.velocity);
+          points.gradients(*velocity_field, result.velocity_gradient);
+        }
+      return result;
+    }
+  } // namespace
+
+  /**
+   * The interaction integral of a stationary tip as a linear form of the
+   * nodal displacements U and accelerations A, made once from the
+   * integral's coefficients at the sample points
+   * (fracture::interaction_integral_coefficients(), with the stress C : grad u
+   * and the inertia force rho u_tt folded in) and the shape functions there:
+   *   K_mode = factor_mode (g[mode] . U + h[mode] . A)
+   * over the DoFs of the sampled cells. The points are dropped once it is made.
+   */
+  template <int dim>
+  struct ElasticModel<dim>::StationaryIntegral
+  {
+    StationaryIntegral(const ElasticModel &model, const fracture::TipFrame &frame,
+                       const fracture::QDomain &domain)
+      : frame(frame)
+      , domain(domain)
+    {
+      const internal::SamplePoints<dim> points =
+        sample_points(model.mapping, model.fe, model.degree, model.dof_handler, frame, domain);
+      const fracture::PreparedInteractionIntegral integral = fracture::prepare_interaction_integral(
+        points.position, points.weight, frame, domain, model.material);
+      factor           = integral.factor;
+      n_used           = integral.index.size();
+      n_skipped_at_tip = integral.n_skipped_at_tip;
+      const fracture::InteractionIntegralCoefficients coefficients =
+        fracture::interaction_integral_coefficients(integral);
+      // C^T: the coefficients of grad u in c : C(grad u)
+      Tensor2 unit_stress[4];
+      for (unsigned int j = 0; j < 4; ++j)
+        {
+          Tensor2 e{{0., 0., 0., 0.}};
+          e[j]           = 1.;
+          unit_stress[j] = model.material.stress(e);
+        }
+      dofs = points.dof_indices();
+      std::vector<double>  per_dof(model.dof_handler.n_dofs());
+      std::vector<Tensor2> c_gradient(points.size());
+      std::vector<Point2>  c_acceleration(points.size());
+      for (unsigned int mode = 0; mode < 2; ++mode)
+        {
+          std::fill(c_gradient.begin(), c_gradient.end(), Tensor2{{0., 0., 0., 0.}});
+          std::fill(c_acceleration.begin(), c_acceleration.end(), Point2{0., 0.});
+          for (std::size_t k = 0; k < integral.index.size(); ++k)
+            {
+              const auto &c  = coefficients.of_mode[mode][k];
+              Tensor2    &cg = c_gradient[integral.index[k]];
+              for (unsigned int j = 0; j < 4; ++j)
+                {
+                  cg[j] = c.displacement_gradient[j];
+                  for (unsigned int l = 0; l < 4; ++l)
+                    cg[j] += c.stress[l] * unit_stress[j][l];
+                }
+              c_acceleration[integral.index[k]] = c.inertia_force * model.density;
+            }
+          std::fill(per_dof.begin(), per_dof.end(), 0.);
+          points.add_transpose_gradients(c_gradient, per_dof);
+          for (const auto d : dofs)
+            g[mode].push_back(per_dof[d]);
+          std::fill(per_dof.begin(), per_dof.end(), 0.);
+          points.add_transpose_values(c_acceleration, per_dof);
+          for (const auto d : dofs)
+            h[mode].push_back(per_dof[d]);
+        }
+    }
+
+    /// Whether it was made for @p frame_ and @p domain_.
+    bool made_for(const fracture::TipFrame &frame_, const fracture::QDomain &domain_) const
+    {
+      return frame.tip == frame_.tip && frame.direction == frame_.direction &&
+             domain.name == domain_.name && domain.shape == domain_.shape &&
+             domain.inner == domain_.inner && domain.outer == domain_.outer &&
+             domain.inner_height == domain_.inner_height &&
+             domain.outer_height == domain_.outer_height;
+    }
+
+    /// K of the fields (and its terms, if @p terms).
+    fracture::SifPair operator()(const dealii::Vector<double>       &displacement_field,
+                                 const dealii::Vector<double>       *acceleration_field,
+                                 fracture::InteractionIntegralTerms *terms) const
+    {
+      double M_grad[2] = {0., 0.}, M_inertia[2] = {0., 0.};
+      for (unsigned int mode = 0; mode < 2; ++mode)
+        for (std::size_t j = 0; j < dofs.size(); ++j)
+          {
+            M_grad[mode] += g[mode][j] * displacement_field[dofs[j]];
+            if (acceleration_field)
+              M_inertia[mode] += h[mode][j] * (*acceleration_field)[dofs[j]];
+          }
+      if (terms != nullptr)
+        {
+          *terms                  = fracture::InteractionIntegralTerms();
+          terms->q_gradient       = {factor.K_I * M_grad[0], factor.K_II * M_grad[1]};
+          terms->inertia          = {factor.K_I * M_inertia[0], factor.K_II * M_inertia[1]};
+          terms->n_used           = n_used;
+          terms->n_skipped_at_tip = n_skipped_at_tip;
+        }
+      return {factor.K_I * (M_grad[0] + M_inertia[0]), factor.K_II * (M_grad[1] + M_inertia[1])};
+    }
+
+    fracture::TipFrame                           frame;
+    fracture::QDomain                            domain;
+    std::vector<dealii::types::global_dof_index> dofs; ///< of the sampled cells, increasing
+    std::vector<double>                          g[2], h[2]; ///< per DoF: of U, of A
+    fracture::SifPair                            factor;
+    std::size_t                                  n_used = 0, n_skipped_at_tip = 0;
+  };
+
+  template <int dim>
+  std::shared_ptr<const typename ElasticModel<dim>::StationaryIntegral>
+  ElasticModel<dim>::stationary_integral(const fracture::TipFrame &frame,
+                                         const fracture::QDomain  &domain) const
+  {
+    {
+      const std::lock_guard<std::mutex> lock(stationary_mutex);
+      for (const auto &s : stationary_integrals)
+        if (s->made_for(frame, domain))
+          return s;
+    }
+    // made outside the lock: another thread may make the same one meanwhile (both are equal)
+    auto made = std::make_shared<const StationaryIntegral>(*this, frame, domain);
+    const std::lock_guard<std::mutex> lock(stationary_mutex);
+    // a few tips and domains at a time: a bound keeps a long series of frames from piling up
+    constexpr std::size_t max_kept = 64;
+    if (stationary_integrals.size() >= max_kept)
+      stationary_integrals.erase(stationary_integrals.begin());
+    stationary_integrals.push_back(made);
+    return made;
+  }
+
   template <int dim>
   fracture::Samples ElasticModel<dim>::samples(const fracture::TipFrame     &frame,
                                                const fracture::QDomain      &domain,
@@ -849,44 +1032,9 @@ namespace peridsif::fem
               (!acceleration_field || acceleration_field->size() == dof_handler.n_dofs()) &&
               (!velocity_field || velocity_field->size() == dof_handler.n_dofs()),
             "ElasticModel::samples: field vectors do not match the DoFs");
-    const bool with_inertia = acceleration_field != nullptr;
-    const bool with_velocity = velocity_field != nullptr;
     domain.validate();
-    internal::CellSampler<dim> sampler(mapping, fe, degree, frame, domain);
-    fracture::Samples          result;
-    bool                       tip_in_mesh = false;
-    for (const auto &cell : dof_handler.active_cell_iterators())
-      sampler.sample(cell, displacement_field, acceleration_field, velocity_field, tip_in_mesh,
-                     [&](const Point2 &x, const double JxW, const unsigned int q) {
-                       const auto   &g = sampler.gradients[q];
-                       const Tensor2 grad{{g[0][0], g[0][1], g[1][0], g[1][1]}};
-                       result.position.push_back(x);
-                       result.weight.push_back(JxW);
-                       result.displacement_gradient.push_back(grad);
-                       result.stress.push_back(material.stress(grad));
-                       if (with_inertia)
-                         {
-                           const auto &a = sampler.accelerations[q];
-                           result.acceleration.push_back({a[0], a[1]});
-                           result.density.push_back(density);
-                         }
-                       if (with_velocity)
-                         {
-                           const auto &v  = sampler.velocities[q];
-                           const auto &vg = sampler.velocity_gradients[q];
-                           result.velocity.push_back({v[0], v[1]});
-                           result.velocity_gradient.push_back(
-                             Tensor2{{vg[0][0], vg[0][1], vg[1][0], vg[1][1]}});
-                         }
-                     });
-    if (!tip_in_mesh)
-      {
-        std::ostringstream message;
-        message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
-                << ") lies outside the FE mesh";
-        throw Error(message.str());
-      }
-    return result;
+    return fields_at(sample_points(mapping, fe, degree, dof_handler, frame, domain), material,
+                     density, displacement_field, acceleration_field, velocity_field);
   }
 
   template <int dim>
@@ -895,7 +1043,8 @@ namespace peridsif::fem
                                           const fracture::QDomain  &domain,
                                           fracture::InteractionIntegralTerms *terms) const
   {
-    return fracture::interaction_integral(samples(frame, domain), frame, domain, material, terms);
+    return interaction_integral(frame, domain, solution, dynamic ? &acceleration_vector : nullptr,
+                                terms);
   }
 
   template <int dim>
@@ -905,12 +1054,21 @@ namespace peridsif::fem
     fracture::InteractionIntegralTerms *terms, const dealii::Vector<double> *velocity_field,
     const double tip_speed, const double near_tip_exclusion) const
   {
+    require(displacement_field.size() == dof_handler.n_dofs() &&
+              (!acceleration_field || acceleration_field->size() == dof_handler.n_dofs()) &&
+              (!velocity_field || velocity_field->size() == dof_handler.n_dofs()),
+            "ElasticModel::interaction_integral: field vectors do not match the DoFs");
+    domain.validate();
     if (tip_speed == 0.)
-      return fracture::interaction_integral(samples(frame, domain, displacement_field, acceleration_field),
-                                            frame, domain, material, terms);
+      return (*stationary_integral(frame, domain))(displacement_field, acceleration_field, terms);
+    // a moving tip: its frame moves, nothing is kept
+    const internal::SamplePoints<dim> points =
+      sample_points(mapping, fe, degree, dof_handler, frame, domain);
     return fracture::interaction_integral(
-      samples(frame, domain, displacement_field, acceleration_field, velocity_field), frame, domain,
-      material, terms, tip_speed, density, near_tip_exclusion);
+      fracture::prepare_interaction_integral(points.position, points.weight, frame, domain,
+                                             material, tip_speed, density, near_tip_exclusion),
+      fields_at(points, material, density, displacement_field, acceleration_field, velocity_field),
+      terms);
   }
 
   template <int dim>

@@ -414,16 +414,10 @@ namespace peridsif::fem::internal
                 const VectorType *acceleration_field, const VectorType *velocity_field,
                 bool &tip_in_mesh, Emit &&emit)
     {
-      const double radius   = bounding_radius(cell);
-      const double distance = cell->center().distance(tip);
-      if (distance - radius > support)
+      dealii::FEValues<dim> *rule = reinit(cell, tip_in_mesh);
+      if (rule == nullptr)
         return;
-      if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
-        tip_in_mesh = cell->point_inside(tip);
-      const Point2 local_centre = frame.to_local(to_point2(cell->center()));
-      dealii::FEValues<dim> &fe_values =
-        needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
-      fe_values.reinit(cell);
+      dealii::FEValues<dim>                   &fe_values = *rule;
       const dealii::FEValuesExtractors::Vector displacement(0);
       const unsigned int                       n_q = fe_values.n_quadrature_points;
       gradients.resize(n_q);
@@ -441,11 +435,35 @@ namespace peridsif::fem::internal
       for (unsigned int q = 0; q < n_q; ++q)
         {
           const Point2 x = to_point2(fe_values.quadrature_point(q));
-          if (!domain.in_support(frame.to_local(x)))
+          if (!in_support(x))
             continue;
           emit(x, fe_values.JxW(q), q);
         }
     }
+
+    /**
+     * sample()'s rule for @p cell: nullptr if the cell is beyond the support,
+     * else the FEValues of its rule reinitialised on it (and @p tip_in_mesh set
+     * as sample() sets it).
+     */
+    template <class Cell>
+    dealii::FEValues<dim> *reinit(const Cell &cell, bool &tip_in_mesh)
+    {
+      const double radius   = bounding_radius(cell);
+      const double distance = cell->center().distance(tip);
+      if (distance - radius > support)
+        return nullptr;
+      if (!tip_in_mesh && distance <= radius * (1. + 1e-12))
+        tip_in_mesh = cell->point_inside(tip);
+      const Point2 local_centre = frame.to_local(to_point2(cell->center()));
+      dealii::FEValues<dim> &fe_values =
+        needs_fine_rule(domain, local_centre, radius) ? fine_values : plain_values;
+      fe_values.reinit(cell);
+      return &fe_values;
+    }
+
+    /// Whether the point @p x (global frame) lies in the support of q (sample() emits it).
+    bool in_support(const Point2 &x) const { return domain.in_support(frame.to_local(x)); }
 
     /// Whether sample() looks at @p cell (its bounding circle meets the support).
     template <class Cell>
@@ -477,5 +495,199 @@ namespace peridsif::fem::internal
     const double              support;
     const dealii::Point<dim>  tip;
     dealii::FEValues<dim>     fine_values, plain_values;
+  };
+
+  /**
+   * The sample points of CellSampler over the active cells of a DoFHandler,
+   * with all that does not change while the model steps: the cells that hold
+   * points in the support, their DoF indices, and at each point (in
+   * CellSampler::sample()'s order) its position, weight and the values and
+   * gradients of the shape functions. gradients() and values() then evaluate a
+   * nodal field there without FEValues, as FEValuesViews::Vector's
+   * get_function_gradients() and get_function_values() do: the same sums in
+   * the same order, unfused, so that the results agree bit for bit (the
+   * points of a cell side by side, for the vector units).
+   */
+  template <int dim>
+  class SamplePoints
+  {
+  public:
+    /// The points of CellSampler(mapping, fe, degree, frame, domain) over @p dof_handler's active cells.
+    SamplePoints(const dealii::Mapping<dim> &mapping, const dealii::FESystem<dim> &fe,
+                 const unsigned int degree, const dealii::DoFHandler<dim> &dof_handler,
+                 const fracture::TipFrame &frame, const fracture::QDomain &domain)
+      : n(fe.n_dofs_per_cell())
+      , component(n)
+    {
+      for (unsigned int i = 0; i < n; ++i)
+        component[i] = fe.system_to_component_index(i).first;
+      CellSampler<dim>                             sampler(mapping, fe, degree, frame, domain);
+      std::vector<dealii::types::global_dof_index> cell_dofs(n);
+      std::vector<unsigned int>                    in_support;
+      for (const auto &cell : dof_handler.active_cell_iterators())
+        {
+          dealii::FEValues<dim> *rule = sampler.reinit(cell, tip_in_mesh);
+          if (rule == nullptr)
+            continue;
+          const dealii::FEValues<dim> &fe_values = *rule;
+          in_support.clear();
+          for (const unsigned int q : fe_values.quadrature_point_indices())
+            if (sampler.in_support(to_point2(fe_values.quadrature_point(q))))
+              in_support.push_back(q);
+          if (in_support.empty())
+            continue;
+          cell->get_dof_indices(cell_dofs);
+          dofs.insert(dofs.end(), cell_dofs.begin(), cell_dofs.end());
+          cell_start.push_back(position.size());
+          const std::size_t n_points = in_support.size();
+          max_points                 = std::max(max_points, n_points);
+          for (const unsigned int q : in_support)
+            {
+              position.push_back(to_point2(fe_values.quadrature_point(q)));
+              weight.push_back(fe_values.JxW(q));
+            }
+          // shape functions i, (derivatives d,) points p of the cell: [i][p] and [i][d][p]
+          for (unsigned int i = 0; i < n; ++i)
+            for (const unsigned int q : in_support)
+              shape_value.push_back(fe_values.shape_value_component(i, q, component[i]));
+          for (unsigned int i = 0; i < n; ++i)
+            for (unsigned int d = 0; d < dim; ++d)
+              for (const unsigned int q : in_support)
+                shape_gradient.push_back(fe_values.shape_grad_component(i, q, component[i])[d]);
+        }
+      cell_start.push_back(position.size());
+    }
+
+    std::size_t size() const { return position.size(); }
+
+    /// grad u (row-major) of the nodal field @p field at every point, into @p out (resized).
+    template <class VectorType>
+    void gradients(const VectorType &field, std::vector<Tensor2> &out) const
+    {
+      static_assert(dim == 2, "Tensor2 holds a 2 x 2 gradient");
+      out.resize(size());
+      std::vector<double> local(n), sums(dim * dim * max_points);
+      for (std::size_t c = 0; c + 1 < cell_start.size(); ++c)
+        {
+          const std::size_t first = cell_start[c], n_points = cell_start[c + 1] - first;
+          cell_values(field, c, local);
+          accumulate(local.data(), shape_gradient.data() + dim * n * first, dim * n_points,
+                     sums.data());
+          // sums: [component][derivative][point]
+          for (std::size_t p = 0; p < n_points; ++p)
+            out[first + p] = {{sums[p], sums[n_points + p], sums[2 * n_points + p],
+                               sums[3 * n_points + p]}};
+        }
+    }
+
+    /// The nodal field @p field at every point, into @p out (resized).
+    template <class VectorType>
+    void values(const VectorType &field, std::vector<Point2> &out) const
+    {
+      out.resize(size());
+      std::vector<double> local(n), sums(dim * max_points);
+      for (std::size_t c = 0; c + 1 < cell_start.size(); ++c)
+        {
+          const std::size_t first = cell_start[c], n_points = cell_start[c + 1] - first;
+          cell_values(field, c, local);
+          accumulate(local.data(), shape_value.data() + n * first, n_points, sums.data());
+          for (std::size_t p = 0; p < n_points; ++p)
+            out[first + p] = {sums[p], sums[n_points + p]};
+        }
+    }
+
+    /**
+     * The transpose of gradients(): adds to @p per_dof (one entry per DoF of
+     * the DoFHandler) the coefficients of the nodal values in
+     * sum_k c[k] : grad u(x_k) (@p c row-major, one per point).
+     */
+    void add_transpose_gradients(const std::vector<Tensor2> &c, std::vector<double> &per_dof) const
+    {
+      for (std::size_t cell = 0; cell + 1 < cell_start.size(); ++cell)
+        {
+          const std::size_t first = cell_start[cell], n_points = cell_start[cell + 1] - first;
+          const double     *grad  = shape_gradient.data() + dim * n * first;
+          for (unsigned int i = 0; i < n; ++i)
+            {
+              double sum = 0.;
+              for (unsigned int d = 0; d < dim; ++d)
+                for (std::size_t p = 0; p < n_points; ++p)
+                  sum += c[first + p][dim * component[i] + d] * grad[(dim * i + d) * n_points + p];
+              per_dof[dofs[n * cell + i]] += sum;
+            }
+        }
+    }
+
+    /// The transpose of values(): as add_transpose_gradients() for sum_k c[k] . u(x_k).
+    void add_transpose_values(const std::vector<Point2> &c, std::vector<double> &per_dof) const
+    {
+      for (std::size_t cell = 0; cell + 1 < cell_start.size(); ++cell)
+        {
+          const std::size_t first = cell_start[cell], n_points = cell_start[cell + 1] - first;
+          const double     *value = shape_value.data() + n * first;
+          for (unsigned int i = 0; i < n; ++i)
+            {
+              double sum = 0.;
+              for (std::size_t p = 0; p < n_points; ++p)
+                sum += (component[i] == 0 ? c[first + p].x : c[first + p].y) * value[i * n_points + p];
+              per_dof[dofs[n * cell + i]] += sum;
+            }
+        }
+    }
+
+    /// The DoFs of the cells with points, each once, in increasing order.
+    std::vector<dealii::types::global_dof_index> dof_indices() const
+    {
+      std::vector<dealii::types::global_dof_index> result(dofs);
+      std::sort(result.begin(), result.end());
+      result.erase(std::unique(result.begin(), result.end()), result.end());
+      return result;
+    }
+
+    std::vector<Point2> position; ///< x of each point (m)
+    std::vector<double> weight;   ///< JxW of each point (m^2)
+    bool                tip_in_mesh = false; ///< whether a cell holds the tip
+
+  private:
+    template <class VectorType>
+    void cell_values(const VectorType &field, const std::size_t c, std::vector<double> &local) const
+    {
+      for (unsigned int i = 0; i < n; ++i)
+        local[i] = field(dofs[n * c + i]);
+    }
+
+    // No fused multiply-adds: the sums of deal.II's FEValuesViews (built
+    // without them), bit for bit.
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=off")
+    /**
+     * sums[component(i)][j] = sum over the DoFs i of one cell, in order, of
+     * local[i] shape[i][j] (j < @p length), skipping zero DoF values, as
+     * FEValuesViews does.
+     */
+    void accumulate(const double *local, const double *shape, const std::size_t length,
+                    double *sums) const
+    {
+      std::fill(sums, sums + dim * length, 0.);
+      for (unsigned int i = 0; i < n; ++i)
+        {
+          const double value = local[i];
+          if (value == 0.)
+            continue;
+          double       *s  = sums + component[i] * length;
+          const double *sh = shape + i * length;
+          for (std::size_t j = 0; j < length; ++j)
+            s[j] += value * sh[j];
+        }
+    }
+#pragma GCC pop_options
+
+    unsigned int                                 n;              ///< DoFs per cell
+    std::vector<unsigned int>                    component;      ///< of each local DoF
+    std::vector<dealii::types::global_dof_index> dofs;           ///< n per cell with points
+    std::vector<std::size_t>                     cell_start;     ///< its first point; one past the end last
+    std::size_t                                  max_points = 0; ///< in one cell
+    std::vector<double>                          shape_value;    ///< per cell: [i][point]
+    std::vector<double>                          shape_gradient; ///< per cell: [i][d][point]
   };
 } // namespace peridsif::fem::internal

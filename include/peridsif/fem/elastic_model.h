@@ -34,6 +34,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -256,7 +257,14 @@ namespace peridsif::fem
      * moving at @p tip_speed (m/s) along the frame's x axis, with the near-tip
      * exclusion radius @p near_tip_exclusion (m) of its q dA terms; 0 = a stationary
      * tip (then the velocity field is not sampled: the result is that of the
-     * stationary integral, bit for bit).
+     * stationary integral, bit for bit). A stationary tip's integral is
+     * folded, on first use, with the shape functions into a linear form of
+     * the nodal displacements and accelerations (fracture::
+     * interaction_integral_coefficients()), kept for the frame and domain:
+     * later calls cost two dot products over the DoFs of the sampled cells,
+     * and agree with fracture::interaction_integral() over the samples to
+     * round-off (the same products summed in another order). A moving tip's
+     * is made anew at every call.
      */
     fracture::SifPair interaction_integral(const fracture::TipFrame &frame,
                                            const fracture::QDomain  &domain,
@@ -266,7 +274,7 @@ namespace peridsif::fem
                                            const dealii::Vector<double> *velocity_field = nullptr,
                                            double tip_speed = 0.,
                                            double near_tip_exclusion = 0.) const;
-    /// fracture::interaction_integral() over samples(frame, domain).
+    /// interaction_integral(frame, domain, displacement(), the acceleration if dynamic, terms).
     fracture::SifPair interaction_integral(const fracture::TipFrame &frame,
                                            const fracture::QDomain  &domain,
                                            fracture::InteractionIntegralTerms *terms = nullptr) const;
@@ -341,6 +349,20 @@ namespace peridsif::fem
     };
 
     void setup_constraints();
+
+    /// The interaction integral of a stationary tip as a linear form of the nodal fields.
+    struct StationaryIntegral;
+    /**
+     * The StationaryIntegral of @p frame and @p domain (validated): made on
+     * first use and kept until setup_system() (the sample points, their
+     * weights and shape functions, q and the auxiliary fields do not change
+     * while the model steps). Safe to call from several threads.
+     * @throws peridsif::Error if the tip lies in no cell of the mesh
+     */
+    std::shared_ptr<const StationaryIntegral> stationary_integral(const fracture::TipFrame &frame,
+                                                                  const fracture::QDomain &domain) const;
+    mutable std::mutex                                             stationary_mutex;
+    mutable std::vector<std::shared_ptr<const StationaryIntegral>> stationary_integrals;
     /// Factorise (direct, umfpack) or build the AMG preconditioner of (cg-amg)
     /// @p matrix, unless it is the matrix factorised last.
     void factorise(const dealii::SparseMatrix<double> &matrix);
