@@ -1661,12 +1661,15 @@ namespace peridsif::fem
     // The rows of one output time are computed on a second thread from a
     // snapshot of the fields, while the time loop goes on (the model only
     // reads its DoFHandler there); one output is in flight at a time.
-    double                 dsif_seconds = 0.;
+    double                 dsif_seconds = 0., dsif_wait_seconds = 0., field_seconds = 0.;
     dealii::Vector<double> snapshot_displacement, snapshot_acceleration, snapshot_velocity;
     std::future<void>      pending;
     const auto             finish_rows = [&] {
-      if (pending.valid())
-        pending.get(); // rethrows what the worker threw
+      if (!pending.valid())
+        return;
+      const auto wait_start = clock::now();
+      pending.get(); // rethrows what the worker threw
+      dsif_wait_seconds += seconds(wait_start, clock::now());
     };
     const auto write_rows = [&](const double t) {
       finish_rows();
@@ -1717,10 +1720,12 @@ namespace peridsif::fem
     const auto write_fields = [&](const double t) {
       if (!output.write_fields)
         return;
-      const std::string name = internal::field_file_name(n_fields++, false);
+      const auto        field_start = clock::now();
+      const std::string name        = internal::field_file_name(n_fields++, false);
       model.output_results((fs::path(output_directory) / name).string());
       pvd.emplace_back(t, name);
       internal::write_field_index(output_directory, pvd);
+      field_seconds += seconds(field_start, clock::now());
     };
 
     FemRunSummary summary;
@@ -1889,7 +1894,9 @@ namespace peridsif::fem
     summary.total_seconds    = seconds(start, clock::now());
     summary.seconds_per_step = n_steps > 0 ? seconds(loop_start, clock::now()) / n_steps : 0.;
     summary.solve_seconds    = model.solve_seconds();
-    summary.dsif_seconds     = dsif_seconds;
+    summary.dsif_seconds      = dsif_seconds;
+    summary.dsif_wait_seconds = dsif_wait_seconds;
+    summary.field_seconds     = field_seconds;
     summary.n_ties            = n_ties;
     summary.n_releases        = model.releases().size();
     summary.tie_setup_seconds = model.tie_setup_seconds();
@@ -1906,12 +1913,16 @@ namespace peridsif::fem
     std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
               << summary.total_seconds << " s (setup " << summary.setup_seconds
               << " s, back-substitutions " << summary.solve_seconds << " s, DSIF "
-              << summary.dsif_seconds << " s)";
+              << summary.dsif_seconds << " s, field files " << summary.field_seconds << " s)";
     if (n_ties == 0)
       std::cout << "; energy balance within " << std::setprecision(3)
                 << 100. * std::abs(worst_balance) << " % of the work of the loads"
                 << (balance_warned ? " (ABOVE Output/Energy tolerance)" : "") << std::setprecision(6);
     std::cout << std::endl;
+    std::cout << "FEM: interaction integral " << summary.dsif_seconds << " s of " << summary.total_seconds
+              << " s (" << std::setprecision(3) << 100. * summary.dsif_seconds / summary.total_seconds
+              << " %) on a second thread, of which the time loop waited " << std::setprecision(6)
+              << summary.dsif_wait_seconds << " s" << std::endl;
     return summary;
   }
 } // namespace peridsif::fem

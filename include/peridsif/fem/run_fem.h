@@ -46,7 +46,10 @@ namespace peridsif::fem
     double       seconds_per_step = 0.; ///< wall time per Newmark step (DSIF and output included)
     double       total_seconds  = 0.;
     double       solve_seconds  = 0.; ///< of which linear solves in the time loop
-    double       dsif_seconds   = 0.; ///< of which interaction integrals and fem_dsif.csv
+    /// interaction integrals and fem_dsif.csv, on a second thread beside the time loop
+    double       dsif_seconds   = 0.;
+    double       dsif_wait_seconds = 0.; ///< of the total: the time loop waiting for them
+    double       field_seconds  = 0.; ///< of the total: the field files (.vtu)
     std::size_t  n_ties         = 0;  ///< node pairs tied ahead of the running tips
     std::size_t  n_releases     = 0;  ///< of which released during the run
     double       tie_setup_seconds = 0.; ///< the ties' Schur complement and its factor
