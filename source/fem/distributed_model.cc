@@ -557,6 +557,7 @@ namespace peridsif::fem
                                  dealii::DataOut<2>::type_dof_data, vector_field);
         data_out.add_data_vector(ghosted_solution, stress);
         data_out.build_patches(mapping, degree);
+        data_out.set_flags(internal::field_file_flags());
         std::string failure;
         try
           {

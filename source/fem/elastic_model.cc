@@ -1099,6 +1099,7 @@ namespace peridsif::fem
                              dealii::DataOut<dim>::type_dof_data, vector_field);
     data_out.add_data_vector(solution, stress);
     data_out.build_patches(mapping, degree);
+    data_out.set_flags(internal::field_file_flags());
     std::ofstream out(file_name);
     require(out.good(), "cannot open '" + file_name + "' for writing");
     data_out.write_vtu(out);

@@ -14,6 +14,7 @@
 #include <peridsif/fracture/q_domain.h>
 #include <peridsif/fracture/tip_frame.h>
 
+#include <deal.II/base/data_out_base.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/fe/fe_system.h>
 #include <deal.II/fe/fe_values.h>
@@ -287,6 +288,18 @@ namespace peridsif::fem::internal
     private:
       fracture::ElasticConstants material;
     };
+  /**
+   * The .vtu flags of the field files: zlib's fastest level. The data are
+   * the same; deal.II's default, the best level, took 9 of 20 s of case 1
+   * at 1 mm elements for files 2.5 % smaller (1 s at the fastest).
+   */
+  inline dealii::DataOutBase::VtkFlags field_file_flags()
+  {
+    dealii::DataOutBase::VtkFlags flags;
+    flags.compression_level = dealii::DataOutBase::VtkFlags::best_speed;
+    return flags;
+  }
+
   inline Point2 to_point2(const dealii::Point<2> &p) { return {p[0], p[1]}; }
 
   /**
