@@ -1088,16 +1088,27 @@ namespace peridsif::fem
   template <int dim>
   void ElasticModel<dim>::output_results(const std::string &file_name) const
   {
+    output_results(file_name, solution, velocity_vector);
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::output_results(const std::string            &file_name,
+                                         const dealii::Vector<double> &displacement_field,
+                                         const dealii::Vector<double> &velocity_field) const
+  {
+    require(displacement_field.size() == dof_handler.n_dofs() &&
+              velocity_field.size() == dof_handler.n_dofs(),
+            "ElasticModel::output_results: field vectors do not match the DoFs");
     StressPostprocessor<dim> stress(material);
     dealii::DataOut<dim>     data_out;
     data_out.attach_dof_handler(dof_handler);
     const std::vector<dealii::DataComponentInterpretation::DataComponentInterpretation>
       vector_field(dim, dealii::DataComponentInterpretation::component_is_part_of_vector);
-    data_out.add_data_vector(solution, std::vector<std::string>(dim, "displacement"),
+    data_out.add_data_vector(displacement_field, std::vector<std::string>(dim, "displacement"),
                              dealii::DataOut<dim>::type_dof_data, vector_field);
-    data_out.add_data_vector(velocity_vector, std::vector<std::string>(dim, "velocity"),
+    data_out.add_data_vector(velocity_field, std::vector<std::string>(dim, "velocity"),
                              dealii::DataOut<dim>::type_dof_data, vector_field);
-    data_out.add_data_vector(solution, stress);
+    data_out.add_data_vector(displacement_field, stress);
     data_out.build_patches(mapping, degree);
     data_out.set_flags(internal::field_file_flags());
     std::ofstream out(file_name);
@@ -1715,18 +1726,32 @@ namespace peridsif::fem
       });
     };
 
+    // The field files too are written on a second thread from a snapshot
+    // (the index after each file); one file is in flight at a time.
     const auto &output = case_parameters.output;
     std::vector<std::pair<double, std::string>> pvd;
     unsigned int                                n_fields = 0;
+    dealii::Vector<double>                      field_displacement, field_velocity;
+    std::future<void>                           pending_fields;
+    const auto finish_fields = [&] {
+      if (pending_fields.valid())
+        pending_fields.get(); // rethrows what the writer threw
+    };
     const auto write_fields = [&](const double t) {
       if (!output.write_fields)
         return;
-      const auto        field_start = clock::now();
-      const std::string name        = internal::field_file_name(n_fields++, false);
-      model.output_results((fs::path(output_directory) / name).string());
-      pvd.emplace_back(t, name);
-      internal::write_field_index(output_directory, pvd);
-      field_seconds += seconds(field_start, clock::now());
+      finish_fields();
+      field_displacement     = model.displacement();
+      field_velocity         = model.velocity();
+      const std::string name = internal::field_file_name(n_fields++, false);
+      pending_fields         = std::async(std::launch::async, [&, t, name] {
+        const auto field_start = clock::now();
+        model.output_results((fs::path(output_directory) / name).string(), field_displacement,
+                             field_velocity);
+        pvd.emplace_back(t, name);
+        internal::write_field_index(output_directory, pvd);
+        field_seconds += seconds(field_start, clock::now());
+      });
     };
 
     FemRunSummary summary;
@@ -1744,6 +1769,7 @@ namespace peridsif::fem
         write_rows(end_time);
         finish_rows();
         write_fields(end_time);
+        finish_fields();
         summary.total_seconds = seconds(start, clock::now());
         std::cout << "FEM: static solve, load factor " << factor << ", " << summary.total_seconds
                   << " s" << std::endl;
@@ -1800,6 +1826,7 @@ namespace peridsif::fem
     const std::string checkpoint_name = restart::checkpoint_file(output_directory);
     const auto write_checkpoint = [&] {
       finish_rows();
+      finish_fields();
       csv.flush();
       restart::Writer w("fem");
       internal::run_fingerprint(&w, nullptr, checkpoint, n_steps);
@@ -1889,6 +1916,7 @@ namespace peridsif::fem
     if (checkpoint.interval > 0. && !(checkpoint.restart && step == 0))
       write_checkpoint(); // the end: a restart of a finished run does nothing
     finish_rows();
+    finish_fields();
     summary.n_steps          = n_steps;
     summary.energy_balance   = n_ties > 0 ? std::numeric_limits<double>::quiet_NaN() : worst_balance;
     summary.energy_warning   = balance_warned;

@@ -287,6 +287,10 @@ namespace peridsif::fem
      * von Mises) to @p file_name (.vtu).
      */
     void output_results(const std::string &file_name) const;
+    /// As output_results(file_name), for the given fields instead of the model's current
+    /// state (a snapshot written on another thread while the model steps on).
+    void output_results(const std::string &file_name, const dealii::Vector<double> &displacement_field,
+                        const dealii::Vector<double> &velocity_field) const;
 
     /// Wall time spent factorising (direct) or building the AMG preconditioner (s).
     double factorisation_seconds() const { return factorisation_time; }

@@ -49,7 +49,7 @@ namespace peridsif::fem
     /// interaction integrals and fem_dsif.csv, on a second thread beside the time loop
     double       dsif_seconds   = 0.;
     double       dsif_wait_seconds = 0.; ///< of the total: the time loop waiting for them
-    double       field_seconds  = 0.; ///< of the total: the field files (.vtu)
+    double       field_seconds  = 0.; ///< the field files (.vtu), on a second thread beside the time loop
     std::size_t  n_ties         = 0;  ///< node pairs tied ahead of the running tips
     std::size_t  n_releases     = 0;  ///< of which released during the run
     double       tie_setup_seconds = 0.; ///< the ties' Schur complement and its factor
