@@ -339,6 +339,10 @@ namespace peridsif::fem
   template <int dim>
   void ElasticModel<dim>::setup_system()
   {
+    {
+      const std::lock_guard<std::mutex> lock(stationary_mutex);
+      stationary_integrals.clear();
+    }
     dof_handler.distribute_dofs(fe);
     setup_constraints();
     dealii::DynamicSparsityPattern dsp(dof_handler.n_dofs(), dof_handler.n_dofs());
@@ -838,6 +842,185 @@ namespace peridsif::fem
     return samples(frame, domain, solution, dynamic ? &acceleration_vector : nullptr);
   }
 
+  namespace
+  {
+    /// The sample points of @p frame and @p domain if a cell holds the tip; else peridsif::Error.
+    template <int dim>
+    internal::SamplePoints<dim>
+    sample_points(const dealii::Mapping<dim> &mapping, const dealii::FESystem<dim> &fe,
+                  const unsigned int degree, const dealii::DoFHandler<dim> &dof_handler,
+                  const fracture::TipFrame &frame, const fracture::QDomain &domain)
+    {
+      internal::SamplePoints<dim> points(mapping, fe, degree, dof_handler, frame, domain);
+      if (!points.tip_in_mesh)
+        {
+          std::ostringstream message;
+          message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
+                  << ") lies outside the FE mesh";
+          throw Error(message.str());
+        }
+      return points;
+    }
+
+    /// The fields at @p points (ElasticModel::samples()).
+    template <int dim>
+    fracture::Samples fields_at(const internal::SamplePoints<dim>  &points,
+                                const fracture::ElasticConstants   &material,
+                                const double                        density,
+                                const dealii::Vector<double>       &displacement_field,
+                                const dealii::Vector<double>       *acceleration_field,
+                                const dealii::Vector<double>       *velocity_field)
+    {
+      fracture::Samples result;
+      result.position = points.position;
+      result.weight   = points.weight;
+      points.gradients(displacement_field, result.displacement_gradient);
+      result.stress.resize(points.size());
+      for (std::size_t k = 0; k < points.size(); ++k)
+        result.stress[k] = material.stress(result.displacement_gradient[k]);
+      if (acceleration_field)
+        {
+          points.values(*acceleration_field, result.acceleration);
+          result.density.assign(points.size(), density);
+        }
+      if (velocity_field)
+        {
+          points.values(*velocity_field, result.velocity);
+          points.gradients(*velocity_field, result.velocity_gradient);
+        }
+      return result;
+    }
+  } // namespace
+
+  /**
+   * The interaction integral of a stationary tip as a linear form of the
+   * nodal displacements U and accelerations A, made once from the
+   * integral's coefficients at the sample points
+   * (fracture::interaction_integral_coefficients(), with the stress C : grad u
+   * and the inertia force rho u_tt folded in) and the shape functions there:
+   *   K_mode = factor_mode (g[mode] . U + h[mode] . A)
+   * over the DoFs of the sampled cells. The points are dropped once it is made.
+   */
+  template <int dim>
+  struct ElasticModel<dim>::StationaryIntegral
+  {
+    StationaryIntegral(const ElasticModel &model, const fracture::TipFrame &frame,
+                       const fracture::QDomain &domain)
+      : frame(frame)
+      , domain(domain)
+    {
+      const internal::SamplePoints<dim> points =
+        sample_points(model.mapping, model.fe, model.degree, model.dof_handler, frame, domain);
+      const fracture::PreparedInteractionIntegral integral = fracture::prepare_interaction_integral(
+        points.position, points.weight, frame, domain, model.material);
+      factor           = integral.factor;
+      n_used           = integral.index.size();
+      n_skipped_at_tip = integral.n_skipped_at_tip;
+      const fracture::InteractionIntegralCoefficients coefficients =
+        fracture::interaction_integral_coefficients(integral);
+      // C^T: the coefficients of grad u in c : C(grad u)
+      Tensor2 unit_stress[4];
+      for (unsigned int j = 0; j < 4; ++j)
+        {
+          Tensor2 e{{0., 0., 0., 0.}};
+          e[j]           = 1.;
+          unit_stress[j] = model.material.stress(e);
+        }
+      dofs = points.dof_indices();
+      std::vector<double>  per_dof(model.dof_handler.n_dofs());
+      std::vector<Tensor2> c_gradient(points.size());
+      std::vector<Point2>  c_acceleration(points.size());
+      for (unsigned int mode = 0; mode < 2; ++mode)
+        {
+          std::fill(c_gradient.begin(), c_gradient.end(), Tensor2{{0., 0., 0., 0.}});
+          std::fill(c_acceleration.begin(), c_acceleration.end(), Point2{0., 0.});
+          for (std::size_t k = 0; k < integral.index.size(); ++k)
+            {
+              const auto &c  = coefficients.of_mode[mode][k];
+              Tensor2    &cg = c_gradient[integral.index[k]];
+              for (unsigned int j = 0; j < 4; ++j)
+                {
+                  cg[j] = c.displacement_gradient[j];
+                  for (unsigned int l = 0; l < 4; ++l)
+                    cg[j] += c.stress[l] * unit_stress[j][l];
+                }
+              c_acceleration[integral.index[k]] = c.inertia_force * model.density;
+            }
+          std::fill(per_dof.begin(), per_dof.end(), 0.);
+          points.add_transpose_gradients(c_gradient, per_dof);
+          for (const auto d : dofs)
+            g[mode].push_back(per_dof[d]);
+          std::fill(per_dof.begin(), per_dof.end(), 0.);
+          points.add_transpose_values(c_acceleration, per_dof);
+          for (const auto d : dofs)
+            h[mode].push_back(per_dof[d]);
+        }
+    }
+
+    /// Whether it was made for @p frame_ and @p domain_.
+    bool made_for(const fracture::TipFrame &frame_, const fracture::QDomain &domain_) const
+    {
+      return frame.tip == frame_.tip && frame.direction == frame_.direction &&
+             domain.name == domain_.name && domain.shape == domain_.shape &&
+             domain.inner == domain_.inner && domain.outer == domain_.outer &&
+             domain.inner_height == domain_.inner_height &&
+             domain.outer_height == domain_.outer_height;
+    }
+
+    /// K of the fields (and its terms, if @p terms).
+    fracture::SifPair operator()(const dealii::Vector<double>       &displacement_field,
+                                 const dealii::Vector<double>       *acceleration_field,
+                                 fracture::InteractionIntegralTerms *terms) const
+    {
+      double M_grad[2] = {0., 0.}, M_inertia[2] = {0., 0.};
+      for (unsigned int mode = 0; mode < 2; ++mode)
+        for (std::size_t j = 0; j < dofs.size(); ++j)
+          {
+            M_grad[mode] += g[mode][j] * displacement_field[dofs[j]];
+            if (acceleration_field)
+              M_inertia[mode] += h[mode][j] * (*acceleration_field)[dofs[j]];
+          }
+      if (terms != nullptr)
+        {
+          *terms                  = fracture::InteractionIntegralTerms();
+          terms->q_gradient       = {factor.K_I * M_grad[0], factor.K_II * M_grad[1]};
+          terms->inertia          = {factor.K_I * M_inertia[0], factor.K_II * M_inertia[1]};
+          terms->n_used           = n_used;
+          terms->n_skipped_at_tip = n_skipped_at_tip;
+        }
+      return {factor.K_I * (M_grad[0] + M_inertia[0]), factor.K_II * (M_grad[1] + M_inertia[1])};
+    }
+
+    fracture::TipFrame                           frame;
+    fracture::QDomain                            domain;
+    std::vector<dealii::types::global_dof_index> dofs; ///< of the sampled cells, increasing
+    std::vector<double>                          g[2], h[2]; ///< per DoF: of U, of A
+    fracture::SifPair                            factor;
+    std::size_t                                  n_used = 0, n_skipped_at_tip = 0;
+  };
+
+  template <int dim>
+  std::shared_ptr<const typename ElasticModel<dim>::StationaryIntegral>
+  ElasticModel<dim>::stationary_integral(const fracture::TipFrame &frame,
+                                         const fracture::QDomain  &domain) const
+  {
+    {
+      const std::lock_guard<std::mutex> lock(stationary_mutex);
+      for (const auto &s : stationary_integrals)
+        if (s->made_for(frame, domain))
+          return s;
+    }
+    // made outside the lock: another thread may make the same one meanwhile (both are equal)
+    auto made = std::make_shared<const StationaryIntegral>(*this, frame, domain);
+    const std::lock_guard<std::mutex> lock(stationary_mutex);
+    // a few tips and domains at a time: a bound keeps a long series of frames from piling up
+    constexpr std::size_t max_kept = 64;
+    if (stationary_integrals.size() >= max_kept)
+      stationary_integrals.erase(stationary_integrals.begin());
+    stationary_integrals.push_back(made);
+    return made;
+  }
+
   template <int dim>
   fracture::Samples ElasticModel<dim>::samples(const fracture::TipFrame     &frame,
                                                const fracture::QDomain      &domain,
@@ -849,44 +1032,9 @@ namespace peridsif::fem
               (!acceleration_field || acceleration_field->size() == dof_handler.n_dofs()) &&
               (!velocity_field || velocity_field->size() == dof_handler.n_dofs()),
             "ElasticModel::samples: field vectors do not match the DoFs");
-    const bool with_inertia = acceleration_field != nullptr;
-    const bool with_velocity = velocity_field != nullptr;
     domain.validate();
-    internal::CellSampler<dim> sampler(mapping, fe, degree, frame, domain);
-    fracture::Samples          result;
-    bool                       tip_in_mesh = false;
-    for (const auto &cell : dof_handler.active_cell_iterators())
-      sampler.sample(cell, displacement_field, acceleration_field, velocity_field, tip_in_mesh,
-                     [&](const Point2 &x, const double JxW, const unsigned int q) {
-                       const auto   &g = sampler.gradients[q];
-                       const Tensor2 grad{{g[0][0], g[0][1], g[1][0], g[1][1]}};
-                       result.position.push_back(x);
-                       result.weight.push_back(JxW);
-                       result.displacement_gradient.push_back(grad);
-                       result.stress.push_back(material.stress(grad));
-                       if (with_inertia)
-                         {
-                           const auto &a = sampler.accelerations[q];
-                           result.acceleration.push_back({a[0], a[1]});
-                           result.density.push_back(density);
-                         }
-                       if (with_velocity)
-                         {
-                           const auto &v  = sampler.velocities[q];
-                           const auto &vg = sampler.velocity_gradients[q];
-                           result.velocity.push_back({v[0], v[1]});
-                           result.velocity_gradient.push_back(
-                             Tensor2{{vg[0][0], vg[0][1], vg[1][0], vg[1][1]}});
-                         }
-                     });
-    if (!tip_in_mesh)
-      {
-        std::ostringstream message;
-        message << "the crack tip (" << frame.tip.x << ", " << frame.tip.y
-                << ") lies outside the FE mesh";
-        throw Error(message.str());
-      }
-    return result;
+    return fields_at(sample_points(mapping, fe, degree, dof_handler, frame, domain), material,
+                     density, displacement_field, acceleration_field, velocity_field);
   }
 
   template <int dim>
@@ -895,7 +1043,8 @@ namespace peridsif::fem
                                           const fracture::QDomain  &domain,
                                           fracture::InteractionIntegralTerms *terms) const
   {
-    return fracture::interaction_integral(samples(frame, domain), frame, domain, material, terms);
+    return interaction_integral(frame, domain, solution, dynamic ? &acceleration_vector : nullptr,
+                                terms);
   }
 
   template <int dim>
@@ -905,12 +1054,21 @@ namespace peridsif::fem
     fracture::InteractionIntegralTerms *terms, const dealii::Vector<double> *velocity_field,
     const double tip_speed, const double near_tip_exclusion) const
   {
+    require(displacement_field.size() == dof_handler.n_dofs() &&
+              (!acceleration_field || acceleration_field->size() == dof_handler.n_dofs()) &&
+              (!velocity_field || velocity_field->size() == dof_handler.n_dofs()),
+            "ElasticModel::interaction_integral: field vectors do not match the DoFs");
+    domain.validate();
     if (tip_speed == 0.)
-      return fracture::interaction_integral(samples(frame, domain, displacement_field, acceleration_field),
-                                            frame, domain, material, terms);
+      return (*stationary_integral(frame, domain))(displacement_field, acceleration_field, terms);
+    // a moving tip: its frame moves, nothing is kept
+    const internal::SamplePoints<dim> points =
+      sample_points(mapping, fe, degree, dof_handler, frame, domain);
     return fracture::interaction_integral(
-      samples(frame, domain, displacement_field, acceleration_field, velocity_field), frame, domain,
-      material, terms, tip_speed, density, near_tip_exclusion);
+      fracture::prepare_interaction_integral(points.position, points.weight, frame, domain,
+                                             material, tip_speed, density, near_tip_exclusion),
+      fields_at(points, material, density, displacement_field, acceleration_field, velocity_field),
+      terms);
   }
 
   template <int dim>
@@ -930,17 +1088,29 @@ namespace peridsif::fem
   template <int dim>
   void ElasticModel<dim>::output_results(const std::string &file_name) const
   {
+    output_results(file_name, solution, velocity_vector);
+  }
+
+  template <int dim>
+  void ElasticModel<dim>::output_results(const std::string            &file_name,
+                                         const dealii::Vector<double> &displacement_field,
+                                         const dealii::Vector<double> &velocity_field) const
+  {
+    require(displacement_field.size() == dof_handler.n_dofs() &&
+              velocity_field.size() == dof_handler.n_dofs(),
+            "ElasticModel::output_results: field vectors do not match the DoFs");
     StressPostprocessor<dim> stress(material);
     dealii::DataOut<dim>     data_out;
     data_out.attach_dof_handler(dof_handler);
     const std::vector<dealii::DataComponentInterpretation::DataComponentInterpretation>
       vector_field(dim, dealii::DataComponentInterpretation::component_is_part_of_vector);
-    data_out.add_data_vector(solution, std::vector<std::string>(dim, "displacement"),
+    data_out.add_data_vector(displacement_field, std::vector<std::string>(dim, "displacement"),
                              dealii::DataOut<dim>::type_dof_data, vector_field);
-    data_out.add_data_vector(velocity_vector, std::vector<std::string>(dim, "velocity"),
+    data_out.add_data_vector(velocity_field, std::vector<std::string>(dim, "velocity"),
                              dealii::DataOut<dim>::type_dof_data, vector_field);
-    data_out.add_data_vector(solution, stress);
+    data_out.add_data_vector(displacement_field, stress);
     data_out.build_patches(mapping, degree);
+    data_out.set_flags(internal::field_file_flags());
     std::ofstream out(file_name);
     require(out.good(), "cannot open '" + file_name + "' for writing");
     data_out.write_vtu(out);
@@ -1503,12 +1673,15 @@ namespace peridsif::fem
     // The rows of one output time are computed on a second thread from a
     // snapshot of the fields, while the time loop goes on (the model only
     // reads its DoFHandler there); one output is in flight at a time.
-    double                 dsif_seconds = 0.;
+    double                 dsif_seconds = 0., dsif_wait_seconds = 0., field_seconds = 0.;
     dealii::Vector<double> snapshot_displacement, snapshot_acceleration, snapshot_velocity;
     std::future<void>      pending;
     const auto             finish_rows = [&] {
-      if (pending.valid())
-        pending.get(); // rethrows what the worker threw
+      if (!pending.valid())
+        return;
+      const auto wait_start = clock::now();
+      pending.get(); // rethrows what the worker threw
+      dsif_wait_seconds += seconds(wait_start, clock::now());
     };
     const auto write_rows = [&](const double t) {
       finish_rows();
@@ -1553,16 +1726,32 @@ namespace peridsif::fem
       });
     };
 
+    // The field files too are written on a second thread from a snapshot
+    // (the index after each file); one file is in flight at a time.
     const auto &output = case_parameters.output;
     std::vector<std::pair<double, std::string>> pvd;
     unsigned int                                n_fields = 0;
+    dealii::Vector<double>                      field_displacement, field_velocity;
+    std::future<void>                           pending_fields;
+    const auto finish_fields = [&] {
+      if (pending_fields.valid())
+        pending_fields.get(); // rethrows what the writer threw
+    };
     const auto write_fields = [&](const double t) {
       if (!output.write_fields)
         return;
+      finish_fields();
+      field_displacement     = model.displacement();
+      field_velocity         = model.velocity();
       const std::string name = internal::field_file_name(n_fields++, false);
-      model.output_results((fs::path(output_directory) / name).string());
-      pvd.emplace_back(t, name);
-      internal::write_field_index(output_directory, pvd);
+      pending_fields         = std::async(std::launch::async, [&, t, name] {
+        const auto field_start = clock::now();
+        model.output_results((fs::path(output_directory) / name).string(), field_displacement,
+                             field_velocity);
+        pvd.emplace_back(t, name);
+        internal::write_field_index(output_directory, pvd);
+        field_seconds += seconds(field_start, clock::now());
+      });
     };
 
     FemRunSummary summary;
@@ -1580,6 +1769,7 @@ namespace peridsif::fem
         write_rows(end_time);
         finish_rows();
         write_fields(end_time);
+        finish_fields();
         summary.total_seconds = seconds(start, clock::now());
         std::cout << "FEM: static solve, load factor " << factor << ", " << summary.total_seconds
                   << " s" << std::endl;
@@ -1636,6 +1826,7 @@ namespace peridsif::fem
     const std::string checkpoint_name = restart::checkpoint_file(output_directory);
     const auto write_checkpoint = [&] {
       finish_rows();
+      finish_fields();
       csv.flush();
       restart::Writer w("fem");
       internal::run_fingerprint(&w, nullptr, checkpoint, n_steps);
@@ -1725,13 +1916,16 @@ namespace peridsif::fem
     if (checkpoint.interval > 0. && !(checkpoint.restart && step == 0))
       write_checkpoint(); // the end: a restart of a finished run does nothing
     finish_rows();
+    finish_fields();
     summary.n_steps          = n_steps;
     summary.energy_balance   = n_ties > 0 ? std::numeric_limits<double>::quiet_NaN() : worst_balance;
     summary.energy_warning   = balance_warned;
     summary.total_seconds    = seconds(start, clock::now());
     summary.seconds_per_step = n_steps > 0 ? seconds(loop_start, clock::now()) / n_steps : 0.;
     summary.solve_seconds    = model.solve_seconds();
-    summary.dsif_seconds     = dsif_seconds;
+    summary.dsif_seconds      = dsif_seconds;
+    summary.dsif_wait_seconds = dsif_wait_seconds;
+    summary.field_seconds     = field_seconds;
     summary.n_ties            = n_ties;
     summary.n_releases        = model.releases().size();
     summary.tie_setup_seconds = model.tie_setup_seconds();
@@ -1748,12 +1942,16 @@ namespace peridsif::fem
     std::cout << "FEM: " << n_steps << " steps, " << summary.seconds_per_step << " s/step, total "
               << summary.total_seconds << " s (setup " << summary.setup_seconds
               << " s, back-substitutions " << summary.solve_seconds << " s, DSIF "
-              << summary.dsif_seconds << " s)";
+              << summary.dsif_seconds << " s, field files " << summary.field_seconds << " s)";
     if (n_ties == 0)
       std::cout << "; energy balance within " << std::setprecision(3)
                 << 100. * std::abs(worst_balance) << " % of the work of the loads"
                 << (balance_warned ? " (ABOVE Output/Energy tolerance)" : "") << std::setprecision(6);
     std::cout << std::endl;
+    std::cout << "FEM: interaction integral " << summary.dsif_seconds << " s of " << summary.total_seconds
+              << " s (" << std::setprecision(3) << 100. * summary.dsif_seconds / summary.total_seconds
+              << " %) on a second thread, of which the time loop waited " << std::setprecision(6)
+              << summary.dsif_wait_seconds << " s" << std::endl;
     return summary;
   }
 } // namespace peridsif::fem
