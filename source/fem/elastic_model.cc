@@ -54,11 +54,19 @@ namespace peridsif::fem
     };
 
     /**
-     * Sparse Cholesky factorisation (CHOLMOD of SuiteSparse, supernodal, on
-     * deal.II's link line with UMFPACK) of a symmetric positive definite
-     * deal.II SparseMatrix, and repeated solves without allocation (solve2
-     * reuses its work arrays). Faster than UMFPACK's LU for these matrices:
-     * half the factor, and no iterative refinement in each solve.
+     * Sparse Cholesky factorisation (CHOLMOD of SuiteSparse, on deal.II's
+     * link line with UMFPACK) of a symmetric positive definite deal.II
+     * SparseMatrix, and repeated solves without allocation (solve2 reuses its
+     * work arrays). Faster than UMFPACK's LU for these matrices: half the
+     * factor, and no iterative refinement in each solve.
+     *
+     * A dynamic run factorises once and back-substitutes at every step, and
+     * those solves are most of its time (the L-plate: 80 %). They are
+     * memory-bound, so the factor is the simplicial LDL^T of CHOLMOD's
+     * nested dissection (NESDIS) ordering: 13 % fewer entries than the
+     * supernodal LL^T of its default AMD ordering (6.0 against 6.9 million on
+     * the L-plate's 86186 DoFs), and no calls into the reference BLAS, which
+     * the supernodal solve spends its time in: a third less time per solve.
      */
     class CholeskySolver
     {
@@ -105,7 +113,11 @@ namespace peridsif::fem
               }
           }
         pointers[n] = static_cast<int>(k);
-        factor      = cholmod_analyze(a, &common);
+        // one ordering, nested dissection; a simplicial factor (see above)
+        common.nmethods           = 1;
+        common.method[0].ordering = CHOLMOD_NESDIS;
+        common.supernodal         = CHOLMOD_SIMPLICIAL;
+        factor                    = cholmod_analyze(a, &common);
         const bool analysed = factor != nullptr;
         if (analysed)
           cholmod_factorize(a, factor, &common);
