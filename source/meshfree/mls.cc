@@ -6,6 +6,14 @@
 #include <peridsif/geometry/domain.h>
 #include <peridsif/meshfree/mls.h>
 
+// GCC 12 warns (-W[maybe-]uninitialized) of _mm512_undefined_pd() in
+// Eigen's AVX-512 packet code, which the blocked LLT path instantiates (it is
+// never taken for a 6 x 6 matrix); a false positive in headers we do not own.
+// The warnings are issued where the templates are instantiated, so they are
+// off for the whole file.
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <eigen3/Eigen/Cholesky>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -22,7 +30,8 @@ namespace peridsif::meshfree
   {
     constexpr unsigned int n_basis = 6;
     using Vector6                  = std::array<double, n_basis>;
-    using Matrix6                  = std::array<double, n_basis * n_basis>; // row-major
+    using Matrix6                  = Eigen::Matrix<double, n_basis, n_basis>;
+    using Column6                  = Eigen::Matrix<double, n_basis, 1>;
 
     /// Evaluation points per work block: fixed, so that the partition of the
     /// work (and so the result) does not depend on the number of threads.
@@ -39,67 +48,6 @@ namespace peridsif::meshfree
 
     /// The scaled quadratic basis at offset (X, Y).
     Vector6 basis(const double X, const double Y) { return {{1., X, Y, X * X, X * Y, Y * Y}}; }
-
-    /**
-     * Inverse of the symmetric 6x6 matrix @p a by Cholesky factorisation,
-     * with the reciprocal 1-norm condition number 1/(|A|_1 |A^-1|_1).
-     * Returns false when a pivot is not positive (A singular or indefinite).
-     */
-    bool invert_spd(const Matrix6 &a, Matrix6 &inverse, double &reciprocal_condition)
-    {
-      // Cholesky A = L L^T, L lower triangular, row-major in l.
-      Matrix6 l{};
-      for (unsigned int j = 0; j < n_basis; ++j)
-        {
-          double diagonal = a[j * n_basis + j];
-          for (unsigned int k = 0; k < j; ++k)
-            diagonal -= l[j * n_basis + k] * l[j * n_basis + k];
-          if (!(diagonal > 0.))
-            return false;
-          const double ljj     = std::sqrt(diagonal);
-          l[j * n_basis + j] = ljj;
-          for (unsigned int i = j + 1; i < n_basis; ++i)
-            {
-              double v = a[i * n_basis + j];
-              for (unsigned int k = 0; k < j; ++k)
-                v -= l[i * n_basis + k] * l[j * n_basis + k];
-              l[i * n_basis + j] = v / ljj;
-            }
-        }
-      // Columns of the inverse: solve L y = e_c, then L^T z = y.
-      for (unsigned int c = 0; c < n_basis; ++c)
-        {
-          Vector6 y{};
-          for (unsigned int i = 0; i < n_basis; ++i)
-            {
-              double v = (i == c) ? 1. : 0.;
-              for (unsigned int k = 0; k < i; ++k)
-                v -= l[i * n_basis + k] * y[k];
-              y[i] = v / l[i * n_basis + i];
-            }
-          for (unsigned int ii = n_basis; ii-- > 0;)
-            {
-              double v = y[ii];
-              for (unsigned int k = ii + 1; k < n_basis; ++k)
-                v -= l[k * n_basis + ii] * inverse[k * n_basis + c];
-              inverse[ii * n_basis + c] = v / l[ii * n_basis + ii];
-            }
-        }
-      double norm_a = 0., norm_inverse = 0.;
-      for (unsigned int c = 0; c < n_basis; ++c)
-        {
-          double column_a = 0., column_inverse = 0.;
-          for (unsigned int r = 0; r < n_basis; ++r)
-            {
-              column_a += std::abs(a[r * n_basis + c]);
-              column_inverse += std::abs(inverse[r * n_basis + c]);
-            }
-          norm_a       = std::max(norm_a, column_a);
-          norm_inverse = std::max(norm_inverse, column_inverse);
-        }
-      reciprocal_condition = 1. / (norm_a * norm_inverse);
-      return std::isfinite(reciprocal_condition);
-    }
 
     /// Distance from @p x to the segment [a, b].
     double distance_to_segment(const Point2 &x, const Segment2 &segment)
@@ -334,61 +282,56 @@ namespace peridsif::meshfree
           return false;
         }
 
-      // Moment matrix and its derivatives (symmetric; full storage).
-      Matrix6 A{}, A_x{}, A_y{};
+      // Moment matrix and its derivatives (symmetric; full storage, so the
+      // same in row- and column-major order).
+      std::array<double, n_basis * n_basis> a{}, a_x{}, a_y{};
       for (const Neighbour &n : scratch.neighbours)
         for (unsigned int r = 0; r < n_basis; ++r)
           for (unsigned int c = r; c < n_basis; ++c)
             {
               const double pp = n.p[r] * n.p[c];
-              A[r * n_basis + c] += n.weight * pp;
-              A_x[r * n_basis + c] += n.weight_x * pp;
-              A_y[r * n_basis + c] += n.weight_y * pp;
+              a[r * n_basis + c] += n.weight * pp;
+              a_x[r * n_basis + c] += n.weight_x * pp;
+              a_y[r * n_basis + c] += n.weight_y * pp;
             }
       for (unsigned int r = 0; r < n_basis; ++r)
         for (unsigned int c = 0; c < r; ++c)
           {
-            A[r * n_basis + c]   = A[c * n_basis + r];
-            A_x[r * n_basis + c] = A_x[c * n_basis + r];
-            A_y[r * n_basis + c] = A_y[c * n_basis + r];
+            a[r * n_basis + c]   = a[c * n_basis + r];
+            a_x[r * n_basis + c] = a_x[c * n_basis + r];
+            a_y[r * n_basis + c] = a_y[c * n_basis + r];
           }
+      const Eigen::Map<const Matrix6> A(a.data()), A_x(a_x.data()), A_y(a_y.data());
 
-      Matrix6 A_inverse;
-      double  reciprocal_condition = 0.;
-      const bool ok = invert_spd(A, A_inverse, reciprocal_condition);
-      if (!ok || reciprocal_condition < options.min_reciprocal_condition)
+      // Cholesky A = L L^T; it fails on a pivot that is not positive (A
+      // singular or indefinite). rcond() estimates the reciprocal 1-norm
+      // condition number 1/(|A|_1 |A^-1|_1) as LAPACK does (|A^-1|_1 by
+      // Hager and Higham's method, from a few solves with the factors); a
+      // NaN in A gives a NaN estimate, rejected too.
+      const Eigen::LLT<Matrix6> cholesky(A);
+      const bool   ok = cholesky.info() == Eigen::Success;
+      const double reciprocal_condition = ok ? cholesky.rcond() : 0.;
+      if (!ok || !std::isfinite(reciprocal_condition) ||
+          reciprocal_condition < options.min_reciprocal_condition)
         {
           std::ostringstream s;
           s << "MLS: singular or ill-conditioned moment matrix at the point " << point_string(x)
             << " (" << scratch.neighbours.size() << " neighbours, reciprocal condition "
-            << (ok ? reciprocal_condition : 0.) << " < " << options.min_reciprocal_condition
+            << (std::isfinite(reciprocal_condition) ? reciprocal_condition : 0.) << " < "
+            << options.min_reciprocal_condition
             << "); the neighbours are too few or nearly collinear: increase the support radius";
           message = s.str();
           return false;
         }
 
       // gamma = A^-1 e_0; gamma_,k = A^-1 (p_,k - A_,k gamma), p_,x = e_1/h,
-      // p_,y = e_2/h.
-      Vector6 gamma, rhs_x, rhs_y, gamma_x{}, gamma_y{};
-      for (unsigned int r = 0; r < n_basis; ++r)
-        gamma[r] = A_inverse[r * n_basis + 0];
-      for (unsigned int r = 0; r < n_basis; ++r)
-        {
-          double ax = 0., ay = 0.;
-          for (unsigned int c = 0; c < n_basis; ++c)
-            {
-              ax += A_x[r * n_basis + c] * gamma[c];
-              ay += A_y[r * n_basis + c] * gamma[c];
-            }
-          rhs_x[r] = (r == 1 ? 1. / h : 0.) - ax;
-          rhs_y[r] = (r == 2 ? 1. / h : 0.) - ay;
-        }
-      for (unsigned int r = 0; r < n_basis; ++r)
-        for (unsigned int c = 0; c < n_basis; ++c)
-          {
-            gamma_x[r] += A_inverse[r * n_basis + c] * rhs_x[c];
-            gamma_y[r] += A_inverse[r * n_basis + c] * rhs_y[c];
-          }
+      // p_,y = e_2/h: three solves with the factors.
+      const Column6 gamma = cholesky.solve(Column6::Unit(0));
+      Eigen::Matrix<double, n_basis, 2> rhs;
+      rhs.col(0) = Column6::Unit(1) * (1. / h) - A_x * gamma;
+      rhs.col(1) = Column6::Unit(2) * (1. / h) - A_y * gamma;
+      const Eigen::Matrix<double, n_basis, 2> gamma_xy = cholesky.solve(rhs);
+      const Column6 gamma_x = gamma_xy.col(0), gamma_y = gamma_xy.col(1);
 
       for (const Neighbour &n : scratch.neighbours)
         {

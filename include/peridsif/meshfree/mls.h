@@ -62,11 +62,16 @@ namespace peridsif::meshfree
     /// error on a sqrt(r) crack-tip field).
     double diffraction_lambda = 2.;
     /// Smallest accepted reciprocal 1-norm condition number
-    /// 1/(|A|_1 |A^-1|_1) of the scaled moment matrix A; below it the point
-    /// is rejected with peridsif::Error (too few or badly placed
-    /// neighbours). Measured: about 1e-4 at the corners of a lattice cloud
-    /// with R = 3 to 8 spacings, 1e-12 with R = 2 spacings; at 1e-8 the
-    /// reproduction error can reach about 1e-8.
+    /// 1/(|A|_1 |A^-1|_1) of the scaled moment matrix A; below it, or when
+    /// the Cholesky factorisation of A meets a pivot that is not positive,
+    /// the point is rejected with peridsif::Error (too few or badly placed
+    /// neighbours). |A^-1|_1 is Eigen's LLT::rcond() estimate (Hager and
+    /// Higham's, as in LAPACK): a lower bound, measured exact on 98 % of
+    /// random MLS supports and within a factor 3.5 on the others, so the
+    /// accepted condition is at worst 3.5 times worse than this bound.
+    /// Measured: about 1e-4 at the corners of a lattice cloud with R = 3 to
+    /// 8 spacings, 1e-12 with R = 2 spacings; at 1e-8 the reproduction error
+    /// can reach about 1e-8.
     double min_reciprocal_condition = 1e-8;
   };
 
