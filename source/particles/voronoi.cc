@@ -9,6 +9,15 @@
 #include <CGAL/Triangulation_data_structure_2.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+// The cells are clipped in parallel (DomainLocator::clipped_area), through
+// CGAL's exact kernel, whose shared lazy numbers are thread-safe only with
+// CGAL_HAS_THREADS.
+#ifndef CGAL_HAS_THREADS
+#  error "voronoi_volumes clips cells on several threads: CGAL must be built with CGAL_HAS_THREADS"
+#endif
 
 #include <algorithm>
 #include <cstdint>
@@ -174,128 +183,180 @@ namespace peridsif::particles
       const CgalPoint centre = CGAL::circumcenter(a, b, c);
       return Point2{centre.x(), centre.y()};
     };
-    std::vector<Point2> circumcentres;
-    circumcentres.reserve(triangulation.number_of_faces());
+    // The finite triangles, numbered in the triangulation's order (their
+    // info), and the particles' vertices: the loops below run over them in
+    // parallel, each result in its own slot, so nothing depends on the
+    // number of threads.
+    std::vector<Delaunay::Face_handle> faces;
+    faces.reserve(triangulation.number_of_faces());
     for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
       {
-        f->info() = circumcentres.size();
-        circumcentres.push_back(
-          circumcentre(f->vertex(0)->point(), f->vertex(1)->point(), f->vertex(2)->point()));
+        f->info() = faces.size();
+        faces.push_back(f);
       }
+    std::vector<Delaunay::Vertex_handle> particle_vertices;
+    particle_vertices.reserve(n);
+    for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end();
+         ++v)
+      if (v->info() < n)
+        particle_vertices.push_back(v);
+    const std::size_t n_faces = faces.size();
+    std::vector<Point2> circumcentres(n_faces);
+    // cocircular[3 f + e]: triangle f and its neighbour across edge e, of a
+    // higher number, have their four points exactly on one circle
+    std::vector<std::uint8_t> cocircular(3 * n_faces, 0);
+    const auto side_of_circle = Kernel().side_of_oriented_circle_2_object();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_faces, 4096),
+                      [&](const tbb::blocked_range<std::size_t> &range) {
+                        for (std::size_t k = range.begin(); k != range.end(); ++k)
+                          {
+                            const auto f     = faces[k];
+                            circumcentres[k] = circumcentre(f->vertex(0)->point(),
+                                                            f->vertex(1)->point(),
+                                                            f->vertex(2)->point());
+                            for (int e = 0; e < 3; ++e)
+                              {
+                                const auto g = f->neighbor(e);
+                                if (triangulation.is_infinite(g) || g->info() < k)
+                                  continue;
+                                const CgalPoint &q = triangulation.mirror_vertex(f, e)->point();
+                                cocircular[3 * k + e] =
+                                  side_of_circle(f->vertex(0)->point(), f->vertex(1)->point(),
+                                                 f->vertex(2)->point(),
+                                                 q) == CGAL::ON_ORIENTED_BOUNDARY;
+                              }
+                          }
+                      });
 
     // Merge neighbouring triangles whose four points are exactly cocircular:
     // they have one circumcentre, which they then share bit for bit.
-    std::vector<std::size_t> parent(circumcentres.size());
+    std::vector<std::size_t> parent(n_faces);
     std::iota(parent.begin(), parent.end(), std::size_t(0));
-    const auto side_of_circle = Kernel().side_of_oriented_circle_2_object();
-    for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
+    for (std::size_t k = 0; k < n_faces; ++k)
       for (int e = 0; e < 3; ++e)
-        {
-          const auto g = f->neighbor(e);
-          if (triangulation.is_infinite(g) || g->info() < f->info())
-            continue;
-          const CgalPoint &q = triangulation.mirror_vertex(f, e)->point();
-          if (side_of_circle(f->vertex(0)->point(), f->vertex(1)->point(), f->vertex(2)->point(),
-                             q) == CGAL::ON_ORIENTED_BOUNDARY)
-            {
-              const std::size_t a = find_root(parent, f->info());
-              const std::size_t b = find_root(parent, g->info());
-              if (a != b)
-                parent[std::max(a, b)] = std::min(a, b);
-            }
-        }
-    for (std::size_t f = 0; f < parent.size(); ++f)
+        if (cocircular[3 * k + e])
+          {
+            const std::size_t a = find_root(parent, k);
+            const std::size_t b = find_root(parent, faces[k]->neighbor(e)->info());
+            if (a != b)
+              parent[std::max(a, b)] = std::min(a, b);
+          }
+    for (std::size_t f = 0; f < n_faces; ++f)
       parent[f] = find_root(parent, f);
     // A group of cocircular points (a lattice square) may be split into
     // triangles either way: its one circumcentre comes from its three
     // lowest points, whichever triangles hold them.
     {
-      std::vector<std::vector<CgalPoint>> group(parent.size());
-      std::vector<std::uint8_t> merged(parent.size(), 0);
-      for (std::size_t f = 0; f < parent.size(); ++f)
+      std::vector<std::uint8_t> merged(n_faces, 0);
+      for (std::size_t f = 0; f < n_faces; ++f)
         if (parent[f] != f)
           merged[f] = merged[parent[f]] = 1;
-      for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
-        if (merged[f->info()])
-          for (int k = 0; k < 3; ++k)
-            group[parent[f->info()]].push_back(f->vertex(k)->point());
-      for (std::size_t f = 0; f < parent.size(); ++f)
-        if (parent[f] == f && merged[f])
+      // the merged triangles by group, in CSR form
+      std::vector<std::size_t> roots, group_start(n_faces + 1, 0), members;
+      for (std::size_t f = 0; f < n_faces; ++f)
+        if (merged[f])
           {
-            auto &points = group[f];
-            std::sort(points.begin(), points.end(), lower_point);
-            points.erase(std::unique(points.begin(), points.end()), points.end());
-            const CgalPoint centre = CGAL::circumcenter(points[0], points[1], points[2]);
-            circumcentres[f]       = {centre.x(), centre.y()};
+            ++group_start[parent[f] + 1];
+            if (parent[f] == f)
+              roots.push_back(f);
           }
+      std::partial_sum(group_start.begin(), group_start.end(), group_start.begin());
+      members.resize(group_start.back());
+      {
+        std::vector<std::size_t> fill(group_start.begin(), group_start.end() - 1);
+        for (std::size_t f = 0; f < n_faces; ++f)
+          if (merged[f])
+            members[fill[parent[f]]++] = f;
+      }
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, roots.size(), 1024),
+                        [&](const tbb::blocked_range<std::size_t> &range) {
+                          std::vector<CgalPoint> points;
+                          for (std::size_t r = range.begin(); r != range.end(); ++r)
+                            {
+                              const std::size_t f = roots[r];
+                              points.clear();
+                              for (std::size_t m = group_start[f]; m < group_start[f + 1]; ++m)
+                                for (int k = 0; k < 3; ++k)
+                                  points.push_back(faces[members[m]]->vertex(k)->point());
+                              std::sort(points.begin(), points.end(), lower_point);
+                              points.erase(std::unique(points.begin(), points.end()),
+                                           points.end());
+                              const CgalPoint centre =
+                                CGAL::circumcenter(points[0], points[1], points[2]);
+                              circumcentres[f] = {centre.x(), centre.y()};
+                            }
+                        });
     }
 
     // Each particle's cell: the representative circumcentres of its incident
     // triangles, counter-clockwise, without repeats; then clip.
     std::vector<double> volumes(n, 0.);
-    std::vector<Point2> cell;
-    for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end();
-         ++v)
-      {
-        const std::size_t i = v->info();
-        if (i >= n)
-          continue; // a dummy
-        cell.clear();
-        std::size_t previous = static_cast<std::size_t>(-1);
-        std::size_t first    = previous;
-        auto        face     = triangulation.incident_faces(v);
-        const auto  done     = face;
-        do
+    tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, particle_vertices.size(), 1024),
+      [&](const tbb::blocked_range<std::size_t> &range) {
+        std::vector<Point2> cell;
+        for (std::size_t k = range.begin(); k != range.end(); ++k)
           {
-            if (triangulation.is_infinite(face))
-              throw std::logic_error("voronoi_volumes: a particle lies on the convex hull");
-            const std::size_t root = parent[face->info()];
-            if (root != previous)
+            const auto        v = particle_vertices[k];
+            const std::size_t i = v->info();
+            cell.clear();
+            std::size_t previous = static_cast<std::size_t>(-1);
+            std::size_t first    = previous;
+            auto        face     = triangulation.incident_faces(v);
+            const auto  done     = face;
+            do
               {
-                cell.push_back(circumcentres[root]);
-                if (first == static_cast<std::size_t>(-1))
-                  first = root;
-                previous = root;
+                if (triangulation.is_infinite(face))
+                  throw std::logic_error("voronoi_volumes: a particle lies on the convex hull");
+                const std::size_t root = parent[face->info()];
+                if (root != previous)
+                  {
+                    cell.push_back(circumcentres[root]);
+                    if (first == static_cast<std::size_t>(-1))
+                      first = root;
+                    previous = root;
+                  }
               }
-          }
-        while (++face != done);
-        if (cell.size() > 1 && previous == first)
-          cell.pop_back();
-        // start at the lowest vertex (the order around the particle stays)
-        std::rotate(cell.begin(),
-                    std::min_element(cell.begin(), cell.end(),
-                                     [](const Point2 &a, const Point2 &b) {
-                                       return a.x < b.x || (a.x == b.x && a.y < b.y);
-                                     }),
-                    cell.end());
-        // Nearly cocircular points (a lattice up to round-off) give
-        // circumcentres a few ulps apart: such slivers of edges make the
-        // polygon clipping fail, so vertices closer than 1e-9 of the cell's
-        // size are merged (the area changes by less than 1e-18 of d^2).
-        {
-          double x0 = cell[0].x, x1 = x0, y0 = cell[0].y, y1 = y0;
-          for (const auto &p : cell)
+            while (++face != done);
+            if (cell.size() > 1 && previous == first)
+              cell.pop_back();
+            // start at the lowest vertex (the order around the particle stays)
+            std::rotate(cell.begin(),
+                        std::min_element(cell.begin(), cell.end(),
+                                         [](const Point2 &a, const Point2 &b) {
+                                           return a.x < b.x || (a.x == b.x && a.y < b.y);
+                                         }),
+                        cell.end());
+            // Nearly cocircular points (a lattice up to round-off) give
+            // circumcentres a few ulps apart: such slivers of edges make the
+            // polygon clipping fail, so vertices closer than 1e-9 of the
+            // cell's size are merged (the area changes by less than 1e-18 of
+            // d^2).
             {
-              x0 = std::min(x0, p.x);
-              x1 = std::max(x1, p.x);
-              y0 = std::min(y0, p.y);
-              y1 = std::max(y1, p.y);
+              double x0 = cell[0].x, x1 = x0, y0 = cell[0].y, y1 = y0;
+              for (const auto &p : cell)
+                {
+                  x0 = std::min(x0, p.x);
+                  x1 = std::max(x1, p.x);
+                  y0 = std::min(y0, p.y);
+                  y1 = std::max(y1, p.y);
+                }
+              const double tol  = 1e-9 * std::max(x1 - x0, y1 - y0);
+              std::size_t  kept = 1;
+              for (std::size_t c = 1; c < cell.size(); ++c)
+                if (std::abs(cell[c].x - cell[kept - 1].x) > tol ||
+                    std::abs(cell[c].y - cell[kept - 1].y) > tol)
+                  cell[kept++] = cell[c];
+              cell.resize(kept);
+              while (cell.size() > 1 && std::abs(cell.back().x - cell[0].x) <= tol &&
+                     std::abs(cell.back().y - cell[0].y) <= tol)
+                cell.pop_back();
             }
-          const double tol = 1e-9 * std::max(x1 - x0, y1 - y0);
-          std::size_t  kept = 1;
-          for (std::size_t k = 1; k < cell.size(); ++k)
-            if (std::abs(cell[k].x - cell[kept - 1].x) > tol ||
-                std::abs(cell[k].y - cell[kept - 1].y) > tol)
-              cell[kept++] = cell[k];
-          cell.resize(kept);
-          while (cell.size() > 1 && std::abs(cell.back().x - cell[0].x) <= tol &&
-                 std::abs(cell.back().y - cell[0].y) <= tol)
-            cell.pop_back();
-        }
-        if (cell.size() < 3)
-          throw std::logic_error("voronoi_volumes: a degenerate Voronoi cell");
-        volumes[i] = domain.clipped_area(cell);
-      }
+            if (cell.size() < 3)
+              throw std::logic_error("voronoi_volumes: a degenerate Voronoi cell");
+            volumes[i] = domain.clipped_area(cell);
+          }
+      });
     return volumes;
   }
 
