@@ -160,90 +160,93 @@ namespace peridsif::bonds
     const double   cutoff2 = cutoff * cutoff;
     const CellGrid grid(positions, cutoff);
 
-    // Per-particle candidate rows, built in parallel, then concatenated.
-    std::vector<std::vector<std::uint32_t>> rows(n);
-    std::vector<std::uint32_t>              n_cut(n, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_rows, 1024),
-                      [&](const tbb::blocked_range<std::size_t> &range) {
-                        for (std::size_t i = range.begin(); i != range.end(); ++i)
-                          {
-                            const Point2 xi{positions[2 * i], positions[2 * i + 1]};
-                            const long   cx = grid.ix(xi.x), cy = grid.iy(xi.y);
-                            auto        &row = rows[i];
-                            for (long jy = std::max(0L, cy - 1);
-                                 jy <= std::min(grid.ny - 1, cy + 1); ++jy)
-                              for (long jx = std::max(0L, cx - 1);
-                                   jx <= std::min(grid.nx - 1, cx + 1); ++jx)
-                                {
-                                  const auto c = jy * grid.nx + jx;
-                                  for (auto k = grid.cell_start[c]; k < grid.cell_start[c + 1];
-                                       ++k)
-                                    {
-                                      const auto   j  = grid.particles[k];
-                                      const double dx = positions[2 * j] - xi.x;
-                                      const double dy = positions[2 * j + 1] - xi.y;
-                                      const double r2 = dx * dx + dy * dy;
-                                      if (j == i || r2 >= cutoff2)
-                                        continue;
-                                      const double r = std::sqrt(r2);
-                                      const double w =
-                                        influence(options.influence, r, options.horizon) *
-                                        (options.partial_volumes ?
-                                           partial_volume(r, options.horizon, options.spacing) :
-                                           1.);
-                                      // Negligible weights (e.g. the conical omega at
-                                      // |xi| = delta up to round-off) make no bond.
-                                      if (w <= min_weight)
-                                        continue;
-                                      if (!cracks.empty() &&
-                                          crosses_a_crack(xi,
-                                                          {positions[2 * j],
-                                                           positions[2 * j + 1]},
-                                                          cracks))
-                                        {
-                                          ++n_cut[i];
-                                          continue;
-                                        }
-                                      row.push_back(j);
-                                    }
-                                }
-                            std::sort(row.begin(), row.end());
-                          }
-                      });
-
-    BondList bonds;
+    // The rows in chunks of particles, each chunk's bonds (neighbour and both
+    // weights) found, sorted by neighbour and weighed in one pass on one
+    // thread; then the chunks are copied to their place. Every row is built
+    // alone, so nothing depends on the number of threads.
+    struct Entry
+    {
+      std::uint32_t j;
+      float         weight, weight_over_length2;
+    };
+    constexpr std::size_t           chunk_rows = 1024;
+    const std::size_t               n_chunks   = (n_rows + chunk_rows - 1) / chunk_rows;
+    std::vector<std::vector<Entry>> chunks(n_chunks);
+    std::vector<std::uint32_t>      n_cut(n, 0);
+    BondList                        bonds;
     bonds.offsets.assign(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i)
-      bonds.offsets[i + 1] = bonds.offsets[i] + rows[i].size();
+    tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, n_chunks), [&](const tbb::blocked_range<std::size_t> &range) {
+        for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk)
+          {
+            auto &out = chunks[chunk];
+            for (std::size_t i = chunk * chunk_rows; i < std::min(n_rows, (chunk + 1) * chunk_rows);
+                 ++i)
+              {
+                const Point2      xi{positions[2 * i], positions[2 * i + 1]};
+                const long        cx = grid.ix(xi.x), cy = grid.iy(xi.y);
+                const std::size_t row_start = out.size();
+                for (long jy = std::max(0L, cy - 1); jy <= std::min(grid.ny - 1, cy + 1); ++jy)
+                  for (long jx = std::max(0L, cx - 1); jx <= std::min(grid.nx - 1, cx + 1); ++jx)
+                    {
+                      const auto c = jy * grid.nx + jx;
+                      for (auto k = grid.cell_start[c]; k < grid.cell_start[c + 1]; ++k)
+                        {
+                          const auto   j  = grid.particles[k];
+                          const double dx = positions[2 * j] - xi.x;
+                          const double dy = positions[2 * j + 1] - xi.y;
+                          const double r2 = dx * dx + dy * dy;
+                          if (j == i || r2 >= cutoff2)
+                            continue;
+                          const double r = std::sqrt(r2);
+                          const double w =
+                            influence(options.influence, r, options.horizon) *
+                            (options.partial_volumes ?
+                               partial_volume(r, options.horizon, options.spacing) :
+                               1.);
+                          // Negligible weights (e.g. the conical omega at
+                          // |xi| = delta up to round-off) make no bond.
+                          if (w <= min_weight)
+                            continue;
+                          if (!cracks.empty() &&
+                              crosses_a_crack(xi, {positions[2 * j], positions[2 * j + 1]},
+                                              cracks))
+                            {
+                              ++n_cut[i];
+                              continue;
+                            }
+                          const double weight = w * volumes[j];
+                          out.push_back({j, static_cast<float>(weight),
+                                         static_cast<float>(weight / (r * r))});
+                        }
+                    }
+                std::sort(out.begin() + row_start, out.end(),
+                          [](const Entry &a, const Entry &b) { return a.j < b.j; });
+                bonds.offsets[i + 1] = out.size() - row_start;
+              }
+          }
+      });
+    std::partial_sum(bonds.offsets.begin(), bonds.offsets.end(), bonds.offsets.begin());
     const std::size_t n_bonds = bonds.offsets[n];
     bonds.neighbours.resize(n_bonds);
     bonds.weight.resize(n_bonds);
     bonds.weight_over_length2.resize(n_bonds);
     bonds.n_cut = std::move(n_cut);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024),
-                      [&](const tbb::blocked_range<std::size_t> &range) {
-                        for (std::size_t i = range.begin(); i != range.end(); ++i)
-                          {
-                            auto b = bonds.offsets[i];
-                            for (const auto j : rows[i])
-                              {
-                                const double dx = positions[2 * j] - positions[2 * i];
-                                const double dy = positions[2 * j + 1] - positions[2 * i + 1];
-                                const double r = std::sqrt(dx * dx + dy * dy);
-                                const double c =
-                                  influence(options.influence, r, options.horizon) *
-                                  (options.partial_volumes ?
-                                     partial_volume(r, options.horizon, options.spacing) :
-                                     1.) *
-                                  volumes[j];
-                                bonds.neighbours[b]          = j;
-                                bonds.weight[b]              = static_cast<float>(c);
-                                bonds.weight_over_length2[b] = static_cast<float>(c / (r * r));
-                                ++b;
-                              }
-                            std::vector<std::uint32_t>().swap(rows[i]);
-                          }
-                      });
+    tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, n_chunks), [&](const tbb::blocked_range<std::size_t> &range) {
+        for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk)
+          {
+            auto b = bonds.offsets[chunk * chunk_rows];
+            for (const Entry &e : chunks[chunk])
+              {
+                bonds.neighbours[b]          = e.j;
+                bonds.weight[b]              = e.weight;
+                bonds.weight_over_length2[b] = e.weight_over_length2;
+                ++b;
+              }
+            std::vector<Entry>().swap(chunks[chunk]);
+          }
+      });
     const std::size_t n_blocks = (n + BondList::block_size - 1) / BondList::block_size;
     bonds.weight_shift.assign(n_blocks, 0);
     bonds.padded_index.assign(n_blocks, BondList::not_padded);
