@@ -162,8 +162,9 @@ namespace peridsif::bonds
 
     // The rows in chunks of particles, each chunk's bonds (neighbour and both
     // weights) found, sorted by neighbour and weighed in one pass on one
-    // thread; then the chunks are copied to their place. Every row is built
-    // alone, so nothing depends on the number of threads.
+    // thread, in a buffer that the thread reuses (so it rarely grows), then
+    // kept at its exact size; then the chunks are copied to their place.
+    // Every row is built alone, so nothing depends on the number of threads.
     struct Entry
     {
       std::uint32_t j;
@@ -177,9 +178,10 @@ namespace peridsif::bonds
     bonds.offsets.assign(n + 1, 0);
     tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, n_chunks), [&](const tbb::blocked_range<std::size_t> &range) {
+        std::vector<Entry> out;
         for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk)
           {
-            auto &out = chunks[chunk];
+            out.clear();
             for (std::size_t i = chunk * chunk_rows; i < std::min(n_rows, (chunk + 1) * chunk_rows);
                  ++i)
               {
@@ -224,6 +226,7 @@ namespace peridsif::bonds
                           [](const Entry &a, const Entry &b) { return a.j < b.j; });
                 bonds.offsets[i + 1] = out.size() - row_start;
               }
+            chunks[chunk].assign(out.begin(), out.end());
           }
       });
     std::partial_sum(bonds.offsets.begin(), bonds.offsets.end(), bonds.offsets.begin());
