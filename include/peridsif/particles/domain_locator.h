@@ -85,6 +85,9 @@ namespace peridsif::particles
      * tile, with domain ∩ tile by boost::geometry::intersection and the
      * pieces' areas are summed (the tiles partition the plane, so the sum is
      * exact up to round-off).
+     * Safe to call from several threads at once (voronoi_volumes() does):
+     * it only reads the locator, and CGAL's exact numbers are thread-safe
+     * with CGAL_HAS_THREADS.
      * @param[in] polygon vertices, counter-clockwise, not closed (the last
      *   vertex differs from the first), at least 3
      */

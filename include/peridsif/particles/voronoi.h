@@ -23,6 +23,11 @@
  * 3. Each cell is clipped to the domain by DomainLocator::clipped_area
  *    (Boost.Geometry); cells away from the boundary are not clipped.
  * The volumes then sum to the domain area up to round-off.
+ *
+ * The triangulation is built on one thread; the circumcentres, the
+ * cocircularity tests and the cells run on TBB's threads, each result in
+ * its own slot (the merging of cocircular triangles is one ordered pass),
+ * so the volumes are the same, bit for bit, for any number of threads.
  */
 #include <peridsif/base/point.h>
 
