@@ -9,6 +9,8 @@
 #include <peridsif/particles/voronoi.h>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -316,6 +318,36 @@ TEST(Seeding, SmallIrregularPlateWithHole)
   const double area = reference_area(domain);
   EXPECT_LT(std::abs(sum(irregular.volume) - area) / area, 1e-13);
   EXPECT_LT(std::abs(sum(regular.volume) - area) / area, 1e-13);
+}
+
+// The volumes do not depend on the number of threads (the triangulation's
+// circumcentres and the cells are computed in parallel): bitwise equality
+// (tolerance 0) on a plate with a hole, whose boundary cells take the exact
+// clipping, for both arrangements.
+TEST(Voronoi, IndependentOfThreadCount)
+{
+  Domain domain = rectangle_domain(12 * mm, 10 * mm);
+  domain.rings.push_back(circle_hole_ring({0.7 * mm, -0.3 * mm}, 2. * mm, 64));
+  const double d = 0.1 * mm;
+  for (const auto arrangement : {Arrangement::regular, Arrangement::irregular})
+    {
+      const std::vector<Point2> positions =
+        seed_positions(domain, options(d, arrangement, 5));
+      std::vector<double> one_thread;
+      {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+        one_thread = voronoi_volumes(positions, domain);
+      }
+      // more threads than cores too: the work is then split differently
+      for (const int threads : {2, 3, 8})
+        {
+          tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+          tbb::task_arena     arena(threads);
+          std::vector<double> volumes;
+          arena.execute([&] { volumes = voronoi_volumes(positions, domain); });
+          EXPECT_EQ(volumes, one_thread) << threads << " threads";
+        }
+    }
 }
 
 // Hand-made configurations with exact Voronoi volumes. Tolerance 1e-14
