@@ -53,8 +53,10 @@ endforeach()
 # The bond kernels: vectorised loops (omp simd without the OpenMP runtime);
 # reassociation is allowed there, which changes no result between thread
 # counts since every particle's sum runs in one fixed order.
-# The machine's limits are measured with the same options (the widest vectors).
-set_source_files_properties(source/ospd/kernels.cc source/perf/machine_limits.cc PROPERTIES
+# The machine's limits are measured with the same options (the widest vectors),
+# and the time step's particle loops are vector loops too.
+set_source_files_properties(source/ospd/kernels.cc source/perf/machine_limits.cc
+  source/dynamics/integrator.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-math-errno;-fno-trapping-math;-mprefer-vector-width=512")
 
 # The plots of the cross-check: Debian's interpreter, which has matplotlib

@@ -236,6 +236,30 @@ namespace peridsif::dynamics
     // the particles' updates are independent: in parallel, the work summed in fixed chunks
     const auto work_before = chunked_sums<1>(n2, [&](const std::size_t k0, const std::size_t k1,
                                                      std::array<double, 1> &sums) {
+      if (!any_driven)
+        {
+          // no driven component: the same updates as below without a branch,
+          // as vector loops (the work's sum in vector lanes: a fixed order)
+          double *__restrict v                 = state.velocity.data();
+          double *__restrict u                 = state.displacement.data();
+          const double *__restrict a           = state.acceleration.data();
+          const double *__restrict body        = m_bc.body_force.data();
+          const double *__restrict volume      = m_volumes.data();
+          const std::uint8_t *__restrict fixed = m_bc.fixed.data();
+          const double load                    = 0.5 * (load_old + load_new);
+          const std::size_t k_owned            = std::min(k1, std::max(k0, n_owned));
+          double            w                  = 0.;
+#pragma omp simd reduction(+ : w)
+          for (std::size_t k = k0; k < k1; ++k)
+            {
+              v[k] += 0.5 * dt * a[k];
+              const double du = fixed[k] ? 0. : dt * v[k];
+              u[k] += du;
+              w += k < k_owned ? load * body[k] * du * volume[k / 2] : 0.;
+            }
+          sums[0] = w;
+          return;
+        }
       for (std::size_t k = k0; k < k1; ++k)
         {
           if (any_driven && m_bc.driven[k])
@@ -265,6 +289,26 @@ namespace peridsif::dynamics
     // read unbonded neighbours, so a NaN must not spread silently).
     const auto after = chunked_sums<2>(n2, [&](const std::size_t k0, const std::size_t k1,
                                                std::array<double, 2> &sums) {
+      if (!any_driven)
+        {
+          double *__restrict v                 = state.velocity.data();
+          double *__restrict a                 = state.acceleration.data();
+          const double *__restrict u           = state.displacement.data();
+          const double *__restrict f           = state.force.data();
+          const double *__restrict body        = m_bc.body_force.data();
+          const std::uint8_t *__restrict fixed = m_bc.fixed.data();
+          const double      density            = m_density;
+          double            probe              = 0.;
+#pragma omp simd reduction(+ : probe)
+          for (std::size_t k = k0; k < k1; ++k)
+            {
+              a[k]  = fixed[k] ? 0. : (f[k] + load_new * body[k]) / density;
+              v[k]  = fixed[k] ? 0. : v[k] + 0.5 * dt * a[k];
+              probe += (v[k] + u[k] + f[k]) * 0.;
+            }
+          sums[1] = probe;
+          return;
+        }
       for (std::size_t k = k0; k < k1; ++k)
         {
           if (any_driven && m_bc.driven[k])
