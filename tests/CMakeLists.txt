@@ -117,8 +117,11 @@ if(PERIDSIF_SANITIZE)
   # Times: a few seconds to a minute each under the sanitizers (see README).
   peridsif_sanitize_test(test_geometry
     "SegmentsIntersect.*:CrackSeparates.*:Domain.HandMadeRectangleWithHole:Domain.CracksAndTips:Plates.InclinedCrack:Plates.LPlate:Plates.Chen:Plates.BadInput:-SegmentsIntersect.SymmetricAndTimed")
+  # Voronoi.IndependentOfThreadCount (eight Voronoi diagrams of 12,000
+  # particles) ran past the 900 s limit under the sanitizers; it runs in the
+  # full suite.
   peridsif_sanitize_test(test_particles
-    "ParticleSet.*:Seeding.SmallIrregularPlateWithHole:Voronoi.*:DomainLocator.*:-Voronoi.ParticleSetOverloadMatches")
+    "ParticleSet.*:Seeding.SmallIrregularPlateWithHole:Voronoi.*:DomainLocator.*:-Voronoi.ParticleSetOverloadMatches:Voronoi.IndependentOfThreadCount")
   peridsif_sanitize_test(test_fracture "*:-InteractionIntegral.RecoversRunningCrackK")
   peridsif_sanitize_test(test_meshfree
     "*:-MlsDiffraction.LambdaChoiceOnCrackTipField:MlsTiming.*")
