@@ -69,11 +69,22 @@ namespace peridsif::solver
     if (m_set_up)
       return;
     const auto start = std::chrono::steady_clock::now();
+    auto       mark  = start;
+    const auto stage = [&](const std::size_t k) {
+      const auto now     = std::chrono::steady_clock::now();
+      m_stage_seconds[k] = std::chrono::duration<double>(now - mark).count();
+      mark               = now;
+    };
     setup_geometry();
+    stage(0);
     setup_particles();
+    stage(1);
     setup_bonds();
+    stage(2);
     setup_loads();
+    stage(3);
     choose_time_step();
+    stage(4);
     if (m_local)
       {
         // the fingerprints of the whole plate in global-id order, hashed by
@@ -306,7 +317,9 @@ namespace peridsif::solver
            << m_domain.cracks.size() << " crack(s), " << m_bc.n_loaded << " loaded and "
            << m_bc.n_constrained << " constrained particles; stable step "
            << m_critical_time_step << " s, step " << m_time_step << " s, " << m_n_steps
-           << " steps (set up in " << m_setup_seconds << " s)";
+           << " steps (set up in " << m_setup_seconds << " s: plate " << m_stage_seconds[0]
+           << ", particles " << m_stage_seconds[1] << ", bonds " << m_stage_seconds[2]
+           << ", loads " << m_stage_seconds[3] << ", stable step " << m_stage_seconds[4] << ")";
       if (m_local)
         line << "; " << parallel::n_ranks() << " MPI processes, " << m_local->n_owned
              << " particles and " << m_local->halo.n_received() << " ghosts on rank 0";

@@ -18,6 +18,7 @@
 #include <peridsif/parallel/communication.h>
 #include <peridsif/restart/checkpoint.h>
 
+#include <array>
 #include <chrono>
 #include <functional>
 #include <memory>
@@ -224,6 +225,8 @@ namespace peridsif::solver
     double                                m_time_step          = 0.;
     std::size_t                           m_n_steps            = 0;
     double                                m_setup_seconds      = 0.;
+    /// The set-up's stages (s): plate, particles, bonds, loads, stable step.
+    std::array<double, 5>                 m_stage_seconds{};
     double                                m_loop_seconds       = 0.;
     double                                m_callback_seconds   = 0.;
     CheckpointOptions                     m_checkpoint;
