@@ -27,6 +27,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 
 namespace peridsif::particles
@@ -127,6 +129,45 @@ namespace peridsif::particles
     std::vector<std::int32_t> piece_index;
     /// domain ∩ tile for each boundary tile.
     std::vector<BoostMultiPolygon> pieces;
+    /// The same pieces in CGAL's exact arithmetic, each made the first time
+    /// clipped_area() needs it (by whichever thread gets there first).
+    mutable std::unique_ptr<std::once_flag[]>               exact_made;
+    mutable std::vector<std::vector<ExactPolygonWithHoles>> exact_pieces;
+
+    /// The tile (i, j) as an exact polygon, counter-clockwise.
+    ExactPolygon exact_tile(const long i, const long j) const
+    {
+      ExactPolygon rectangle;
+      const double x0 = origin.x + i * tile, x1 = origin.x + (i + 1) * tile;
+      const double y0 = origin.y + j * tile, y1 = origin.y + (j + 1) * tile;
+      rectangle.push_back(ExactKernel::Point_2(x0, y0));
+      rectangle.push_back(ExactKernel::Point_2(x1, y0));
+      rectangle.push_back(ExactKernel::Point_2(x1, y1));
+      rectangle.push_back(ExactKernel::Point_2(x0, y1));
+      return rectangle;
+    }
+    /// domain ∩ tile (i, j), exactly, for a boundary tile.
+    const std::vector<ExactPolygonWithHoles> &exact_piece(const long i, const long j) const
+    {
+      const std::size_t k = static_cast<std::size_t>(piece_index[index(i, j)]);
+      std::call_once(exact_made[k], [&] {
+        CGAL::intersection(exact_tile(i, j), exact_polygon, std::back_inserter(exact_pieces[k]));
+        // Evaluate the vertices exactly now. A lazy number's interval
+        // shrinks once some computation has needed its exact value, and
+        // to_double() of a later area follows the intervals: left lazy, a
+        // piece shared by many cells would make their areas depend on the
+        // order the threads clip them in.
+        for (const auto &part : exact_pieces[k])
+          {
+            for (const auto &v : part.outer_boundary().vertices())
+              CGAL::exact(v);
+            for (auto hole = part.holes_begin(); hole != part.holes_end(); ++hole)
+              for (const auto &v : hole->vertices())
+                CGAL::exact(v);
+          }
+      });
+      return exact_pieces[k];
+    }
 
     long tile_x(const double x) const
     {
@@ -299,6 +340,8 @@ namespace peridsif::particles
     // is about the number of boundary vertices and the total O(n log n),
     // instead of cutting every tile from the whole domain.
     cut_pieces(0, n_x, 0, n_y, BoostMultiPolygon{polygon});
+    exact_made = std::make_unique<std::once_flag[]>(pieces.size());
+    exact_pieces.assign(pieces.size(), {});
 
     // 3. The other tiles: each 4-connected group of them lies on one side of
     // the boundary (neighbours share an edge that no segment meets); one
@@ -437,26 +480,45 @@ namespace peridsif::particles
     if (all_outside)
       return 0.;
 
-    // A cell that meets the boundary: CGAL's exact Boolean intersection with
-    // the domain. (Boost.Geometry's overlay, without its rescaling, cut some
-    // exactly degenerate lattice cells wrongly: the L-plate's regular lattice
-    // summed to 1.00012 of its area.)
-    {
-      ExactPolygon exact_cell;
-      for (const Point2 &p : polygon)
-        exact_cell.push_back(ExactKernel::Point_2(p.x, p.y));
-      if (exact_cell.is_clockwise_oriented())
-        exact_cell.reverse_orientation();
-      std::vector<ExactPolygonWithHoles> parts;
-      CGAL::intersection(exact_cell, m.exact_polygon, std::back_inserter(parts));
-      ExactKernel::FT exact_area = 0;
+    // A cell that meets the boundary: CGAL's exact Boolean intersection
+    // with the domain, tile by tile (the tiles partition the plane, and the
+    // areas are summed exactly): with domain ∩ tile where the tile meets the
+    // boundary, with the tile where it is inside. (Boost.Geometry's overlay,
+    // without its rescaling, cut some exactly degenerate lattice cells
+    // wrongly: the L-plate's regular lattice summed to 1.00012 of its area.
+    // The whole domain's polygon at once cost 20 times more: a gmsh plate's
+    // ring has hundreds of vertices.)
+    ExactPolygon exact_cell;
+    for (const Point2 &p : polygon)
+      exact_cell.push_back(ExactKernel::Point_2(p.x, p.y));
+    if (exact_cell.is_clockwise_oriented())
+      exact_cell.reverse_orientation();
+    ExactKernel::FT                    exact_area = 0;
+    std::vector<ExactPolygonWithHoles> parts;
+    const auto add = [&](const auto &region) {
+      parts.clear();
+      CGAL::intersection(exact_cell, region, std::back_inserter(parts));
       for (const auto &part : parts)
         {
           exact_area += part.outer_boundary().area();
           for (auto hole = part.holes_begin(); hole != part.holes_end(); ++hole)
             exact_area += hole->area(); // holes are clockwise: negative area
         }
-      return CGAL::to_double(exact_area);
-    }
+    };
+    for (long j = j0; j <= j1; ++j)
+      for (long i = i0; i <= i1; ++i)
+        switch (m.state[m.index(i, j)])
+          {
+          case inside:
+            add(m.exact_tile(i, j));
+            break;
+          case boundary:
+            for (const auto &piece : m.exact_piece(i, j))
+              add(piece);
+            break;
+          default:
+            break;
+          }
+    return CGAL::to_double(exact_area);
   }
 } // namespace peridsif::particles

@@ -82,9 +82,12 @@ namespace peridsif::particles
      * Area of the part of a simple polygon inside the domain (m^2).
      * A polygon whose bounding box touches only inside tiles is not clipped
      * (its shoelace area is returned); otherwise it is intersected, tile by
-     * tile, with domain ∩ tile by boost::geometry::intersection and the
-     * pieces' areas are summed (the tiles partition the plane, so the sum is
-     * exact up to round-off).
+     * tile, with domain ∩ tile (or the tile, where it is inside) by CGAL's
+     * exact Boolean operations, and the pieces' areas are summed exactly
+     * (the tiles partition the plane) and rounded once. Each exact
+     * domain ∩ tile is made, and its vertices evaluated exactly, the first
+     * time a polygon needs it, so the areas do not depend on the order of
+     * the calls.
      * Safe to call from several threads at once (voronoi_volumes() does):
      * it only reads the locator, and CGAL's exact numbers are thread-safe
      * with CGAL_HAS_THREADS.
