@@ -118,10 +118,10 @@ if(PERIDSIF_SANITIZE)
   peridsif_sanitize_test(test_geometry
     "SegmentsIntersect.*:CrackSeparates.*:Domain.HandMadeRectangleWithHole:Domain.CracksAndTips:Plates.InclinedCrack:Plates.LPlate:Plates.Chen:Plates.BadInput:-SegmentsIntersect.SymmetricAndTimed")
   # Voronoi.IndependentOfThreadCount (eight Voronoi diagrams of 12,000
-  # particles) ran past the 900 s limit under the sanitizers; it runs in the
-  # full suite.
+  # particles) ran past the 900 s limit under the sanitizers; it and the
+  # lattice cells on the case plates run in the full suite.
   peridsif_sanitize_test(test_particles
-    "ParticleSet.*:Seeding.SmallIrregularPlateWithHole:Voronoi.*:DomainLocator.*:-Voronoi.ParticleSetOverloadMatches:Voronoi.IndependentOfThreadCount")
+    "ParticleSet.*:Seeding.SmallIrregularPlateWithHole:Voronoi.*:DomainLocator.*:-Voronoi.ParticleSetOverloadMatches:Voronoi.IndependentOfThreadCount:Voronoi.LatticeCellsMatchTheTriangulationOnTheCasePlates")
   peridsif_sanitize_test(test_fracture "*:-InteractionIntegral.RecoversRunningCrackK")
   peridsif_sanitize_test(test_meshfree
     "*:-MlsDiffraction.LambdaChoiceOnCrackTipField:MlsTiming.*")

@@ -350,6 +350,85 @@ TEST(Voronoi, IndependentOfThreadCount)
     }
 }
 
+namespace
+{
+  /// lattice_voronoi_volumes() against voronoi_volumes() on the same points
+  /// (tolerance 0: the squares' corners are computed as the triangulation's
+  /// are, and the rest is the triangulation); returns how many points were
+  /// triangulated.
+  std::size_t expect_lattice_volumes_match(const Domain &domain, const double d,
+                                           const std::string &name)
+  {
+    const DomainLocator       locator(domain, 4. * d);
+    const SeedOptions         o         = options(d, Arrangement::regular);
+    const Lattice             lattice   = lattice_of(locator, o);
+    const std::vector<Point2> positions = seed_positions(locator, o);
+    std::size_t               n_general = 0;
+    const auto fast = lattice_voronoi_volumes(positions, locator, positions.size(), lattice,
+                                              &n_general);
+    const auto reference = voronoi_volumes(positions, locator);
+    EXPECT_EQ(fast.size(), reference.size()) << name;
+    std::size_t n_different = 0;
+    for (std::size_t i = 0; i < std::min(fast.size(), reference.size()); ++i)
+      n_different += fast[i] != reference[i];
+    EXPECT_EQ(n_different, 0u) << name << ": " << positions.size() << " particles";
+    // the squares were used, and the edges were triangulated
+    EXPECT_GT(n_general, 0u) << name;
+    EXPECT_LT(n_general, positions.size()) << name;
+    std::printf("  %-30s %8zu particles, %8zu triangulated\n", name.c_str(), positions.size(),
+                n_general);
+    return n_general;
+  }
+} // namespace
+
+// A plate with a slanted edge (partial rows, exact clipping of the cut
+// cells), 80 spacings across so that some cells are squares: the same
+// volumes, bit for bit; a point moved off the lattice sends every point
+// through the triangulation.
+TEST(Voronoi, LatticeCellsMatchTheTriangulation)
+{
+  Domain domain;
+  domain.rings = {{{0., 0.}, {8. * mm, 0.}, {8. * mm, 7.1 * mm}, {7.3 * mm, 8. * mm}, {0., 8. * mm}}};
+  const double d = 0.1 * mm;
+  expect_lattice_volumes_match(domain, d, "plate with a slanted edge");
+
+  const DomainLocator locator(domain, 4. * d);
+  const SeedOptions   o       = options(d, Arrangement::regular);
+  std::vector<Point2> moved   = seed_positions(locator, o);
+  moved[moved.size() / 2].x += 0.01 * d;
+  std::size_t n_general = 0;
+  const auto  off =
+    lattice_voronoi_volumes(moved, locator, moved.size(), lattice_of(locator, o), &n_general);
+  EXPECT_EQ(n_general, moved.size());
+  EXPECT_EQ(off, voronoi_volumes(moved, locator));
+}
+
+// The plates of the cases, and a piece of case 1's plate (rows 40 to 199 of
+// 240, as a distributed run's neighbourhood): the same volumes, bit for bit.
+// (Too large for the sanitizers' runs.)
+TEST(Voronoi, LatticeCellsMatchTheTriangulationOnTheCasePlates)
+{
+  const Domain rectangle = rectangle_domain(30 * mm, 60 * mm);
+  expect_lattice_volumes_match(rectangle, 0.25 * mm, "rectangle 30x60 mm");
+  expect_lattice_volumes_match(plate_with_hole(), 0.25 * mm, "rectangle with 128-gon hole");
+  expect_lattice_volumes_match(l_shaped_domain(), 0.25 * mm, "L-shape with rounded corner");
+  expect_lattice_volumes_match(chen_plate(), 0.1 * mm, "Chen plate 20x40 mm");
+
+  const double              d = 0.25 * mm;
+  const DomainLocator       locator(rectangle, 4. * d);
+  const SeedOptions         o       = options(d, Arrangement::regular);
+  const Lattice             lattice = lattice_of(locator, o);
+  const std::vector<Point2> all     = seed_positions(locator, o);
+  std::vector<Point2>       piece;
+  for (const auto &p : all)
+    if (p.y > lattice.lower.y + 40 * d && p.y < lattice.lower.y + 200 * d)
+      piece.push_back(p);
+  std::size_t n_general = 0;
+  const auto  fast = lattice_voronoi_volumes(piece, locator, all.size(), lattice, &n_general);
+  EXPECT_EQ(fast, voronoi_volumes(piece, locator, all.size()));
+  EXPECT_LT(n_general, piece.size());
+}
+
 // Hand-made configurations with exact Voronoi volumes. Tolerance 1e-14
 // absolute on volumes of order 1 m^2: round-off of a few operations.
 TEST(Voronoi, ThreeByThreeLatticeInSquare)

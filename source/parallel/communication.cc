@@ -424,7 +424,8 @@ namespace peridsif::parallel
                                                     const std::uint64_t     first_id,
                                                     const std::size_t       n_global,
                                                     const geometry::Domain &domain,
-                                                    const double reach, const double spacing)
+                                                    const double reach, const double spacing,
+                                                    const particles::Lattice *lattice = nullptr)
     {
       const unsigned int n_parts = n_ranks();
       const unsigned int me      = rank();
@@ -599,7 +600,9 @@ namespace peridsif::parallel
       // Voronoi volumes of the piece and its ghosts (their cells lie within
       // a few spacings, inside the neighbourhood), the same tiles as seeding.
       const particles::DomainLocator locator(domain, 4. * spacing);
-      auto volumes = particles::voronoi_volumes(voronoi_points, locator, n_global);
+      auto volumes = lattice ? particles::lattice_voronoi_volumes(voronoi_points, locator,
+                                                                  n_global, *lattice) :
+                               particles::voronoi_volumes(voronoi_points, locator, n_global);
       volumes.resize(n_local);
       local->volumes                          = std::move(volumes);
       const std::vector<std::uint64_t> &owned = owned_id;
@@ -734,7 +737,10 @@ namespace peridsif::parallel
           check(MPI_Send(&draws, 1, MPI_UINT64_T, me + 1, halo_tag + 1, MPI_COMM_WORLD),
                 "the seeding");
       }
-    return distribute_band(std::move(band), first_id, n_global, domain, reach, options.spacing);
+    // a regular lattice's cells away from the edges are its squares
+    return distribute_band(std::move(band), first_id, n_global, domain, reach, options.spacing,
+                           options.arrangement == particles::Arrangement::regular ? &lattice :
+                                                                                    nullptr);
   }
 
   // ------------------------------------------------------------------ Gather

@@ -138,7 +138,11 @@ namespace peridsif::particles
     // Tiles of four spacings: containment and clipping stay local.
     const DomainLocator       locator(domain, 4. * d);
     const std::vector<Point2> positions = seed_positions(locator, options);
-    const std::vector<double> volumes   = voronoi_volumes(positions, locator);
+    // a regular lattice's cells away from the edges are its squares
+    const std::vector<double> volumes =
+      options.arrangement == Arrangement::regular ?
+        lattice_voronoi_volumes(positions, locator, positions.size(), lattice_of(locator, options)) :
+        voronoi_volumes(positions, locator);
 
     ParticleSet particles;
     particles.spacing = d;

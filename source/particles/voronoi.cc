@@ -2,6 +2,7 @@
 #include <peridsif/geometry/domain.h>
 #include <peridsif/particles/domain_locator.h>
 #include <peridsif/particles/particle_set.h>
+#include <peridsif/particles/seeding.h>
 #include <peridsif/particles/voronoi.h>
 
 #include <CGAL/Delaunay_triangulation_2.h>
@@ -22,6 +23,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -357,6 +359,160 @@ namespace peridsif::particles
             volumes[i] = domain.clipped_area(cell);
           }
       });
+    return volumes;
+  }
+
+  std::vector<double> lattice_voronoi_volumes(const std::vector<Point2> &positions,
+                                              const DomainLocator       &domain,
+                                              const std::size_t          n_plate,
+                                              const Lattice             &lattice,
+                                              std::size_t               *n_general)
+  {
+    const std::size_t n = positions.size();
+    const auto general  = [&]() {
+      if (n_general)
+        *n_general = n;
+      return voronoi_volumes(positions, domain, n_plate);
+    };
+    const double d = lattice.spacing;
+    if (n == 0 || !(d > 0.) || lattice.n_x <= 0 || lattice.n_y <= 0)
+      return general();
+    // Each point's lattice index; a point off the lattice (or a non-finite
+    // one) leaves everything to the general path.
+    std::vector<long> column(n), row(n);
+    long              j_lo = lattice.n_y, j_hi = -1;
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        const Point2 &p  = positions[k];
+        const double  fi = std::floor((p.x - lattice.lower.x) / d);
+        const double  fj = std::floor((p.y - lattice.lower.y) / d);
+        if (!(fi >= 0. && fi < double(lattice.n_x) && fj >= 0. && fj < double(lattice.n_y)))
+          return general();
+        const long i = static_cast<long>(fi), j = static_cast<long>(fj);
+        // the coordinates exactly as lattice_points() computes them
+        if (p.x != lattice.lower.x + (static_cast<double>(i) + 0.5) * d ||
+            p.y != lattice.lower.y + (static_cast<double>(j) + 0.5) * d)
+          return general();
+        column[k] = i;
+        row[k]    = j;
+        j_lo      = std::min(j_lo, j);
+        j_hi      = std::max(j_hi, j);
+      }
+    // The points on a grid of the rows they occupy, with a frame of empty
+    // slots, so that neighbours need no bounds checks.
+    const long n_x = lattice.n_x + 2, n_y = j_hi - j_lo + 3;
+    const auto slot = [&](const long i, const long j) {
+      return static_cast<std::size_t>((j - j_lo + 1) * n_x + (i + 1));
+    };
+    constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+    if (n >= none)
+      return general();
+    std::vector<std::uint32_t> grid(static_cast<std::size_t>(n_x * n_y), none);
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        auto &g = grid[slot(column[k], row[k])];
+        if (g != none)
+          return general(); // coincident points: the general path names them
+        g = static_cast<std::uint32_t>(k);
+      }
+    // A point with all eight lattice neighbours present has the square of
+    // the four lattice squares' centres as its cell (each square is a
+    // Delaunay cell: its circumcircle holds no other lattice point). The
+    // others, near the plate's edges and holes, go to the general path with
+    // every point within 30 spacings of them (the neighbourhood on which
+    // voronoi_volumes() gives a point its whole-plate volume bit for bit).
+    std::vector<std::uint8_t> general_point(static_cast<std::size_t>(n_x * n_y), 0);
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        const std::size_t s    = slot(column[k], row[k]);
+        bool              full = true;
+        for (long dj = -1; dj <= 1; ++dj)
+          for (long di = -1; di <= 1; ++di)
+            full = full && grid[s + dj * n_x + di] != none;
+        general_point[s] = !full;
+      }
+    // the neighbourhood: the general points dilated by 30 slots each way
+    // (a running count along the rows, then along the columns)
+    constexpr long            reach = 30;
+    std::vector<std::uint8_t> near(general_point.size(), 0), along(general_point.size(), 0);
+    // out[k] = whether some in[k'] is set, |k' - k| <= reach, along a line of
+    // n entries stride apart
+    const auto dilate = [reach](const std::uint8_t *in, std::uint8_t *out, const long n,
+                                const long stride) {
+      long count = 0;
+      for (long k = 0; k < n + reach; ++k)
+        {
+          if (k < n)
+            count += in[k * stride];
+          if (k - 2 * reach - 1 >= 0)
+            count -= in[(k - 2 * reach - 1) * stride];
+          if (k - reach >= 0 && k - reach < n)
+            out[(k - reach) * stride] = count > 0;
+        }
+    };
+    for (long j = 0; j < n_y; ++j)
+      dilate(general_point.data() + j * n_x, along.data() + j * n_x, n_x, 1);
+    for (long i = 0; i < n_x; ++i)
+      dilate(along.data() + i, near.data() + i, n_y, n_x);
+    // With every fourth point of every fourth row beyond that: an empty
+    // interior would get helper points of its own, and the nearest-point
+    // searches that place them, across the empty region, cost more than the
+    // whole plate. These points are the plate's own, so the neighbourhood
+    // of each general point is still the whole plate's.
+    std::vector<Point2>      subset;
+    std::vector<std::size_t> subset_index;
+    for (std::size_t k = 0; k < n; ++k)
+      if (near[slot(column[k], row[k])] || (column[k] % 4 == 0 && row[k] % 4 == 0))
+        {
+          subset.push_back(positions[k]);
+          subset_index.push_back(k);
+        }
+    if (n_general)
+      *n_general = subset.size();
+    std::vector<double> volumes(n, 0.);
+    if (!subset.empty())
+      {
+        const auto subset_volumes = voronoi_volumes(subset, domain, n_plate);
+        for (std::size_t m = 0; m < subset.size(); ++m)
+          if (general_point[slot(column[subset_index[m]], row[subset_index[m]])])
+            volumes[subset_index[m]] = subset_volumes[m];
+      }
+    // The squares, as voronoi_volumes() forms them: each corner the
+    // circumcentre of its lattice square's three lowest points (x, then y),
+    // the cell counter-clockwise from its lowest vertex, then clipped.
+    // (The lowest-vertex rule matters: the shoelace sum's order changes its
+    // last bits.)
+    const auto corner = [&](const long i, const long j) { // square from lattice (i, j) to (i+1, j+1)
+      const Point2 &a = positions[grid[slot(i, j)]], &b = positions[grid[slot(i, j + 1)]],
+                   &c = positions[grid[slot(i + 1, j)]];
+      const CgalPoint centre =
+        CGAL::circumcenter(CgalPoint(a.x, a.y), CgalPoint(b.x, b.y), CgalPoint(c.x, c.y));
+      return Point2{centre.x(), centre.y()};
+    };
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                      [&](const tbb::blocked_range<std::size_t> &range) {
+                        std::vector<Point2> cell(4);
+                        for (std::size_t k = range.begin(); k != range.end(); ++k)
+                          {
+                            const long i = column[k], j = row[k];
+                            if (general_point[slot(i, j)])
+                              continue;
+                            cell[0]    = corner(i - 1, j - 1);
+                            cell[1]    = corner(i, j - 1);
+                            cell[2]    = corner(i, j);
+                            cell[3]    = corner(i - 1, j);
+                            // the corners' x and y may differ in their last
+                            // bits: start at the lowest one, as there
+                            std::rotate(cell.begin(),
+                                        std::min_element(cell.begin(), cell.end(),
+                                                         [](const Point2 &a, const Point2 &b) {
+                                                           return a.x < b.x ||
+                                                                  (a.x == b.x && a.y < b.y);
+                                                         }),
+                                        cell.end());
+                            volumes[k] = domain.clipped_area(cell);
+                          }
+                      });
     return volumes;
   }
 

@@ -42,6 +42,7 @@ namespace peridsif::particles
 {
   class DomainLocator;
   class ParticleSet;
+  struct Lattice;
 
   /**
    * Voronoi volumes of points, clipped to a domain.
@@ -69,6 +70,25 @@ namespace peridsif::particles
   std::vector<double> voronoi_volumes(const std::vector<Point2> &positions,
                                       const DomainLocator       &domain,
                                       std::size_t                n_plate);
+
+  /**
+   * voronoi_volumes(positions, domain, n_plate), bit for bit, for points of
+   * a regular lattice (each exactly as lattice_points() places it), at a
+   * fraction of the cost. A point whose eight lattice neighbours are all in
+   * @p positions has the square between the four neighbouring lattice
+   * squares' centres as its cell; the cell's corners are computed as
+   * voronoi_volumes() computes them (the circumcentre of each square's three
+   * lowest points) and clipped the same way. Only the other points (near the
+   * edges and holes of the plate, or of a distributed run's piece) go through
+   * the Delaunay triangulation, with every point within 30 spacings of them.
+   * If a point is off the lattice, all of them take the general path.
+   * @param[out] n_general if not null, the number of points triangulated
+   */
+  std::vector<double> lattice_voronoi_volumes(const std::vector<Point2> &positions,
+                                              const DomainLocator       &domain,
+                                              std::size_t                n_plate,
+                                              const Lattice             &lattice,
+                                              std::size_t               *n_general = nullptr);
 
   /// As above for every particle of @p particles (owned and ghosts).
   std::vector<double> voronoi_volumes(const ParticleSet &particles, const geometry::Domain &domain);
