@@ -5,14 +5,49 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#if __has_include(<sys/mman.h>)
+#  include <sys/mman.h> // madvise
+#endif
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <numeric>
 #include <sstream>
 #include <utility>
 
 namespace peridsif::bonds
 {
+  namespace
+  {
+    constexpr std::size_t huge_page = std::size_t(2) << 20;
+    /// Arrays from this size on take huge pages (a few of them at least).
+    constexpr std::size_t huge_threshold = 4 * huge_page;
+  } // namespace
+
+  void *allocate_bond_memory(const std::size_t bytes)
+  {
+    if (bytes < huge_threshold)
+      return ::operator new(bytes);
+    const std::size_t rounded = (bytes + huge_page - 1) / huge_page * huge_page;
+    void             *memory  = std::aligned_alloc(huge_page, rounded);
+    if (!memory)
+      throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    madvise(memory, rounded, MADV_HUGEPAGE); // a hint: ignored where unsupported
+#endif
+    return memory;
+  }
+
+  void release_bond_memory(void *memory, const std::size_t bytes) noexcept
+  {
+    if (bytes < huge_threshold)
+      ::operator delete(memory);
+    else
+      std::free(memory);
+  }
+
   Influence influence_from_string(const std::string &name)
   {
     if (name == "gaussian")
@@ -231,6 +266,7 @@ namespace peridsif::bonds
       });
     std::partial_sum(bonds.offsets.begin(), bonds.offsets.end(), bonds.offsets.begin());
     const std::size_t n_bonds = bonds.offsets[n];
+    // (not zeroed: the chunks below write every entry, and first touch the pages in parallel)
     bonds.neighbours.resize(n_bonds);
     bonds.weight.resize(n_bonds);
     bonds.weight_over_length2.resize(n_bonds);
@@ -327,7 +363,10 @@ namespace peridsif::bonds
     bonds.slot_offset.resize(n_slots);
     bonds.slot_weight.assign(B * n_slots, 0.f);
     bonds.slot_weight_over_length2.assign(B * n_slots, 0.f);
-    std::vector<float> weight(n_bonds - shift), weight_over_length2(n_bonds - shift);
+    if (shift == 0)
+      return; // no padded block: the row layout stays as it is
+    // (every entry is written below: no zeroing)
+    BondArray<float> weight(n_bonds - shift), weight_over_length2(n_bonds - shift);
     tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, n_blocks, 256),
       [&](const tbb::blocked_range<std::size_t> &range) {
@@ -370,8 +409,8 @@ namespace peridsif::bonds
 
   void unpad_blocks(BondList &bonds)
   {
-    const std::size_t  n = bonds.n_particles(), n_bonds = bonds.n_bonds();
-    std::vector<float> weight(n_bonds), weight_over_length2(n_bonds);
+    const std::size_t n = bonds.n_particles(), n_bonds = bonds.n_bonds();
+    BondArray<float>  weight(n_bonds), weight_over_length2(n_bonds); // every entry written
     for (std::size_t i = 0; i < n; ++i)
       std::as_const(bonds).for_each_weight(
         i, [&](const std::uint64_t b, std::uint32_t, const float c, const float c2) {

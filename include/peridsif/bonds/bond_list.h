@@ -41,7 +41,9 @@
 #include <peridsif/base/point.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -76,17 +78,68 @@ namespace peridsif::bonds
     std::size_t n_rows = static_cast<std::size_t>(-1);
   };
 
+  /// Memory for an array of @p bytes bytes: from the heap when small; when
+  /// large, aligned to 2 MiB and offered to the kernel for transparent huge
+  /// pages (Linux's madvise; elsewhere, or with the feature off, ordinary
+  /// pages). Freed with release_bond_memory() and the same size.
+  void *allocate_bond_memory(std::size_t bytes);
+  void  release_bond_memory(void *memory, std::size_t bytes) noexcept;
+
+  /**
+   * std::allocator, except that resize() default-initialises new elements
+   * (leaves numbers unset) instead of zeroing them, and that large arrays
+   * take huge pages where the system offers them (allocate_bond_memory()).
+   * The per-bond arrays are then filled by the threads that build the rows,
+   * so their hundreds of megabytes are first touched in parallel, not
+   * zeroed on one thread, with 512 times fewer page faults; the bond loops
+   * then stream them with fewer TLB misses.
+   */
+  template <typename T>
+  struct DefaultInitAllocator : std::allocator<T>
+  {
+    template <typename U>
+    struct rebind
+    {
+      using other = DefaultInitAllocator<U>;
+    };
+    DefaultInitAllocator() = default;
+    template <typename U>
+    DefaultInitAllocator(const DefaultInitAllocator<U> &) noexcept
+    {}
+    T *allocate(const std::size_t n)
+    {
+      return static_cast<T *>(allocate_bond_memory(n * sizeof(T)));
+    }
+    void deallocate(T *p, const std::size_t n) noexcept
+    {
+      release_bond_memory(p, n * sizeof(T));
+    }
+    template <typename U>
+    void construct(U *p) noexcept(std::is_nothrow_default_constructible_v<U>)
+    {
+      ::new (static_cast<void *>(p)) U;
+    }
+    template <typename U, typename... Args>
+    void construct(U *p, Args &&...args)
+    {
+      ::new (static_cast<void *>(p)) U(std::forward<Args>(args)...);
+    }
+  };
+  /// A per-bond array (see DefaultInitAllocator).
+  template <typename T>
+  using BondArray = std::vector<T, DefaultInitAllocator<T>>;
+
   /// The directed bonds of every particle.
   class BondList
   {
   public:
     std::vector<std::uint64_t> offsets;    ///< n_particles + 1 row starts
-    std::vector<std::uint32_t> neighbours; ///< neighbour j of each bond
+    BondArray<std::uint32_t>   neighbours; ///< neighbour j of each bond
     /// c = omega(|xi|) beta V_j of each bond outside padded blocks (m^2),
     /// bond b of particle i at b - weight_shift[i / block_size].
-    std::vector<float> weight;
+    BondArray<float> weight;
     /// c / |xi|^2 of the same bonds (dimensionless).
-    std::vector<float> weight_over_length2;
+    BondArray<float> weight_over_length2;
     /// Per block: the bonds of the padded blocks before it (absent from weight).
     std::vector<std::uint64_t> weight_shift;
 
