@@ -1,6 +1,7 @@
 #include <peridsif/base/exceptions.h>
 #include <peridsif/dynamics/integrator.h>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -77,29 +78,39 @@ namespace peridsif::dynamics
         distribution->sum(values);
       return values;
     };
+    // (the loops over the components in parallel, their sums in fixed
+    // chunks: the estimate does not depend on the number of threads)
     double lambda = 0.;
     for (unsigned int it = 0; it < n_iterations; ++it)
       {
-        double norm2 = 0.;
-        for (std::size_t k = 0; k < n_owned; ++k)
-          norm2 += v[k] * v[k];
+        double norm2 = chunked_sums<1>(n_owned, [&](const std::size_t k0, const std::size_t k1,
+                                                    std::array<double, 1> &sums) {
+          for (std::size_t k = k0; k < k1; ++k)
+            sums[0] += v[k] * v[k];
+        })[0];
         norm2 = sum({norm2})[0];
         require(norm2 > 0., "no free particle: every displacement is constrained");
         const double scale = 1. / std::sqrt(norm2);
-        for (double &x : v)
-          x *= scale;
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192),
+                          [&](const tbb::blocked_range<std::size_t> &range) {
+                            for (std::size_t k = range.begin(); k != range.end(); ++k)
+                              v[k] *= scale;
+                          });
         forces.evaluate(v, f);
-        double rayleigh = 0., next2 = 0.;
-        for (std::size_t k = 0; k < n; ++k)
-          {
-            const double av = fixed[k] ? 0. : -f[k] / density;
-            if (k < n_owned)
-              {
-                rayleigh += v[k] * av;
-                next2 += av * av;
-              }
-            f[k] = av;
-          }
+        const auto owned = chunked_sums<2>(n, [&](const std::size_t k0, const std::size_t k1,
+                                                  std::array<double, 2> &sums) {
+          for (std::size_t k = k0; k < k1; ++k)
+            {
+              const double av = fixed[k] ? 0. : -f[k] / density;
+              if (k < n_owned)
+                {
+                  sums[0] += v[k] * av;
+                  sums[1] += av * av;
+                }
+              f[k] = av;
+            }
+        });
+        double rayleigh = owned[0], next2 = owned[1];
         const auto sums = sum({rayleigh, next2});
         rayleigh        = sums[0];
         next2           = sums[1];
