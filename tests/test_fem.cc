@@ -84,6 +84,36 @@ namespace
     return file.string();
   }
 
+  /// The Williams square of williams_square_geo(L, angle) meshed by
+  /// create_cracked_mesh() with the given sizes: its triangulation,
+  /// boundary ids, domain and tip frame.
+  struct WilliamsSquare
+  {
+    static constexpr double L = 0.01, angle = 30.;
+    dealii::Triangulation<2>                          triangulation;
+    std::map<std::string, dealii::types::boundary_id> ids;
+    const geometry::Domain                            domain;
+    const fracture::TipFrame                          frame;
+
+    WilliamsSquare(const double element_size, const double tip_element_size,
+                   const double refinement_radius)
+      : domain(mesh(element_size, tip_element_size, refinement_radius))
+      , frame(domain.cracks.at(0).tips.at(0), domain.cracks.at(0).tip_directions.at(0))
+    {}
+
+  private:
+    geometry::Domain mesh(const double element_size, const double tip_element_size,
+                          const double refinement_radius)
+    {
+      fem::FemMeshOptions options;
+      options.geometry.file     = williams_square_geo(L, angle);
+      options.element_size      = element_size;
+      options.tip_element_size  = tip_element_size;
+      options.refinement_radius = refinement_radius;
+      return fem::create_cracked_mesh(options, triangulation, ids);
+    }
+  };
+
   /// Relative difference.
   double relative(const double value, const double reference)
   {
@@ -222,18 +252,13 @@ TEST(FemStatic, ImposedWilliamsFieldGivesItsK)
   // the interaction integral must return the imposed K on every domain.
   // Tolerance 0.5 % (the brief): the only errors are the FE discretisation of
   // the singular field (Q2, tip elements 0.1 mm) and quadrature.
-  const double L = 0.01, angle = 30.;
-  fem::FemMeshOptions options;
-  options.geometry.file     = williams_square_geo(L, angle);
-  options.element_size      = 1e-3;
-  options.tip_element_size  = 1e-4;
-  options.refinement_radius = 4e-3;
-  dealii::Triangulation<2>                          triangulation;
-  std::map<std::string, dealii::types::boundary_id> ids;
-  const auto domain = fem::create_cracked_mesh(options, triangulation, ids);
+  WilliamsSquare square(1e-3, 1e-4, 4e-3);
+  auto          &triangulation = square.triangulation;
+  const auto    &ids           = square.ids;
+  const auto    &domain        = square.domain;
+  const auto    &frame         = square.frame;
   ASSERT_EQ(domain.tips().size(), 1u);
-  const fracture::TipFrame frame(domain.cracks[0].tips[0], domain.cracks[0].tip_directions[0]);
-  EXPECT_NEAR(frame.direction.x, std::cos(angle * M_PI / 180.), 1e-9);
+  EXPECT_NEAR(frame.direction.x, std::cos(WilliamsSquare::angle * M_PI / 180.), 1e-9);
 
   const auto              material = seed_material();
   const fracture::SifPair imposed{1e6, 0.6e6};
@@ -403,19 +428,13 @@ TEST(FemStatic, ConvergesUnderRefinement)
   // energy-norm error, and uniform refinement of a fixed mesh around an
   // r^(1/2) singularity gives an energy error O(h^(1/2)), so O(h) is expected
   // for K; 0.8 leaves room for the pre-asymptotic first level.
-  const double L = 0.01, angle = 30.;
-  const auto   material = seed_material();
+  const auto              material = seed_material();
   const fracture::SifPair imposed{1e6, 0.6e6};
-  const auto   d = fracture::QDomain::make_circle("B", 2e-3, 3e-3);
-  fem::FemMeshOptions options;
-  options.geometry.file     = williams_square_geo(L, angle);
-  options.element_size      = 2e-3;
-  options.tip_element_size  = 5e-4;
-  options.refinement_radius = 4e-3;
-  dealii::Triangulation<2>                          triangulation;
-  std::map<std::string, dealii::types::boundary_id> ids;
-  const auto domain = fem::create_cracked_mesh(options, triangulation, ids);
-  const fracture::TipFrame frame(domain.cracks[0].tips[0], domain.cracks[0].tip_directions[0]);
+  const auto              d = fracture::QDomain::make_circle("B", 2e-3, 3e-3);
+  WilliamsSquare          square(2e-3, 5e-4, 4e-3);
+  auto                   &triangulation = square.triangulation;
+  const auto             &ids           = square.ids;
+  const auto             &frame         = square.frame;
   std::vector<double> errors_I, errors_II;
   for (unsigned int level = 0; level < 4; ++level)
     {
@@ -457,16 +476,9 @@ TEST(FemSamples, StoredShapeFunctionsMatchFEValuesBitForBit)
   // points (internal::CellSampler), bit for bit, for any nodal field, on both
   // rules (the iterated one at the tip and the kinks of q, the plain one
   // elsewhere) and both degrees.
-  const double        L = 0.01, angle = 30.;
-  fem::FemMeshOptions options;
-  options.geometry.file     = williams_square_geo(L, angle);
-  options.element_size      = 1e-3;
-  options.tip_element_size  = 2e-4;
-  options.refinement_radius = 3e-3;
-  dealii::Triangulation<2>                          triangulation;
-  std::map<std::string, dealii::types::boundary_id> ids;
-  const auto domain = fem::create_cracked_mesh(options, triangulation, ids);
-  const fracture::TipFrame frame(domain.cracks[0].tips[0], domain.cracks[0].tip_directions[0]);
+  WilliamsSquare square(1e-3, 2e-4, 3e-3);
+  auto          &triangulation = square.triangulation;
+  const auto    &frame         = square.frame;
   for (const unsigned int degree : {1u, 2u})
     for (const auto &d : {fracture::QDomain::make_circle("A", 1e-3, 2e-3),
                           fracture::QDomain::make_square("C", 2e-3, 4e-3)})
@@ -525,16 +537,10 @@ TEST(FemSamples, LinearFormOfAStationaryTipIsTheInteractionIntegral)
   // and accelerations; it must give fracture::interaction_integral() over
   // the sampled fields, term by term, to round-off (1e-13 of |K|: the same
   // products summed in another order).
-  const double        L = 0.01, angle = 30.;
-  fem::FemMeshOptions options;
-  options.geometry.file     = williams_square_geo(L, angle);
-  options.element_size      = 1e-3;
-  options.tip_element_size  = 2e-4;
-  options.refinement_radius = 3e-3;
-  dealii::Triangulation<2>                          triangulation;
-  std::map<std::string, dealii::types::boundary_id> ids;
-  const auto domain = fem::create_cracked_mesh(options, triangulation, ids);
-  const fracture::TipFrame frame(domain.cracks[0].tips[0], domain.cracks[0].tip_directions[0]);
+  WilliamsSquare square(1e-3, 2e-4, 3e-3);
+  auto          &triangulation = square.triangulation;
+  const auto    &ids           = square.ids;
+  const auto    &frame         = square.frame;
   const auto               material = seed_material();
   const fracture::SifPair  imposed{1e6, 0.6e6};
   fem::ElasticModel<2>     model(triangulation, material, 5000., 2);
