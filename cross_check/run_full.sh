@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The full-resolution cross-checks behind the README's tables (not part of CI:
-# about 45 minutes on two cores for the stationary cases; the running cracks of
-# cases 5 and 6 add about 40: 29 and 8 minutes measured with their own commands,
-# see README.md). Each case at the resolution of CASES.md, the
+# 21 minutes on two cores, of which cases 1 to 4 take 4.5 and the running cracks
+# of cases 5 and 6 10.7 and 2.8; see README.md). Each case at the resolution of
+# CASES.md, the
 # convergence of case 1 (PD at d = 0.2, 0.1, 0.05 mm against the FEM run) and
 # the FEM's own change under one refinement; then the tables, into
 # OUTDIR/README_table.md.
