@@ -382,19 +382,22 @@ namespace
 } // namespace
 
 // A plate with a slanted edge (partial rows, exact clipping of the cut
-// cells), 80 spacings across so that some cells are squares: the same
-// volumes, bit for bit; a point moved off the lattice sends every point
-// through the triangulation.
+// cells), 75 spacings across so that some cells are squares: the same
+// volumes, bit for bit. A point moved off the lattice (of a smaller plate)
+// sends every point through the triangulation. (The sanitizers' runs take
+// 3.2 minutes for it: CGAL's exact clipping of the 1,200 boundary cells of
+// each set is slow under UBSan's vptr checks.)
 TEST(Voronoi, LatticeCellsMatchTheTriangulation)
 {
   Domain domain;
-  domain.rings = {{{0., 0.}, {8. * mm, 0.}, {8. * mm, 7.1 * mm}, {7.3 * mm, 8. * mm}, {0., 8. * mm}}};
+  domain.rings = {{{0., 0.}, {7.5 * mm, 0.}, {7.5 * mm, 7.1 * mm}, {7.1 * mm, 7.5 * mm}, {0., 7.5 * mm}}};
   const double d = 0.1 * mm;
   expect_lattice_volumes_match(domain, d, "plate with a slanted edge");
 
+  domain.rings = {{{0., 0.}, {2. * mm, 0.}, {2. * mm, 1.5 * mm}, {1.5 * mm, 2. * mm}, {0., 2. * mm}}};
   const DomainLocator locator(domain, 4. * d);
-  const SeedOptions   o       = options(d, Arrangement::regular);
-  std::vector<Point2> moved   = seed_positions(locator, o);
+  const SeedOptions   o     = options(d, Arrangement::regular);
+  std::vector<Point2> moved = seed_positions(locator, o);
   moved[moved.size() / 2].x += 0.01 * d;
   std::size_t n_general = 0;
   const auto  off =
