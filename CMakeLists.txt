@@ -20,6 +20,14 @@ if(PERIDSIF_SANITIZE)
   endif()
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # The two files that do CGAL's exact clipping and triangulation: without the
+  # vptr check. Every operation on an exact (lazy) number goes through virtual
+  # calls, and each check there costs a system call (the check's memory probe);
+  # this made the sanitizer stage three times slower once the clipping worked
+  # tile by tile. The reports the check gives there are CGAL's own downcasts
+  # (tests/ubsan.supp); all the other checks stay on in these files too.
+  set_source_files_properties(source/particles/domain_locator.cc source/particles/voronoi.cc
+    PROPERTIES COMPILE_OPTIONS "-fno-sanitize=vptr")
 endif()
 
 include(GNUInstallDirs)

@@ -117,11 +117,12 @@ if(PERIDSIF_SANITIZE)
   # Times: a few seconds to a minute each under the sanitizers (see README).
   peridsif_sanitize_test(test_geometry
     "SegmentsIntersect.*:CrackSeparates.*:Domain.HandMadeRectangleWithHole:Domain.CracksAndTips:Plates.InclinedCrack:Plates.LPlate:Plates.Chen:Plates.BadInput:-SegmentsIntersect.SymmetricAndTimed")
-  # Voronoi.IndependentOfThreadCount (eight Voronoi diagrams of 12,000
-  # particles) ran past the 900 s limit under the sanitizers; it and the
-  # lattice cells on the case plates run in the full suite.
+  # The Voronoi tests (2.5 minutes; the CGAL files are built without the
+  # vptr check, see ../CMakeLists.txt), but for the lattice cells on the
+  # four case plates (another 100 s, the same code as the smaller lattice
+  # tests), which the full suite runs.
   peridsif_sanitize_test(test_particles
-    "ParticleSet.*:Seeding.SmallIrregularPlateWithHole:Voronoi.*:DomainLocator.*:-Voronoi.ParticleSetOverloadMatches:Voronoi.IndependentOfThreadCount:Voronoi.LatticeCellsMatchTheTriangulationOnTheCasePlates")
+    "ParticleSet.*:Seeding.SmallIrregularPlateWithHole:Voronoi.*:DomainLocator.*:-Voronoi.LatticeCellsMatchTheTriangulationOnTheCasePlates")
   peridsif_sanitize_test(test_fracture "*:-InteractionIntegral.RecoversRunningCrackK")
   peridsif_sanitize_test(test_meshfree
     "*:-MlsDiffraction.LambdaChoiceOnCrackTipField:MlsTiming.*")
@@ -160,8 +161,7 @@ if(PERIDSIF_MPIRUN AND TARGET peridsif_parallel)
   # already unloaded, whose frames have no names to suppress them by.
   if(PERIDSIF_SANITIZE)
     add_test(NAME sanitize.test_parallel_np2
-      COMMAND ${PERIDSIF_MPIRUN} --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:test_parallel>
-              --gtest_filter=-*Irregular) # (2 minutes each under the sanitizers; the same code)
+      COMMAND ${PERIDSIF_MPIRUN} --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:test_parallel>)
     set(environment ${PERIDSIF_SANITIZER_ENVIRONMENT})
     list(TRANSFORM environment REPLACE "detect_leaks=1" "detect_leaks=0")
     set_tests_properties(sanitize.test_parallel_np2 PROPERTIES LABELS sanitize TIMEOUT 900
