@@ -80,15 +80,21 @@ namespace peridsif::dynamics
     };
     // (the loops over the components in parallel, their sums in fixed
     // chunks: the estimate does not depend on the number of threads)
-    double lambda = 0.;
+    // (after the first iteration |v|^2 is the previous iteration's next2:
+    // the same squares, summed in the same chunks and the same order)
+    double lambda = 0., next2 = 0.;
     for (unsigned int it = 0; it < n_iterations; ++it)
       {
-        double norm2 = chunked_sums<1>(n_owned, [&](const std::size_t k0, const std::size_t k1,
-                                                    std::array<double, 1> &sums) {
-          for (std::size_t k = k0; k < k1; ++k)
-            sums[0] += v[k] * v[k];
-        })[0];
-        norm2 = sum({norm2})[0];
+        double norm2 = next2;
+        if (it == 0)
+          {
+            norm2 = chunked_sums<1>(n_owned, [&](const std::size_t k0, const std::size_t k1,
+                                                 std::array<double, 1> &sums) {
+              for (std::size_t k = k0; k < k1; ++k)
+                sums[0] += v[k] * v[k];
+            })[0];
+            norm2 = sum({norm2})[0];
+          }
         require(norm2 > 0., "no free particle: every displacement is constrained");
         const double scale = 1. / std::sqrt(norm2);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192),
@@ -110,10 +116,9 @@ namespace peridsif::dynamics
               f[k] = av;
             }
         });
-        double rayleigh = owned[0], next2 = owned[1];
-        const auto sums = sum({rayleigh, next2});
-        rayleigh        = sums[0];
-        next2           = sums[1];
+        const auto   sums     = sum({owned[0], owned[1]});
+        const double rayleigh = sums[0];
+        next2                 = sums[1];
         lambda = std::max(lambda, rayleigh);
         std::swap(v, f);
         if (next2 == 0.)
