@@ -409,21 +409,22 @@ namespace peridsif::meshfree
               " particles given; the quadratic basis needs at least 6");
     require(particles.size() < std::numeric_limits<unsigned int>::max(),
             "MLS: too many particles for 32-bit indices");
+    // (the messages are built only for a point that fails: formatting one
+    // for every point was a third of a running tip's rebuild)
+    const auto finite = [](const Point2 &p) { return std::isfinite(p.x) && std::isfinite(p.y); };
     for (const Point2 &p : particles)
-      require(std::isfinite(p.x) && std::isfinite(p.y),
-              "MLS: a particle has a non-finite position " + point_string(p));
+      if (!finite(p))
+        throw Error("MLS: a particle has a non-finite position " + point_string(p));
     for (const Point2 &p : evaluation_points)
-      require(std::isfinite(p.x) && std::isfinite(p.y),
-              "MLS: an evaluation point is not finite: " + point_string(p));
+      if (!finite(p))
+        throw Error("MLS: an evaluation point is not finite: " + point_string(p));
     for (const MlsCrack &crack : cracks)
       {
         for (const Segment2 &s : crack.segments)
-          require(std::isfinite(s.a.x) && std::isfinite(s.a.y) && std::isfinite(s.b.x) &&
-                    std::isfinite(s.b.y),
-                  "MLS: a crack segment has a non-finite end");
+          require(finite(s.a) && finite(s.b), "MLS: a crack segment has a non-finite end");
         for (const Point2 &t : crack.tips)
-          require(std::isfinite(t.x) && std::isfinite(t.y),
-                  "MLS: a crack tip is not finite: " + point_string(t));
+          if (!finite(t))
+            throw Error("MLS: a crack tip is not finite: " + point_string(t));
       }
 
     const CellGrid    grid(particles, options.support_radius);
