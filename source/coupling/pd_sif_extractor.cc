@@ -6,6 +6,9 @@
 #include <peridsif/parallel/communication.h>
 #include <peridsif/solver/pd_solver.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -35,6 +38,36 @@ namespace peridsif::coupling
             geometry::orientation(s.a, s.b, p) == 0)
           return true;
       return false;
+    }
+
+    /**
+     * The particles among the first @p n at @p positions (interleaved) that
+     * lie within @p reach of @p centre, in ascending order. A running tip's
+     * samples are rebuilt at every output time, and this scan of the whole
+     * plate was the rebuild's serial part: it runs over fixed chunks in
+     * parallel (the list does not depend on the threads) and compares
+     * squared distances.
+     */
+    std::vector<unsigned int> particles_within(const std::vector<double> &positions,
+                                               const std::size_t n, const Point2 &centre,
+                                               const double reach)
+    {
+      constexpr std::size_t                  chunk    = 16384;
+      const std::size_t                      n_chunks = (n + chunk - 1) / chunk;
+      std::vector<std::vector<unsigned int>> found(n_chunks);
+      const double                           reach2 = reach * reach;
+      tbb::parallel_for(std::size_t(0), n_chunks, [&](const std::size_t c) {
+        for (std::size_t i = c * chunk; i < std::min(n, (c + 1) * chunk); ++i)
+          {
+            const double dx = positions[2 * i] - centre.x, dy = positions[2 * i + 1] - centre.y;
+            if (dx * dx + dy * dy <= reach2)
+              found[c].push_back(static_cast<unsigned int>(i));
+          }
+      });
+      std::vector<unsigned int> all;
+      for (const auto &list : found)
+        all.insert(all.end(), list.begin(), list.end());
+      return all;
     }
 
     fracture::PlaneCondition to_fracture(const PlaneCondition plane)
@@ -235,17 +268,13 @@ namespace peridsif::coupling
         // on a crack line stays, at its own position: the crack rule
         // (geometry::crack_separates), shared by the bonds and the MLS,
         // puts it on the crack's left face in both.
-        const double              reach = q.support_radius() + R * (1. + 1e-9);
-        std::vector<Point2>       cloud;
-        std::vector<unsigned int> cloud_particle;
-        for (std::size_t i = 0; i < m_n_particles; ++i)
-          {
-            const Point2 x{positions[2 * i], positions[2 * i + 1]};
-            if ((x - frame.tip).norm() > reach)
-              continue;
-            cloud.push_back(x);
-            cloud_particle.push_back(static_cast<unsigned int>(i));
-          }
+        // (the margin covers the round-off of the squared distances)
+        const double reach = q.support_radius() + R * (1. + 1e-9);
+        std::vector<unsigned int> cloud_particle =
+          particles_within(positions, m_n_particles, frame.tip, reach);
+        std::vector<Point2> cloud(cloud_particle.size());
+        for (std::size_t c = 0; c < cloud.size(); ++c)
+          cloud[c] = {positions[2 * cloud_particle[c]], positions[2 * cloud_particle[c] + 1]};
         std::vector<Point2> points;
         auto               &s = block.samples;
         if (m_parameters.integration == DsifParameters::Integration::particles)
@@ -434,68 +463,73 @@ namespace peridsif::coupling
           }
         s.velocity.resize(running ? m : 0);
         s.velocity_gradient.resize(running ? m : 0);
-        for (std::size_t p = 0; p < m; ++p)
-          {
-            // grad u = sum_I u_I (x) grad phi_I; sigma, a, v = sum_I phi_I (.)_I;
-            // grad v = sum_I v_I (x) grad phi_I
-            double g[4] = {0., 0., 0., 0.}, sigma[4] = {0., 0., 0., 0.}, a[2] = {0., 0.};
-            double v[2] = {0., 0.}, gv[4] = {0., 0., 0., 0.};
-            for (std::size_t e = shape.offsets[p]; e < shape.offsets[p + 1]; ++e)
-              {
-                const std::size_t I  = shape.particle[e];
-                const double      ux = u[2 * I], uy = u[2 * I + 1];
-                g[0] += ux * shape.dx[e];
-                g[1] += ux * shape.dy[e];
-                g[2] += uy * shape.dx[e];
-                g[3] += uy * shape.dy[e];
-                if (running)
-                  {
-                    const double vx = velocity[2 * I], vy = velocity[2 * I + 1];
-                    gv[0] += vx * shape.dx[e];
-                    gv[1] += vx * shape.dy[e];
-                    gv[2] += vy * shape.dx[e];
-                    gv[3] += vy * shape.dy[e];
-                    if (!nodal)
-                      {
-                        v[0] += shape.value[e] * vx;
-                        v[1] += shape.value[e] * vy;
-                      }
-                  }
-                if (!nodal)
-                  {
-                    const double phi = shape.value[e];
-                    if (collapsed)
-                      for (int k = 0; k < 4; ++k)
-                        sigma[k] += phi * collapsed_stress[4 * I + k];
-                    if (dynamic)
-                      {
-                        a[0] += phi * acceleration[2 * I];
-                        a[1] += phi * acceleration[2 * I + 1];
-                      }
-                  }
-              }
-            if (nodal)
-              {
-                const std::size_t i = block.particle[p];
-                if (collapsed)
-                  for (int k = 0; k < 4; ++k)
-                    sigma[k] = collapsed_stress[4 * i + k];
-                if (dynamic)
-                  a[0] = acceleration[2 * i], a[1] = acceleration[2 * i + 1];
-                if (running)
-                  v[0] = velocity[2 * i], v[1] = velocity[2 * i + 1];
-              }
-            s.displacement_gradient[p] = {{g[0], g[1], g[2], g[3]}};
-            s.stress[p] = collapsed ? Tensor2{{sigma[0], sigma[1], sigma[2], sigma[3]}}
-                                    : m_material.stress(s.displacement_gradient[p]);
-            if (dynamic)
-              s.acceleration[p] = {a[0], a[1]};
-            if (running)
-              {
-                s.velocity[p]          = {v[0], v[1]};
-                s.velocity_gradient[p] = {{gv[0], gv[1], gv[2], gv[3]}};
-              }
-          }
+        // (each sample on its own: in parallel, the same sums as in order)
+        const auto sample = [&](const std::size_t p) {
+          // grad u = sum_I u_I (x) grad phi_I; sigma, a, v = sum_I phi_I (.)_I;
+          // grad v = sum_I v_I (x) grad phi_I
+          double g[4] = {0., 0., 0., 0.}, sigma[4] = {0., 0., 0., 0.}, a[2] = {0., 0.};
+          double v[2] = {0., 0.}, gv[4] = {0., 0., 0., 0.};
+          for (std::size_t e = shape.offsets[p]; e < shape.offsets[p + 1]; ++e)
+            {
+              const std::size_t I  = shape.particle[e];
+              const double      ux = u[2 * I], uy = u[2 * I + 1];
+              g[0] += ux * shape.dx[e];
+              g[1] += ux * shape.dy[e];
+              g[2] += uy * shape.dx[e];
+              g[3] += uy * shape.dy[e];
+              if (running)
+                {
+                  const double vx = velocity[2 * I], vy = velocity[2 * I + 1];
+                  gv[0] += vx * shape.dx[e];
+                  gv[1] += vx * shape.dy[e];
+                  gv[2] += vy * shape.dx[e];
+                  gv[3] += vy * shape.dy[e];
+                  if (!nodal)
+                    {
+                      v[0] += shape.value[e] * vx;
+                      v[1] += shape.value[e] * vy;
+                    }
+                }
+              if (!nodal)
+                {
+                  const double phi = shape.value[e];
+                  if (collapsed)
+                    for (int k = 0; k < 4; ++k)
+                      sigma[k] += phi * collapsed_stress[4 * I + k];
+                  if (dynamic)
+                    {
+                      a[0] += phi * acceleration[2 * I];
+                      a[1] += phi * acceleration[2 * I + 1];
+                    }
+                }
+            }
+          if (nodal)
+            {
+              const std::size_t i = block.particle[p];
+              if (collapsed)
+                for (int k = 0; k < 4; ++k)
+                  sigma[k] = collapsed_stress[4 * i + k];
+              if (dynamic)
+                a[0] = acceleration[2 * i], a[1] = acceleration[2 * i + 1];
+              if (running)
+                v[0] = velocity[2 * i], v[1] = velocity[2 * i + 1];
+            }
+          s.displacement_gradient[p] = {{g[0], g[1], g[2], g[3]}};
+          s.stress[p]                = collapsed ? Tensor2{{sigma[0], sigma[1], sigma[2], sigma[3]}}
+                                                 : m_material.stress(s.displacement_gradient[p]);
+          if (dynamic)
+            s.acceleration[p] = {a[0], a[1]};
+          if (running)
+            {
+              s.velocity[p]          = {v[0], v[1]};
+              s.velocity_gradient[p] = {{gv[0], gv[1], gv[2], gv[3]}};
+            }
+        };
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 128),
+                          [&](const tbb::blocked_range<std::size_t> &range) {
+                            for (std::size_t p = range.begin(); p != range.end(); ++p)
+                              sample(p);
+                          });
         const auto  &frame = m_frames[block.tip];
         const double exclusion =
             std::min(m_parameters.near_tip_exclusion * m_horizon, block.q_domain.inner_radius());

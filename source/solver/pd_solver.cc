@@ -6,6 +6,9 @@
 #include <peridsif/particles/seeding.h>
 #include <peridsif/solver/pd_solver.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <chrono>
 #include <cmath>
 #include <iomanip>
@@ -638,12 +641,18 @@ namespace peridsif::solver
     const std::size_t n2 = m_state.displacement.size();
     m_mid.resize(n2);
     m_half.resize(n2);
-    for (std::size_t k = 0; k < n2; ++k)
-      m_half[k] = 0.5 * dt * m_state.velocity[k];
+    // (elementwise, in parallel: these ran at every step that cuts a bond)
+    const auto each = [n2](const auto &body) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n2, 16384),
+                        [&body](const tbb::blocked_range<std::size_t> &range) {
+                          for (std::size_t k = range.begin(); k != range.end(); ++k)
+                            body(k);
+                        });
+    };
+    each([&](const std::size_t k) { m_half[k] = 0.5 * dt * m_state.velocity[k]; });
     if (m_local) // the ghosts' velocities live with their owners
       m_forces->update_ghosts(m_half);
-    for (std::size_t k = 0; k < n2; ++k)
-      m_mid[k] = m_state.displacement[k] - m_half[k];
+    each([&](const std::size_t k) { m_mid[k] = m_state.displacement[k] - m_half[k]; });
   }
 
   double PdSolver::step_energy(const std::vector<std::uint32_t> &particles) const
