@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -99,11 +100,13 @@ namespace peridsif::meshfree
       }
 
       /// Append to @p found the indices of the points within @p radius of x
-      /// (strictly less), in increasing order.
+      /// (strictly less), in increasing order. @p marks: a work array of
+      /// (points.size() + 63) / 64 zero words, left zero.
       void query(const std::vector<Point2>  &points,
                  const Point2               &x,
                  const double                radius,
-                 std::vector<unsigned int> &found) const
+                 std::vector<unsigned int> &found,
+                 std::vector<std::uint64_t> &marks) const
       {
         found.clear();
         const double r2 = radius * radius;
@@ -125,7 +128,23 @@ namespace peridsif::meshfree
                 if ((points[cell_points[k]] - x).norm_square() < r2)
                   found.push_back(cell_points[k]);
             }
-        std::sort(found.begin(), found.end());
+        // In increasing order: the indices (each found once) marked in a
+        // bit set and read back word by word over their range (std::sort
+        // here was a fifth of the MLS's time).
+        if (found.empty())
+          return;
+        const auto [lowest, highest] = std::minmax_element(found.begin(), found.end());
+        const std::size_t first = *lowest / 64, last = *highest / 64;
+        for (const unsigned int i : found)
+          marks[i / 64] |= std::uint64_t(1) << (i % 64);
+        found.clear();
+        for (std::size_t w = first; w <= last; ++w)
+          {
+            for (std::uint64_t bits = marks[w]; bits != 0; bits &= bits - 1)
+              found.push_back(static_cast<unsigned int>(64 * w) +
+                              static_cast<unsigned int>(__builtin_ctzll(bits)));
+            marks[w] = 0;
+          }
       }
 
     private:
@@ -161,7 +180,8 @@ namespace peridsif::meshfree
     /// Scratch space of one work block, reused for each of its points.
     struct Scratch
     {
-      std::vector<unsigned int> candidates;
+      std::vector<unsigned int>  candidates;
+      std::vector<std::uint64_t> marks; ///< CellGrid::query's bit set
       std::vector<NearSegment>  near_segments;
       std::vector<Neighbour>    neighbours;
     };
@@ -244,7 +264,8 @@ namespace peridsif::meshfree
     {
       const double R = options.support_radius;
       const double h = R; // basis scale
-      grid.query(particles, x, R, scratch.candidates);
+      scratch.marks.resize((particles.size() + 63) / 64); // (zero when new; left zero)
+      grid.query(particles, x, R, scratch.candidates, scratch.marks);
 
       scratch.near_segments.clear();
       for (std::size_t c = 0; c < cracks.size(); ++c)
@@ -284,23 +305,40 @@ namespace peridsif::meshfree
 
       // Moment matrix and its derivatives (symmetric; full storage, so the
       // same in row- and column-major order).
-      std::array<double, n_basis * n_basis> a{}, a_x{}, a_y{};
-      for (const Neighbour &n : scratch.neighbours)
+      // The upper triangles' 21 entries are summed side by side (padded to
+      // 24, a whole number of vectors), so that the sums stay in vector
+      // registers; they were stored and loaded at every neighbour. Each
+      // entry's terms are added in neighbour order, as before.
+      constexpr unsigned int n_upper = n_basis * (n_basis + 1) / 2, n_packed = 24;
+      constexpr auto         upper   = [] {
+        std::array<std::array<unsigned int, 2>, n_packed> rc{};
+        unsigned int                                      k = 0;
         for (unsigned int r = 0; r < n_basis; ++r)
           for (unsigned int c = r; c < n_basis; ++c)
+            rc[k++] = {{r, c}};
+        return rc; // (the padding: entry (0, 0) again, never read)
+      }();
+      std::array<double, n_packed> m{}, m_x{}, m_y{};
+      for (const Neighbour &n : scratch.neighbours)
+        {
+          std::array<double, n_packed> pp;
+          for (unsigned int k = 0; k < n_packed; ++k)
+            pp[k] = n.p[upper[k][0]] * n.p[upper[k][1]];
+          for (unsigned int k = 0; k < n_packed; ++k)
             {
-              const double pp = n.p[r] * n.p[c];
-              a[r * n_basis + c] += n.weight * pp;
-              a_x[r * n_basis + c] += n.weight_x * pp;
-              a_y[r * n_basis + c] += n.weight_y * pp;
+              m[k] += n.weight * pp[k];
+              m_x[k] += n.weight_x * pp[k];
+              m_y[k] += n.weight_y * pp[k];
             }
-      for (unsigned int r = 0; r < n_basis; ++r)
-        for (unsigned int c = 0; c < r; ++c)
-          {
-            a[r * n_basis + c]   = a[c * n_basis + r];
-            a_x[r * n_basis + c] = a_x[c * n_basis + r];
-            a_y[r * n_basis + c] = a_y[c * n_basis + r];
-          }
+        }
+      std::array<double, n_basis * n_basis> a, a_x, a_y;
+      for (unsigned int k = 0; k < n_upper; ++k)
+        {
+          const unsigned int r = upper[k][0], c = upper[k][1];
+          a[r * n_basis + c] = a[c * n_basis + r] = m[k];
+          a_x[r * n_basis + c] = a_x[c * n_basis + r] = m_x[k];
+          a_y[r * n_basis + c] = a_y[c * n_basis + r] = m_y[k];
+        }
       const Eigen::Map<const Matrix6> A(a.data()), A_x(a_x.data()), A_y(a_y.data());
 
       // Cholesky A = L L^T; it fails on a pivot that is not positive (A
