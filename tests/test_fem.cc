@@ -18,12 +18,15 @@
 #include <peridsif/growth/crack_growth.h>
 
 #include "../source/fem/fem_internal.h"
+#include "../source/fem/ldl_solve.h"
 
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/fe/fe_q.h>
 #include <deal.II/fe/mapping_q.h>
 
+#include <cholmod.h>
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -1273,4 +1276,128 @@ TEST(FemRunning, FrontAndBackTipsOfACentreCrackAgree)
   std::cout << "case 6 coarse: the tips' K_I differ by " << 100. * rms << " % RMS, at most "
             << 100. * worst / peak << " % of the peak\n";
   EXPECT_LT(rms, 0.03);
+}
+
+TEST(LdlSolve, MatchesCholmodAndIsTheSameForAnyThreadCount)
+{
+  // A 70 x 70 grid's SPD matrix (a 5-point stencil with varying
+  // coefficients plus a mass-like diagonal), factorised by CHOLMOD as the
+  // FEM does (nested dissection, simplicial LDL^T). The two-thread solve
+  // against CHOLMOD's own: both apply the same factor, in other orders of
+  // summation, to a matrix of condition number about 10, so they agree to a
+  // few units of round-off: 1e-13 of the solution's size. The residual
+  // likewise. One thread and two give the same bits.
+  const int  n_side = 70, n = n_side * n_side;
+  const auto id = [n_side](const int x, const int y) { return y * n_side + x; };
+  std::vector<std::vector<std::pair<int, double>>> columns(n); // lower triangle
+  std::vector<std::vector<std::pair<int, double>>> full(n);
+  for (int y = 0; y < n_side; ++y)
+    for (int x = 0; x < n_side; ++x)
+      {
+        const int  i    = id(x, y);
+        double     diag = 1.5 + 0.5 * std::sin(0.1 * i);
+        const auto link = [&](const int j) {
+          const double c = 1. + 0.3 * std::cos(0.07 * (i + j));
+          diag += c;
+          if (j > i)
+            columns[i].emplace_back(j, -c);
+          full[i].emplace_back(j, -c);
+        };
+        if (x > 0)
+          link(id(x - 1, y));
+        if (x + 1 < n_side)
+          link(id(x + 1, y));
+        if (y > 0)
+          link(id(x, y - 1));
+        if (y + 1 < n_side)
+          link(id(x, y + 1));
+        columns[i].emplace_back(i, diag);
+        full[i].emplace_back(i, diag);
+      }
+  cholmod_common common;
+  cholmod_start(&common);
+  std::size_t nnz = 0;
+  for (auto &c : columns)
+    {
+      std::sort(c.begin(), c.end());
+      nnz += c.size();
+    }
+  cholmod_sparse *a = cholmod_allocate_sparse(n, n, nnz, 1, 1, -1, CHOLMOD_REAL, &common);
+  ASSERT_NE(a, nullptr);
+  std::size_t k = 0;
+  for (int j = 0; j < n; ++j)
+    {
+      static_cast<int *>(a->p)[j] = int(k);
+      for (const auto &[row, value] : columns[j])
+        {
+          static_cast<int *>(a->i)[k]    = row;
+          static_cast<double *>(a->x)[k] = value;
+          ++k;
+        }
+    }
+  static_cast<int *>(a->p)[n] = int(k);
+  common.nmethods             = 1;
+  common.method[0].ordering   = CHOLMOD_NESDIS;
+  common.supernodal           = CHOLMOD_SIMPLICIAL;
+  cholmod_factor *factor      = cholmod_analyze(a, &common);
+  ASSERT_NE(factor, nullptr);
+  cholmod_factorize(a, factor, &common);
+  ASSERT_EQ(common.status, CHOLMOD_OK);
+
+  cholmod_dense      *b = cholmod_allocate_dense(n, 1, n, CHOLMOD_REAL, &common);
+  std::vector<double> rhs(n);
+  for (int i = 0; i < n; ++i)
+    rhs[i] = static_cast<double *>(b->x)[i] = std::cos(0.013 * i * i) + 0.1 * (i % 7);
+  cholmod_dense *reference = cholmod_solve(CHOLMOD_A, factor, b, &common);
+  ASSERT_NE(reference, nullptr);
+
+  fem::internal::LdlSolve solver(
+      n, static_cast<const int *>(factor->p), static_cast<const int *>(factor->i),
+      static_cast<const int *>(factor->nz), static_cast<const double *>(factor->x),
+      static_cast<const int *>(factor->Perm));
+  std::printf("[ measured ] %zu pieces, the larger thread group %.3f of the factor\n",
+              solver.n_pieces(), solver.largest_share());
+  EXPECT_GE(solver.n_pieces(), 2u);
+  EXPECT_LT(solver.largest_share(), 0.6);
+
+  std::vector<double> x2 = rhs, x1 = rhs;
+  solver.solve(x2.data());
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    solver.solve(x1.data());
+  }
+  EXPECT_EQ(x1, x2);
+  double size = 0., difference = 0., residual = 0., rhs_size = 0.;
+  for (int i = 0; i < n; ++i)
+    {
+      const double r = static_cast<double *>(reference->x)[i];
+      size           = std::max(size, std::abs(r));
+      difference     = std::max(difference, std::abs(x2[i] - r));
+      double ax      = 0.;
+      for (const auto &[j, v] : full[i])
+        ax += v * x2[j];
+      residual = std::max(residual, std::abs(ax - rhs[i]));
+      rhs_size = std::max(rhs_size, std::abs(rhs[i]));
+    }
+  std::printf("[ measured ] against CHOLMOD %.2e, residual %.2e (relative)\n", difference / size,
+              residual / rhs_size);
+  EXPECT_LT(difference, 1e-13 * size);
+  EXPECT_LT(residual, 1e-13 * rhs_size);
+
+  // a column without its diagonal first is refused
+  std::vector<int> p(static_cast<const int *>(factor->p),
+                     static_cast<const int *>(factor->p) + n + 1);
+  std::vector<int> rows(static_cast<const int *>(factor->i),
+                        static_cast<const int *>(factor->i) + factor->nzmax);
+  rows[p[0]] = 1;
+  EXPECT_THROW(fem::internal::LdlSolve(
+                   n, p.data(), rows.data(), static_cast<const int *>(factor->nz),
+                   static_cast<const double *>(factor->x), static_cast<const int *>(factor->Perm)),
+               Error);
+
+  cholmod_free_dense(&reference, &common);
+  cholmod_free_dense(&b, &common);
+  cholmod_free_factor(&factor, &common);
+  cholmod_free_sparse(&a, &common);
+  cholmod_finish(&common);
 }

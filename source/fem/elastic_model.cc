@@ -10,6 +10,7 @@
 #include <peridsif/fracture/analytic.h>
 
 #include "fem_internal.h"
+#include "ldl_solve.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/quadrature_lib.h>
@@ -67,6 +68,9 @@ namespace peridsif::fem
      * supernodal LL^T of its default AMD ordering (6.0 against 6.9 million on
      * the L-plate's 86186 DoFs), and no calls into the reference BLAS, which
      * the supernodal solve spends its time in: a third less time per solve.
+     * The solves themselves are LdlSolve's (ldl_solve.h): the factor's
+     * independent subtrees on two threads, 1.5 times faster than CHOLMOD's
+     * one-thread solve on the L-plate and cases 1 and 5.
      */
     class CholeskySolver
     {
@@ -126,17 +130,22 @@ namespace peridsif::fem
                 "CHOLMOD could not factorise the FEM matrix (status " +
                   std::to_string(common.status) +
                   "; not positive definite: is the plate free to move in a static solve?)");
-        rhs = cholmod_allocate_dense(n, 1, n, CHOLMOD_REAL, &common);
+        // the solves on two threads (ldl_solve.h), from a copy of the factor
+        require(!factor->is_super && !factor->is_ll && factor->itype == CHOLMOD_INT &&
+                  factor->xtype == CHOLMOD_REAL,
+                "CHOLMOD did not give a simplicial LDL^T factor");
+        ldl = std::make_unique<LdlSolve>(n, static_cast<const int *>(factor->p),
+                                         static_cast<const int *>(factor->i),
+                                         static_cast<const int *>(factor->nz),
+                                         static_cast<const double *>(factor->x),
+                                         static_cast<const int *>(factor->Perm));
+        cholmod_free_factor(&factor, &common);
       }
 
       void solve(dealii::Vector<double> &vector)
       {
-        auto *b = static_cast<double *>(rhs->x);
-        std::copy(vector.begin(), vector.end(), b);
-        cholmod_solve2(CHOLMOD_A, factor, rhs, nullptr, &x, nullptr, &y, &e, &common);
-        require(x != nullptr && common.status == CHOLMOD_OK, "CHOLMOD could not solve the FEM system");
-        const auto *result = static_cast<const double *>(x->x);
-        std::copy(result, result + vector.size(), vector.begin());
+        require(ldl && vector.size() > 0, "the FEM system is not factorised");
+        ldl->solve(&vector[0]);
       }
 
     private:
@@ -144,14 +153,12 @@ namespace peridsif::fem
       {
         if (factor)
           cholmod_free_factor(&factor, &common);
-        for (cholmod_dense **d : {&rhs, &x, &y, &e})
-          if (*d)
-            cholmod_free_dense(d, &common);
+        ldl.reset();
       }
 
-      cholmod_common  common;
-      cholmod_factor *factor = nullptr;
-      cholmod_dense  *rhs = nullptr, *x = nullptr, *y = nullptr, *e = nullptr;
+      cholmod_common            common;
+      cholmod_factor           *factor = nullptr;
+      std::unique_ptr<LdlSolve> ldl;
     };
 
     /// Trilinos (Epetra on MPI_COMM_SELF) needs MPI; start it once if the program did not.
