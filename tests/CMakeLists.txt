@@ -136,7 +136,7 @@ if(PERIDSIF_SANITIZE)
   peridsif_sanitize_test(test_coupling
     "DsifParameters.*:SkinEffectRule.*:SifCsvWriter.*:PdSifExtractor.*:Westergaard.*:PdSolverCoupling.RestartAfterAFailureGivesTheSameCsv")
   peridsif_sanitize_test(test_fem
-    "FemMesh.*:FemParameters.*:FemStatic.BadDomainAndTip:FemStatic.CentreCrackInStripMatchesTada:FemRunning.ReleaseScheduleIsExact")
+    "FemMesh.*:FemParameters.*:FemStatic.BadDomainAndTip:FemStatic.CentreCrackInStripMatchesTada:FemRunning.ReleaseScheduleIsExact:LdlSolve.*")
 endif()
 
 # The distributed particle model (issue 11): test_parallel has its own main
