@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The full-resolution cross-checks behind the README's tables (not part of CI:
-# 21 minutes on two cores, of which cases 1 to 4 take 4.5 and the running cracks
-# of cases 5 and 6 10.7 and 2.8; see README.md). Each case at the resolution of
+# 16.4 minutes on two cores, of which cases 1 to 4 take 3.5 and the running
+# cracks of cases 5 and 6 8.8 and 1.9; see README.md). Each case at the resolution of
 # CASES.md, the
 # convergence of case 1 (PD at d = 0.2, 0.1, 0.05 mm against the FEM run) and
 # the FEM's own change under one refinement; then the tables, into
