@@ -372,6 +372,8 @@ namespace
       std::count(bl.on_stencil.begin(), bl.on_stencil.end(), std::uint8_t(1));
     const std::size_t n_blocks =
       std::count(bl.contiguous_block.begin(), bl.contiguous_block.end(), std::uint8_t(1));
+    const std::size_t n_interior =
+      std::count(bl.interior_block.begin(), bl.interior_block.end(), std::uint8_t(1));
     std::size_t n_padded_blocks = 0, n_padded_others = 0;
     for (std::size_t block = 0; block < bl.padded_index.size(); ++block)
       if (bl.padded_index[block] != bonds::BondList::not_padded)
@@ -385,7 +387,8 @@ namespace
               << c.peridynamics.particle_spacing << " m), " << bl.bytes_per_bond()
               << " bytes per bond (all bond arrays, padding included), set up in " << setup_time
               << " s; " << n_stencil << " particles on the lattice stencil, "
-              << n_blocks * bonds::BondList::block_size << " in contiguous blocks, "
+              << n_blocks * bonds::BondList::block_size << " in contiguous blocks ("
+              << n_interior * bonds::BondList::block_size << " of them interior), "
               << n_padded_blocks * bonds::BondList::block_size << " in padded blocks ("
               << n_padded_others * bonds::BondList::block_size << " of them outside contiguous "
               << "blocks; " << bl.slot_offset.size() * bonds::BondList::block_size

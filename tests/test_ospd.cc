@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -48,6 +49,18 @@ namespace
   }
 
   const double E = 199.992e9, nu = 0.3, rho = 5000.;
+
+  /// max |f - reference| / max |reference| (infinite when the reference is 0).
+  double relative_max_difference(const std::vector<double> &f, const std::vector<double> &reference)
+  {
+    double max_diff = 0., max_f = 0.;
+    for (std::size_t k = 0; k < reference.size(); ++k)
+      {
+        max_diff = std::max(max_diff, std::abs(f[k] - reference[k]));
+        max_f    = std::max(max_f, std::abs(reference[k]));
+      }
+    return max_f > 0. ? max_diff / max_f : std::numeric_limits<double>::infinity();
+  }
 
   std::vector<double> homogeneous(const std::vector<double> &x, const Tensor2 &grad)
   {
@@ -468,14 +481,7 @@ TEST(Ospd, PaddedBlocksGiveTheForcesOfTheRowLoops)
   std::vector<double>  f_padded, f_rows, f_one, f_two;
   padded_forces.evaluate(u, f_padded);
   row_forces.evaluate(u, f_rows);
-  double max_diff = 0., max_f = 0.;
-  for (std::size_t k = 0; k < f_rows.size(); ++k)
-    {
-      max_diff = std::max(max_diff, std::abs(f_padded[k] - f_rows[k]));
-      max_f    = std::max(max_f, std::abs(f_rows[k]));
-    }
-  EXPECT_GT(max_f, 0.);
-  EXPECT_LE(max_diff, 1e-12 * max_f);
+  EXPECT_LE(relative_max_difference(f_padded, f_rows), 1e-12);
   for (std::size_t i = 0; i < n; ++i)
     EXPECT_EQ(padded_forces.weighted_volume()[i], row_forces.weighted_volume()[i]);
 
@@ -522,4 +528,100 @@ TEST(Ospd, StrainEnergyIsMinusHalfTheForcesWork)
       EXPECT_NEAR((forces.strain_energy(u, lattice.volumes, half) +
                    forces.strain_energy(u, lattice.volumes, rest)) / energy, 1., 1e-13);
     }
+}
+
+TEST(Ospd, InteriorAndMixedLatticeBlocksGiveTheForcesOfTheLatticeLoops)
+{
+  // A regular lattice with a crack. Interior blocks (every neighbour a
+  // stencil particle) take the linear form of the passes (sums of c xi u_j
+  // and c/|xi|^2 xi (x) xi u_j, the terms in u_i and a_i cancelling by the
+  // stencil's symmetry); blocks mixing stencil and other particles take the
+  // padded layout. The reference is the same list with neither: interior
+  // blocks cleared (the contiguous lattice loop, with differences u_j -
+  // u_i) and every block unpadded (the row loops). Same weights, other sums:
+  //  - a random field: the terms do not cancel, so the two agree to the
+  //    round-off of ~60 terms of up to max |f| (60 x 1.1e-16 = 7e-15):
+  //    1e-13 of max |f| (measured 1.6e-15);
+  //  - a translation of 1e-6 m plus a strain of 1e-4 and noise: the linear
+  //    form cancels u_i's share, which multiplies the round-off by |u| / |du|
+  //    over a bond (about 40 here): 1e-12 of max |f| (measured 1.9e-14).
+  const double d = 1e-4;
+  Lattice      lattice(48, d);
+  const std::vector<Segment2> cracks = {{{1.2e-3, 2.0e-3}, {3.4e-3, 2.9e-3}}};
+  auto         bonds = bonds::build_bonds(lattice.positions, lattice.volumes, cracks, options(d));
+  const std::size_t  n = lattice.volumes.size();
+  const unsigned int B = bonds::BondList::block_size;
+
+  const auto check = [&](const bonds::BondList &list, const std::string &what) {
+    SCOPED_TRACE(what);
+    // every interior block is contiguous, and its neighbours are stencil particles
+    std::size_t n_interior = 0, n_mixed_padded = 0;
+    for (std::size_t block = 0; block < list.interior_block.size(); ++block)
+      {
+        if (list.padded_index[block] != bonds::BondList::not_padded)
+          for (std::size_t i = block * B; i < (block + 1) * B; ++i)
+            n_mixed_padded += list.on_stencil[i];
+        if (!list.interior_block[block])
+          continue;
+        ++n_interior;
+        EXPECT_TRUE(list.contiguous_block[block]);
+        for (std::size_t i = block * B; i < (block + 1) * B; ++i)
+          for (auto b = list.offsets[i]; b < list.offsets[i + 1]; ++b)
+            ASSERT_TRUE(list.on_stencil[list.neighbours[b]]) << "block " << block;
+      }
+    EXPECT_GT(n_interior, 20u);
+    EXPECT_GT(n_mixed_padded, 50u);
+
+    auto reference = list;
+    std::fill(reference.interior_block.begin(), reference.interior_block.end(), 0);
+    bonds::unpad_blocks(reference);
+    const ospd::Material material(E, nu, rho, PlaneCondition::strain);
+    ospd::ForceEvaluator forces(list, lattice.positions, material);
+    ospd::ForceEvaluator reference_forces(reference, lattice.positions, material);
+
+    std::mt19937_64                        gen(29);
+    std::uniform_real_distribution<double> r(-1., 1.);
+    std::vector<double>                    random(2 * n), smooth(2 * n);
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        const double x = lattice.positions[2 * i], y = lattice.positions[2 * i + 1];
+        random[2 * i]     = 1e-9 * r(gen);
+        random[2 * i + 1] = 1e-9 * r(gen);
+        smooth[2 * i]     = 1e-6 + 1e-4 * x + 1e-11 * r(gen);
+        smooth[2 * i + 1] = -0.5e-6 + 0.3e-4 * y + 1e-11 * r(gen);
+      }
+    for (const auto &[u, tolerance] :
+         {std::pair{random, 1e-13}, std::pair{smooth, 1e-12}})
+      {
+        std::vector<double> f, f_reference, f_one, f_two;
+        forces.evaluate(u, f);
+        reference_forces.evaluate(u, f_reference);
+        EXPECT_LE(relative_max_difference(f, f_reference), tolerance);
+        for (std::size_t i = 0; i < n; ++i)
+          EXPECT_NEAR(forces.dilatation()[i], reference_forces.dilatation()[i],
+                      tolerance * 1e-4 + 1e-12 * std::abs(reference_forces.dilatation()[i]));
+        tbb::task_arena(1).execute([&] { forces.evaluate(u, f_one); });
+        tbb::task_arena(2).execute([&] { forces.evaluate(u, f_two); });
+        EXPECT_EQ(f_one, f_two);
+        EXPECT_EQ(f_one, f);
+      }
+  };
+  check(bonds, "as built");
+
+  // Blocks taken off the stencil (as bond failure and prescribed growth do)
+  // take their neighbours' blocks out of the interior ones.
+  std::vector<std::size_t> leaving;
+  for (std::size_t row = 20; row < 24; ++row)
+    leaving.push_back(row * 48 / B + 3);
+  bonds::take_off_stencil(bonds, leaving);
+  bonds::unpad_blocks(bonds);
+  bonds::pad_blocks(bonds, n);
+  for (const auto block : leaving)
+    for (std::size_t i = block * B; i < (block + 1) * B; ++i)
+      {
+        EXPECT_FALSE(bonds.on_stencil[i]);
+        for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
+          EXPECT_FALSE(bonds.interior_block[bonds.neighbours[b] / B]);
+      }
+  check(bonds, "after take_off_stencil");
 }

@@ -304,8 +304,8 @@ namespace peridsif::bonds
             "pad_blocks: the weights must be in the row layout");
     require(n_local >= n, "pad_blocks: fewer local particles than rows");
     // The slots of each full block: the union of its rows' offsets j - i.
-    // A block is padded when none of its particles is on the lattice
-    // stencil (classify_families() must have run), its 8 neighbours in every slot are local
+    // A block is padded when it is not a contiguous lattice block
+    // (classify_families() must have run), its 8 neighbours in every slot are local
     // particles and its bytes in the padded layout (4 per bond for the
     // neighbour index, 8 B + 4 per slot for the weights and offset, 8 for
     // the slot start) stay within 15 per bond, which leaves 1 byte per bond
@@ -319,11 +319,9 @@ namespace peridsif::bonds
                             const std::size_t i0 = block * B;
                             if (i0 + B > n)
                               continue;
-                            // lattice stencil particles keep their stencil paths
-                            bool stencil = false;
-                            for (std::size_t i = i0; i < i0 + B && i < bonds.on_stencil.size(); ++i)
-                              stencil = stencil || bonds.on_stencil[i];
-                            if (stencil)
+                            // contiguous blocks keep their lattice loops
+                            if (block < bonds.contiguous_block.size() &&
+                                bonds.contiguous_block[block])
                               continue;
                             all.clear();
                             for (std::size_t i = i0; i < i0 + B; ++i)
@@ -389,14 +387,21 @@ namespace peridsif::bonds
             for (unsigned int l = 0; l < B; ++l)
               {
                 const std::size_t i = i0 + l;
-                auto              s = s0;
+                // a stencil particle's weights are the stencil's (its other
+                // loops take them from there)
+                const bool stencil = i < bonds.on_stencil.size() && bonds.on_stencil[i];
+                auto       s       = s0;
                 for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
                   {
                     const std::int64_t o = std::int64_t(bonds.neighbours[b]) - std::int64_t(i);
                     while (bonds.slot_offset[s] != o)
                       ++s;
-                    bonds.slot_weight[B * s + l]              = bonds.weight[b];
-                    bonds.slot_weight_over_length2[B * s + l] = bonds.weight_over_length2[b];
+                    const auto k = b - bonds.offsets[i];
+                    bonds.slot_weight[B * s + l] =
+                      stencil ? static_cast<float>(bonds.stencil.weight[k]) : bonds.weight[b];
+                    bonds.slot_weight_over_length2[B * s + l] =
+                      stencil ? static_cast<float>(bonds.stencil.weight_over_length2[k]) :
+                                bonds.weight_over_length2[b];
                     ++s;
                   }
               }
@@ -447,7 +452,7 @@ namespace peridsif::bonds
            weight_over_length2.size() * 4 + weight_shift.size() * 8 + padded_index.size() * 4 +
            padded_slots.size() * 8 + slot_offset.size() * 4 + slot_weight.size() * 4 +
            slot_weight_over_length2.size() * 4 +
-           n_cut.size() * 4 + on_stencil.size() + contiguous_block.size();
+           n_cut.size() * 4 + on_stencil.size() + contiguous_block.size() + interior_block.size();
   }
 
   double BondList::bytes_per_bond() const
@@ -483,6 +488,18 @@ namespace peridsif::bonds
           st.weight_over_length2.push_back(static_cast<float>(c / r2));
           st.weighted_volume += st.weight.back() * r2;
         }
+    for (std::size_t k = 0; k < st.size(); ++k)
+      {
+        const double ex = st.xi[2 * k], ey = st.xi[2 * k + 1], c2 = st.weight_over_length2[k];
+        st.weight_xi.push_back(st.weight[k] * ex);
+        st.weight_xi.push_back(st.weight[k] * ey);
+        const double t[3] = {c2 * ex * ex, c2 * ex * ey, c2 * ey * ey};
+        for (unsigned int e = 0; e < 3; ++e)
+          {
+            st.tensor.push_back(t[e]);
+            st.tensor_sum[e] += t[e];
+          }
+      }
     const std::size_t n = bonds.n_particles(), K = st.size();
     bonds.on_stencil.assign(n, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
@@ -526,6 +543,46 @@ namespace peridsif::bonds
           }
         bonds.contiguous_block[block] = ok ? 1 : 0;
       }
+    mark_interior_blocks(bonds);
+  }
+
+  void mark_interior_blocks(BondList &bonds)
+  {
+    const unsigned int B        = BondList::block_size;
+    const std::size_t  n_blocks = bonds.contiguous_block.size(), K = bonds.stencil.size();
+    const std::size_t  n_stencil = bonds.on_stencil.size();
+    bonds.interior_block.assign(n_blocks, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 512),
+                      [&](const tbb::blocked_range<std::size_t> &range) {
+                        for (std::size_t block = range.begin(); block != range.end(); ++block)
+                          {
+                            if (!bonds.contiguous_block[block])
+                              continue;
+                            // the block's neighbours in bond k are j0 .. j0 + 7
+                            const auto b0 = bonds.offsets[block * B];
+                            bool       ok = true;
+                            for (std::size_t k = 0; k < K && ok; ++k)
+                              {
+                                const std::size_t j0 = bonds.neighbours[b0 + k];
+                                for (unsigned int l = 0; l < B && ok; ++l)
+                                  ok = j0 + l < n_stencil && bonds.on_stencil[j0 + l] == 1;
+                              }
+                            bonds.interior_block[block] = ok ? 1 : 0;
+                          }
+                      });
+  }
+
+  void take_off_stencil(BondList &bonds, const std::vector<std::size_t> &blocks)
+  {
+    const unsigned int B = BondList::block_size;
+    for (const auto block : blocks)
+      {
+        for (std::size_t i = block * B; i < (block + 1) * B && i < bonds.on_stencil.size(); ++i)
+          bonds.on_stencil[i] = 0;
+        if (block < bonds.contiguous_block.size())
+          bonds.contiguous_block[block] = 0;
+      }
+    mark_interior_blocks(bonds);
   }
 
   std::vector<double> damage(const BondList &bonds, const std::vector<std::uint32_t> &cut_in_place)

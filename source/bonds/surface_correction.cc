@@ -72,5 +72,6 @@ namespace peridsif::bonds
     // Corrected families no longer match the lattice stencil.
     bonds.on_stencil.assign(n, 0);
     bonds.contiguous_block.assign(bonds.contiguous_block.size(), 0);
+    bonds.interior_block.assign(bonds.interior_block.size(), 0);
   }
 } // namespace peridsif::bonds

@@ -55,16 +55,13 @@ namespace peridsif::growth
     // Take the blocks of the particles that will lose bonds off the lattice
     // stencil (their weights then live in the bond arrays) and lay the
     // weights out again: such blocks may now be padded.
-    const unsigned int B = bonds::BondList::block_size;
+    const unsigned int       B = bonds::BondList::block_size;
+    std::vector<std::size_t> leaving;
     for (const auto &e : m_events)
-      {
-        const std::size_t block = e.particle / B;
-        for (std::size_t i = block * B; i < std::min(n, (block + 1) * B); ++i)
-          if (i < bonds.on_stencil.size())
-            bonds.on_stencil[i] = 0;
-        if (block < bonds.contiguous_block.size())
-          bonds.contiguous_block[block] = 0;
-      }
+      leaving.push_back(e.particle / B);
+    std::sort(leaving.begin(), leaving.end());
+    leaving.erase(std::unique(leaving.begin(), leaving.end()), leaving.end());
+    bonds::take_off_stencil(bonds, leaving);
     bonds::unpad_blocks(bonds);
     bonds::pad_blocks(bonds, positions.size() / 2);
   }

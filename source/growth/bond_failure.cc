@@ -83,20 +83,15 @@ namespace peridsif::growth
     // Every particle that may lose a bond leaves the lattice stencil (its
     // weights then live in the bond arrays, where they can be zeroed one by
     // one), with its whole block; the blocks are laid out again.
-    const unsigned int B       = bonds::BondList::block_size;
-    bool               changed = false;
+    const unsigned int       B = bonds::BondList::block_size;
+    std::vector<std::size_t> leaving;
     for (std::size_t i = 0; i < n && i < bonds.on_stencil.size(); ++i)
-      if (!m_no_fail[i] && bonds.on_stencil[i])
-        {
-          const std::size_t block = i / B;
-          for (std::size_t k = block * B; k < std::min(n, (block + 1) * B); ++k)
-            bonds.on_stencil[k] = 0;
-          if (block < bonds.contiguous_block.size())
-            bonds.contiguous_block[block] = 0;
-          changed = true;
-        }
+      if (!m_no_fail[i] && bonds.on_stencil[i] && (leaving.empty() || leaving.back() != i / B))
+        leaving.push_back(i / B);
+    const bool changed = !leaving.empty();
     if (changed)
       {
+        bonds::take_off_stencil(bonds, leaving);
         bonds::unpad_blocks(bonds);
         bonds::pad_blocks(bonds, n_local);
       }

@@ -48,6 +48,11 @@ namespace peridsif::ospd
       return block < bonds.contiguous_block.size() && bonds.contiguous_block[block];
     }
 
+    bool interior(const bonds::BondList &bonds, const std::size_t block)
+    {
+      return block < bonds.interior_block.size() && bonds.interior_block[block];
+    }
+
     /// The bond geometry of particle i: from the stencil table or from the
     /// positions and per-bond weights. Calls f(j, xi_x, xi_y, c, c / |xi|^2)
     /// per bond.
@@ -185,8 +190,25 @@ namespace peridsif::ospd
     const double *__restrict sxi       = st.xi.data();
     const double *__restrict sc        = st.weight.data();
 
+    const double *__restrict scx       = st.weight_xi.data();
+
     for_each_block(n, blocks, [&](const std::size_t block) {
       const std::size_t i0 = block * B;
+      if (interior(bonds, block))
+        {
+          // The linear form: the stencil is symmetric (bond -k has the
+          // weight of bond k and the opposite xi), so sum_k c_k xi_k = 0 and
+          // theta_i = (2/m) sum_k c_k xi_k . u_{j_k}: two multiply-adds per bond.
+          const auto b0 = bonds.offsets[i0];
+          Lanes      s[1];
+          sum_in_four(0, K, s, [&](const std::size_t k, Lanes(&acc)[1]) {
+            const std::size_t j0 = nb[b0 + k];
+            acc[0] += scx[2 * k] * load(u + j0) + scx[2 * k + 1] * load(v + j0);
+          });
+          for (unsigned int l = 0; l < B; ++l)
+            dilatation[i0 + l] = 2. * s[0][l] / weighted_volume[i0 + l];
+          return;
+        }
       if (contiguous(bonds, block))
         {
           // theta_i = (2/m) sum_k c_k xi_k . (u_{j_k + l} - u_{i0 + l}), 8 lanes l
@@ -305,9 +327,44 @@ namespace peridsif::ospd
     const double *__restrict sc        = st.weight.data();
     const double *__restrict sc2       = st.weight_over_length2.data();
 
+    const double *__restrict scx       = st.weight_xi.data();
+    const double *__restrict sh        = st.tensor.data();
+    const double hxx = st.tensor_sum[0], hxy = st.tensor_sum[1], hyy = st.tensor_sum[2];
+
     const auto body = [&](const std::size_t block, auto screened) {
       constexpr bool    screening = decltype(screened)::value;
       const std::size_t i0        = block * B;
+      if (interior(bonds, block))
+        {
+          // The linear form. Every bond has b_j = b_i (the same m at both
+          // ends) and the stencil is symmetric (sum_k c_k xi_k = 0), so
+          //   f_i = sum_k c_k a_j xi_k + 2 b_i (sum_k H_k u_j - (sum_k H_k) u_i),
+          // H_k = c_k/|xi_k|^2 xi_k (x) xi_k: six multiply-adds per bond.
+          // Where u varies little over the horizon the two H sums nearly
+          // cancel; the force's relative round-off then grows by |u| / |du|
+          // (case 1's K moved by 2.4e-12 of its peak).
+          const Lanes ui = load(u + i0), vi = load(v + i0), bi = load(pb + i0);
+          const auto  b0 = bonds.offsets[i0];
+          Lanes       sum[4];
+          sum_in_four(0, K, sum, [&](const std::size_t k, Lanes(&acc)[4]) {
+            const std::size_t j0 = nb[b0 + k];
+            const Lanes       aj = load(pa + j0), uj = load(u + j0), vj = load(v + j0);
+            acc[0] += scx[2 * k] * aj;
+            acc[1] += scx[2 * k + 1] * aj;
+            acc[2] += sh[3 * k] * uj + sh[3 * k + 1] * vj;
+            acc[3] += sh[3 * k + 1] * uj + sh[3 * k + 2] * vj;
+          });
+          const Lanes fx = sum[0] + 2. * bi * (sum[2] - (hxx * ui + hxy * vi));
+          const Lanes fy = sum[1] + 2. * bi * (sum[3] - (hxy * ui + hyy * vi));
+          for (unsigned int l = 0; l < B; ++l)
+            {
+              f[2 * (i0 + l)]     = fx[l];
+              f[2 * (i0 + l) + 1] = fy[l];
+            }
+          if constexpr (screening)
+            flagged[block] = 0;
+          return;
+        }
       if (contiguous(bonds, block))
         {
           // (t_ij + t_ji) n V beta = c (a_i + a_j) xi + c/|xi|^2 (b_i + b_j) (xi.eta) xi
@@ -427,6 +484,7 @@ namespace peridsif::ospd
     // flops per bond and pass, by loop (see the loops above): the lattice
     // loops take xi from the stencil, the others form it from positions
     constexpr double lattice_dilatation = 7., lattice_force = 15.;
+    constexpr double interior_dilatation = 4., interior_force = 12.;
     constexpr double gathered_extra     = 2.; // xi = x_j - x_i
     // bytes per particle and evaluation: displacement in and split (32),
     // dilatation (u, v, m in, theta out: 32), factors (m, theta in, a, b
@@ -441,6 +499,11 @@ namespace peridsif::ospd
         const std::size_t i0 = block * B, i1 = std::min(n, i0 + B);
         const double      n_bonds = double(bonds.offsets[i1] - bonds.offsets[i0]);
         cost.bytes += particle_bytes * double(i1 - i0);
+        if (interior(bonds, block))
+          {
+            cost.flops += n_bonds * (interior_dilatation + interior_force);
+            continue;
+          }
         if (contiguous(bonds, block))
           {
             cost.flops += n_bonds * (lattice_dilatation + lattice_force);

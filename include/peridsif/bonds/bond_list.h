@@ -21,7 +21,8 @@
  *   cut by a crack). Particle i0 + l's neighbour in slot s is
  *   i0 + l + slot_offset[s], so a block's neighbours in one slot are 8
  *   consecutive particles and load without gathers. A block is padded when
- *   none of its particles is on the lattice stencil (below), the padding
+ *   it is not a contiguous lattice block (below; a stencil particle's slots
+ *   then hold the stencil's weights), the padding
  *   keeps it within 15 bytes per bond (leaving 1 of 16 for the
  *   per-particle arrays), and every slot's 8 neighbours are local
  *   particles (the kernels read their data unconditionally; a zero
@@ -169,12 +170,26 @@ namespace peridsif::bonds
       std::vector<double> weight;
       std::vector<double> weight_over_length2;
       double              weighted_volume = 0.; ///< m of a stencil particle
+      /// The linear form of the interior blocks (see interior_block): c xi
+      /// (interleaved x, y per bond) and the three entries xx, xy, yy of
+      /// c/|xi|^2 xi (x) xi per bond, with their sums over the stencil.
+      std::vector<double> weight_xi;
+      std::vector<double> tensor;
+      double              tensor_sum[3] = {0., 0., 0.};
       std::size_t         size() const { return weight.size(); }
     } stencil;
     /// 1 for particles whose family is exactly the stencil.
     std::vector<std::uint8_t> on_stencil;
     /// 1 for the blocks [8b, 8b + 8) of stencil particles with contiguous neighbours.
     std::vector<std::uint8_t> contiguous_block;
+    /**
+     * 1 for the contiguous blocks whose every neighbour is a local stencil
+     * particle too: all their bonds have the stencil's weights at both ends
+     * and the same weighted volume m at both ends, so the kernels sum them
+     * in the linear form (ospd/kernels.cc). Kept by mark_interior_blocks(),
+     * which whatever takes particles off the stencil calls.
+     */
+    std::vector<std::uint8_t> interior_block;
     static constexpr unsigned int block_size = 8;
 
     std::size_t n_particles() const { return offsets.empty() ? 0 : offsets.size() - 1; }
@@ -249,6 +264,18 @@ namespace peridsif::bonds
    */
   void classify_families(BondList &bonds, const std::vector<double> &positions,
                          const BondOptions &options);
+
+  /**
+   * Mark the interior blocks (BondList::interior_block) from on_stencil
+   * and contiguous_block. classify_families() calls it; call it again
+   * after taking particles off the stencil (take_off_stencil() does).
+   */
+  void mark_interior_blocks(BondList &bonds);
+
+  /// Take the particles of the listed blocks of 8 off the lattice stencil
+  /// (their bonds then take the per-bond weights) and mark the interior
+  /// blocks again.
+  void take_off_stencil(BondList &bonds, const std::vector<std::size_t> &blocks);
 
   /**
    * Build the bonds of the particles at @p positions (interleaved x0 y0 x1
