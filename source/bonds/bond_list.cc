@@ -205,15 +205,17 @@ namespace peridsif::bonds
       std::uint32_t j;
       float         weight, weight_over_length2;
     };
-    constexpr std::size_t           chunk_rows = 1024;
-    const std::size_t               n_chunks   = (n_rows + chunk_rows - 1) / chunk_rows;
-    std::vector<std::vector<Entry>> chunks(n_chunks);
+    // (Chunks of 16384 rows hold megabytes: in huge pages, as the bond
+    // arrays, since a page fault costs here as much as writing the page.)
+    constexpr std::size_t         chunk_rows = 16384;
+    const std::size_t             n_chunks   = (n_rows + chunk_rows - 1) / chunk_rows;
+    std::vector<BondArray<Entry>> chunks(n_chunks);
     std::vector<std::uint32_t>      n_cut(n, 0);
     BondList                        bonds;
     bonds.offsets.assign(n + 1, 0);
     tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, n_chunks), [&](const tbb::blocked_range<std::size_t> &range) {
-        std::vector<Entry> out;
+        BondArray<Entry> out;
         for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk)
           {
             out.clear();
@@ -283,7 +285,7 @@ namespace peridsif::bonds
                 bonds.weight_over_length2[b] = e.weight_over_length2;
                 ++b;
               }
-            std::vector<Entry>().swap(chunks[chunk]);
+            BondArray<Entry>().swap(chunks[chunk]);
           }
       });
     const std::size_t n_blocks = (n + BondList::block_size - 1) / BondList::block_size;
