@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <numeric>
+#include <tuple>
+#include <utility>
 
 namespace peridsif::fem::internal
 {
@@ -39,6 +41,18 @@ namespace peridsif::fem::internal
             m_value[k] = x[q];
             parent[j]  = parent[j] < 0 ? i[q] : std::min<long>(parent[j], i[q]);
           }
+      }
+    // each column's rows ascending (the forward solve then finds a piece's
+    // entries in top rows at the column's end)
+    std::vector<std::pair<int, double>> column;
+    for (std::size_t j = 0; j < n; ++j)
+      {
+        column.clear();
+        for (std::uint64_t k = m_start[j]; k < m_start[j + 1]; ++k)
+          column.emplace_back(m_row[k], m_value[k]);
+        std::sort(column.begin(), column.end());
+        for (std::uint64_t k = m_start[j]; k < m_start[j + 1]; ++k)
+          std::tie(m_row[k], m_value[k]) = column[k - m_start[j]];
       }
     m_perm.assign(perm, perm + n);
 
@@ -116,26 +130,33 @@ namespace peridsif::fem::internal
         groups_of(pieces, largest);
       }
     std::sort(pieces.begin(), pieces.end());
-    m_in_piece.assign(n, 0);
+    std::vector<std::uint8_t> in_piece(n, 0);
     for (const std::size_t r : pieces)
       {
         m_piece_begin.push_back(r + 1 - size[r]);
         m_piece_end.push_back(r + 1);
         for (std::size_t j = r + 1 - size[r]; j <= r; ++j)
-          m_in_piece[j] = 1;
+          in_piece[j] = 1;
       }
     for (std::size_t j = 0; j < n; ++j)
-      if (!m_in_piece[j])
+      if (!in_piece[j])
         m_top.push_back(j);
-    m_piece_top_entries.resize(pieces.size());
+    // a piece's column: its rows in the piece, then (from m_split[j]) those
+    // in the top, whose updates are kept aside in the order of the columns
+    m_split.assign(m_start.begin() + 1, m_start.end());
+    m_piece_top_rows.resize(pieces.size());
     m_piece_top_products.resize(pieces.size());
     for (std::size_t q = 0; q < pieces.size(); ++q)
       {
         for (std::size_t j = m_piece_begin[q]; j < m_piece_end[q]; ++j)
-          for (std::uint64_t k = m_start[j]; k < m_start[j + 1]; ++k)
-            if (std::size_t(m_row[k]) >= m_piece_end[q])
-              m_piece_top_entries[q].push_back(k);
-        m_piece_top_products[q].resize(m_piece_top_entries[q].size());
+          {
+            m_split[j] = m_start[j];
+            while (m_split[j] < m_start[j + 1] && std::size_t(m_row[m_split[j]]) < m_piece_end[q])
+              ++m_split[j];
+            for (std::uint64_t k = m_split[j]; k < m_start[j + 1]; ++k)
+              m_piece_top_rows[q].push_back(m_row[k]);
+          }
+        m_piece_top_products[q].resize(m_piece_top_rows[q].size());
       }
     // the thread groups, each in increasing order of its pieces
     double     group_largest = 0.;
@@ -159,35 +180,43 @@ namespace peridsif::fem::internal
   void LdlSolve::forward_piece(const std::size_t q)
   {
     // L y = b over the piece's columns; the updates of rows above the piece
-    // (the top) are kept aside, in the order of m_piece_top_entries[q]
+    // (the top) are kept aside, in the order of m_piece_top_rows[q]
     double *__restrict w        = m_work.data();
     double *__restrict products = m_piece_top_products[q].data();
     const std::size_t end       = m_piece_end[q];
     std::size_t       t         = 0;
+    const int *__restrict row      = m_row.data();
+    const double *__restrict value = m_value.data();
     for (std::size_t j = m_piece_begin[q]; j < end; ++j)
       {
-        const double yj = w[j];
-        for (std::uint64_t k = m_start[j]; k < m_start[j + 1]; ++k)
-          {
-            const std::size_t r = std::size_t(m_row[k]);
-            if (r < end)
-              w[r] -= m_value[k] * yj;
-            else
-              products[t++] = m_value[k] * yj;
-          }
+        const double        yj    = w[j];
+        const std::uint64_t split = m_split[j], last = m_start[j + 1];
+        for (std::uint64_t k = m_start[j]; k < split; ++k)
+          w[row[k]] -= value[k] * yj;
+        for (std::uint64_t k = split; k < last; ++k)
+          products[t++] = value[k] * yj;
       }
   }
 
   void LdlSolve::backward_columns(const std::size_t begin, const std::size_t end)
   {
     // L^T x = y, column j from the x of its rows (all above j, done)
-    double *__restrict w = m_work.data();
+    // (in four partial sums, entry k into sum k mod 4: one running sum
+    // waits for each add's latency)
+    double *__restrict w           = m_work.data();
+    const int *__restrict row      = m_row.data();
+    const double *__restrict value = m_value.data();
     for (std::size_t j = end; j-- > begin;)
       {
-        double s = w[j];
-        for (std::uint64_t k = m_start[j]; k < m_start[j + 1]; ++k)
-          s -= m_value[k] * w[m_row[k]];
-        w[j] = s;
+        double              s[4] = {0., 0., 0., 0.};
+        std::uint64_t       k    = m_start[j];
+        const std::uint64_t last = m_start[j + 1];
+        for (; k + 4 <= last; k += 4)
+          for (unsigned int r = 0; r < 4; ++r)
+            s[r] += value[k + r] * w[row[k + r]];
+        for (unsigned int r = 0; k < last; ++k, ++r)
+          s[r] += value[k] * w[row[k]];
+        w[j] -= (s[0] + s[1]) + (s[2] + s[3]);
       }
   }
 
@@ -203,12 +232,12 @@ namespace peridsif::fem::internal
       for (const std::size_t q : m_groups[g])
         forward_piece(q);
     });
-    for (std::size_t q = 0; q < m_piece_top_entries.size(); ++q)
+    for (std::size_t q = 0; q < m_piece_top_rows.size(); ++q)
       {
-        const auto &entries  = m_piece_top_entries[q];
+        const auto &rows     = m_piece_top_rows[q];
         const auto &products = m_piece_top_products[q];
-        for (std::size_t t = 0; t < entries.size(); ++t)
-          w[m_row[entries[t]]] -= products[t];
+        for (std::size_t t = 0; t < rows.size(); ++t)
+          w[rows[t]] -= products[t];
       }
     for (const std::size_t j : m_top)
       {

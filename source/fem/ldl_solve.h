@@ -52,14 +52,16 @@ namespace peridsif::fem::internal
     std::vector<double>        m_value, m_diagonal;
     std::vector<int>           m_perm;
     // pieces: subtrees as column ranges [begin, end), in increasing order;
-    // their columns' entries in top rows, in the order of the forward solve
-    std::vector<std::size_t>                m_piece_begin, m_piece_end;
-    std::vector<std::vector<std::uint64_t>> m_piece_top_entries;
-    std::vector<std::vector<double>>        m_piece_top_products;
-    std::vector<std::vector<std::size_t>>   m_groups; // pieces per thread
-    std::vector<std::size_t>                m_top;    // the other columns, ascending
-    std::vector<std::uint8_t>               m_in_piece;
-    std::vector<double>                     m_work;
+    // the rows of their columns' entries in top rows, in the order of the
+    // forward solve, and where those entries start in each column (rows
+    // ascending)
+    std::vector<std::size_t>              m_piece_begin, m_piece_end;
+    std::vector<std::vector<int>>         m_piece_top_rows;
+    std::vector<std::vector<double>>      m_piece_top_products;
+    std::vector<std::uint64_t>            m_split;
+    std::vector<std::vector<std::size_t>> m_groups; // pieces per thread
+    std::vector<std::size_t>              m_top;    // the other columns, ascending
+    std::vector<double>                   m_work;
     double                                  m_largest_share = 1.;
   };
 } // namespace peridsif::fem::internal
