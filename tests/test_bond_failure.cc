@@ -106,10 +106,11 @@ TEST(BondFailure, BondEnergiesSplitTheStrainEnergyExactly)
   for (std::uint32_t i = 0; i < lattice.volumes.size(); i += 53)
     growth::for_each_bond_energy(bonds, lattice.positions, us, m, steel, i,
                                  [&](const std::uint64_t b, const std::uint32_t j, const double w) {
-                                   const auto [c, c2] = bonds.weights(i, b);
                                    const double ex = lattice.positions[2 * j] - lattice.positions[2 * i];
                                    const double ey =
                                      lattice.positions[2 * j + 1] - lattice.positions[2 * i + 1];
+                                   const double c = bonds::bond_weight(
+                                     bonds.weight_over_length2_of(i, b), ex, ey);
                                    const double expected =
                                      2. * kappa * s * s * c * (ex * ex + ey * ey) / m[i];
                                    EXPECT_NEAR(w, expected, 1e-6 * expected);
@@ -209,8 +210,8 @@ TEST(BondFailure, BreaksBothEndsExactlyAboveTheCriticalStretch)
   std::set<std::pair<std::uint32_t, std::uint32_t>> gone;
   std::size_t                                       kept_breakable = 0;
   for (std::uint32_t i = 0; i < n; ++i)
-    bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c, float) {
-      if (c == 0.f)
+    bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c2) {
+      if (c2 == 0.f)
         gone.insert({i, j});
       else if (!no_fail[i] && !no_fail[j])
         ++kept_breakable;

@@ -297,10 +297,10 @@ TEST(SurfaceCorrection, FamilyVolumesAndScaledWeights)
       {
         const auto   j      = plate.bonds.neighbours[b];
         const double lambda = 2. * V0 / (family[i] + family[j]);
-        // lambda_ij applied to both stored weights (float round-off 1e-7).
-        const auto before = plate.bonds.weights(i, b), after = corrected.weights(i, b);
-        EXPECT_NEAR(after.first / before.first, lambda, 1e-6 * lambda);
-        EXPECT_NEAR(after.second / before.second, lambda, 1e-6 * lambda);
+        // lambda_ij applied to the stored weight (float round-off 1e-7).
+        const float before = plate.bonds.weight_over_length2_of(i, b),
+                    after  = corrected.weight_over_length2_of(i, b);
+        EXPECT_NEAR(after / before, lambda, 1e-6 * lambda);
         if (i == centre)
           {
             EXPECT_NEAR(lambda, 1., 1e-9); // the whole family of the centre is interior

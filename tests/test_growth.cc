@@ -227,11 +227,11 @@ TEST(Growth, GrownCrackHasTheBondsAndWeightedVolumesOfAPreCrack)
   for (std::size_t i = 0; i < n; ++i)
     {
       std::vector<std::uint32_t> live, expected;
-      running.for_each_weight(i, [&](auto, std::uint32_t j, float c, float) {
-        if (c != 0.f)
+      running.for_each_weight(i, [&](auto, std::uint32_t j, float c2) {
+        if (c2 != 0.f)
           live.push_back(j);
       });
-      precut.for_each_weight(i, [&](auto, std::uint32_t j, float, float) {
+      precut.for_each_weight(i, [&](auto, std::uint32_t j, float) {
         expected.push_back(j);
       });
       n_differ += live != expected;
@@ -288,7 +288,7 @@ TEST(Growth, BondsAreCutAtTheExactTimeTheTipReachesThem)
       const double t = step * dt;
       cutter.cut_until(t, bonds, forces);
       for (std::size_t i = 0; i < n; ++i)
-        bonds.for_each_weight(i, [&](auto, std::uint32_t j, float c, float) {
+        bonds.for_each_weight(i, [&](auto, std::uint32_t j, float c2) {
           const Point2 a = x(std::min<std::size_t>(i, j)), b = x(std::max<std::size_t>(i, j));
           if ((a.y < 0.) == (b.y < 0.))
             return; // on one side of y = 0 (no particle lies on it)
@@ -299,9 +299,9 @@ TEST(Growth, BondsAreCutAtTheExactTimeTheTipReachesThem)
           // of the time, round-off decides
           const double t_cross = xc / v;
           if (t_cross <= t * (1. - 1e-12))
-            EXPECT_EQ(c, 0.f) << i << " " << j << " t " << t;
+            EXPECT_EQ(c2, 0.f) << i << " " << j << " t " << t;
           else if (t_cross > t * (1. + 1e-12))
-            EXPECT_NE(c, 0.f) << i << " " << j << " t " << t;
+            EXPECT_NE(c2, 0.f) << i << " " << j << " t " << t;
         });
     }
   EXPECT_EQ(cutter.n_cut(), cutter.n_scheduled());
@@ -326,8 +326,8 @@ TEST(Growth, ZeroSpeedTouchesNothing)
   EXPECT_EQ(cutter.n_scheduled(), 0u);
   EXPECT_EQ(bonds.on_stencil, before.on_stencil);
   EXPECT_EQ(bonds.padded_index, before.padded_index);
-  EXPECT_EQ(bonds.weight, before.weight);
-  EXPECT_EQ(bonds.slot_weight, before.slot_weight);
+  EXPECT_EQ(bonds.weight_over_length2, before.weight_over_length2);
+  EXPECT_EQ(bonds.slot_weight_over_length2, before.slot_weight_over_length2);
 }
 
 TEST(Growth, BothTipsOfACentreCrackOnAParticleRow)
@@ -368,11 +368,11 @@ TEST(Growth, BothTipsOfACentreCrackOnAParticleRow)
   for (std::size_t i = 0; i < lattice.volumes.size(); ++i)
     {
       std::vector<std::uint32_t> live, expected;
-      running.for_each_weight(i, [&](auto, std::uint32_t j, float c, float) {
-        if (c != 0.f)
+      running.for_each_weight(i, [&](auto, std::uint32_t j, float c2) {
+        if (c2 != 0.f)
           live.push_back(j);
       });
-      precut.for_each_weight(i, [&](auto, std::uint32_t j, float, float) { expected.push_back(j); });
+      precut.for_each_weight(i, [&](auto, std::uint32_t j, float) { expected.push_back(j); });
       n_differ += live != expected;
     }
   EXPECT_EQ(n_differ, 0u);

@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <random>
 #include <set>
@@ -223,7 +224,7 @@ TEST(Ospd, NativeFormEqualsLeForm)
         nx  = dx / len;
         ny  = dy / len;
         e   = nx * (u[2 * j] - u[2 * i]) + ny * (u[2 * j + 1] - u[2 * i + 1]);
-        w   = bonds.weights(i, b).first; // omega V beta
+        w   = bonds::bond_weight(bonds.weight_over_length2_of(i, b), dx, dy); // omega V beta
       };
       for (std::size_t i = 0; i < n; ++i)
         for (auto b = bonds.offsets[i]; b < bonds.offsets[i + 1]; ++b)
@@ -465,10 +466,15 @@ TEST(Ospd, PaddedBlocksGiveTheForcesOfTheRowLoops)
     if (padded.padded_index[i / bonds::BondList::block_size] != bonds::BondList::not_padded)
       n_cut_in_padded += padded.n_cut[i];
   EXPECT_GT(n_cut_in_padded, 100u);
-  EXPECT_LE(padded.bytes_per_bond(), 16.);
+  // the padding rule keeps a padded block within 4 + 36 (11/68) = 9.82 bytes
+  // per bond (neighbours, one weight per slot-lane and an offset per slot),
+  // and the per-particle arrays add about 16 bytes per particle, some 0.5
+  // per bond here
+  EXPECT_LE(padded.bytes_per_bond(), 10.4);
+  std::cout << "padded bond arrays: " << padded.bytes_per_bond() << " bytes per bond\n";
   for (std::size_t i = 0; i < n; ++i)
     for (auto b = padded.offsets[i]; b < padded.offsets[i + 1]; ++b)
-      ASSERT_EQ(padded.weights(i, b), rows.weights(i, b));
+      ASSERT_EQ(padded.weight_over_length2_of(i, b), rows.weight_over_length2_of(i, b));
 
   std::mt19937_64                        gen(7);
   std::uniform_real_distribution<double> r(-1e-9, 1e-9);

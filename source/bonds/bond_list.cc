@@ -195,15 +195,15 @@ namespace peridsif::bonds
     const double   cutoff2 = cutoff * cutoff;
     const CellGrid grid(positions, cutoff);
 
-    // The rows in chunks of particles, each chunk's bonds (neighbour and both
-    // weights) found, sorted by neighbour and weighed in one pass on one
+    // The rows in chunks of particles, each chunk's bonds (neighbour and
+    // weight) found, sorted by neighbour and weighed in one pass on one
     // thread, in a buffer that the thread reuses (so it rarely grows), then
     // kept at its exact size; then the chunks are copied to their place.
     // Every row is built alone, so nothing depends on the number of threads.
     struct Entry
     {
       std::uint32_t j;
-      float         weight, weight_over_length2;
+      float         weight_over_length2;
     };
     // (Chunks of 16384 rows hold megabytes: in huge pages, as the bond
     // arrays, since a page fault costs here as much as writing the page.)
@@ -255,8 +255,7 @@ namespace peridsif::bonds
                               continue;
                             }
                           const double weight = w * volumes[j];
-                          out.push_back({j, static_cast<float>(weight),
-                                         static_cast<float>(weight / (r * r))});
+                          out.push_back({j, static_cast<float>(weight / (r * r))});
                         }
                     }
                 std::sort(out.begin() + row_start, out.end(),
@@ -270,7 +269,6 @@ namespace peridsif::bonds
     const std::size_t n_bonds = bonds.offsets[n];
     // (not zeroed: the chunks below write every entry, and first touch the pages in parallel)
     bonds.neighbours.resize(n_bonds);
-    bonds.weight.resize(n_bonds);
     bonds.weight_over_length2.resize(n_bonds);
     bonds.n_cut = std::move(n_cut);
     tbb::parallel_for(
@@ -281,7 +279,6 @@ namespace peridsif::bonds
             for (const Entry &e : chunks[chunk])
               {
                 bonds.neighbours[b]          = e.j;
-                bonds.weight[b]              = e.weight;
                 bonds.weight_over_length2[b] = e.weight_over_length2;
                 ++b;
               }
@@ -301,17 +298,17 @@ namespace peridsif::bonds
     const std::size_t  n = bonds.n_particles(), n_bonds = bonds.n_bonds();
     const unsigned int B = BondList::block_size;
     const std::size_t  n_blocks = (n + B - 1) / B;
-    require(bonds.padded_slots.empty() && bonds.weight.size() == n_bonds &&
-              bonds.weight_over_length2.size() == n_bonds,
+    require(bonds.padded_slots.empty() && bonds.weight_over_length2.size() == n_bonds,
             "pad_blocks: the weights must be in the row layout");
     require(n_local >= n, "pad_blocks: fewer local particles than rows");
     // The slots of each full block: the union of its rows' offsets j - i.
     // A block is padded when it is not a contiguous lattice block
     // (classify_families() must have run), its 8 neighbours in every slot are local
-    // particles and its bytes in the padded layout (4 per bond for the
-    // neighbour index, 8 B + 4 per slot for the weights and offset, 8 for
-    // the slot start) stay within 15 per bond, which leaves 1 byte per bond
-    // of the 16 for the per-particle arrays.
+    // particles and its slots do not hold too many zero lanes, which cost
+    // arithmetic: 68 n_slots <= 11 n_bonds - 8. (That is the rule of the
+    // earlier layout with two weights per lane, 4 bytes per bond and 68 per
+    // slot and 8 per block within 15 bytes per bond, kept so that the same
+    // blocks are padded: at most about 1.29 lanes per bond.)
     std::vector<std::vector<std::int32_t>> slots(n_blocks);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 256),
                       [&](const tbb::blocked_range<std::size_t> &range) {
@@ -335,11 +332,9 @@ namespace peridsif::bonds
                             all.erase(std::unique(all.begin(), all.end()), all.end());
                             const std::size_t n_block_bonds =
                               bonds.offsets[i0 + B] - bonds.offsets[i0];
-                            const std::size_t padded_bytes =
-                              4 * n_block_bonds + (2 * B * sizeof(float) + 4) * all.size() + 8;
                             if (std::int64_t(i0) + all.front() < 0 ||
                                 std::int64_t(i0 + B - 1) + all.back() >= std::int64_t(n_local) ||
-                                padded_bytes > 15 * n_block_bonds)
+                                68 * all.size() + 8 > 11 * n_block_bonds)
                               continue;
                             slots[block].assign(all.begin(), all.end());
                           }
@@ -361,12 +356,11 @@ namespace peridsif::bonds
       }
     const std::size_t n_slots = bonds.padded_slots.back();
     bonds.slot_offset.resize(n_slots);
-    bonds.slot_weight.assign(B * n_slots, 0.f);
     bonds.slot_weight_over_length2.assign(B * n_slots, 0.f);
     if (shift == 0)
       return; // no padded block: the row layout stays as it is
     // (every entry is written below: no zeroing)
-    BondArray<float> weight(n_bonds - shift), weight_over_length2(n_bonds - shift);
+    BondArray<float> weight_over_length2(n_bonds - shift);
     tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, n_blocks, 256),
       [&](const tbb::blocked_range<std::size_t> &range) {
@@ -378,10 +372,7 @@ namespace peridsif::bonds
               {
                 const auto s = bonds.weight_shift[block];
                 for (auto b = bonds.offsets[i0]; b < bonds.offsets[i1]; ++b)
-                  {
-                    weight[b - s]              = bonds.weight[b];
-                    weight_over_length2[b - s] = bonds.weight_over_length2[b];
-                  }
+                  weight_over_length2[b - s] = bonds.weight_over_length2[b];
                 continue;
               }
             const auto s0 = bonds.padded_slots[p];
@@ -399,8 +390,6 @@ namespace peridsif::bonds
                     while (bonds.slot_offset[s] != o)
                       ++s;
                     const auto k = b - bonds.offsets[i];
-                    bonds.slot_weight[B * s + l] =
-                      stencil ? static_cast<float>(bonds.stencil.weight[k]) : bonds.weight[b];
                     bonds.slot_weight_over_length2[B * s + l] =
                       stencil ? static_cast<float>(bonds.stencil.weight_over_length2[k]) :
                                 bonds.weight_over_length2[b];
@@ -410,50 +399,43 @@ namespace peridsif::bonds
             std::vector<std::int32_t>().swap(slots[block]);
           }
       });
-    bonds.weight              = std::move(weight);
     bonds.weight_over_length2 = std::move(weight_over_length2);
   }
 
   void unpad_blocks(BondList &bonds)
   {
     const std::size_t n = bonds.n_particles(), n_bonds = bonds.n_bonds();
-    BondArray<float>  weight(n_bonds), weight_over_length2(n_bonds); // every entry written
+    BondArray<float>  weight_over_length2(n_bonds); // every entry written
     for (std::size_t i = 0; i < n; ++i)
       std::as_const(bonds).for_each_weight(
-        i, [&](const std::uint64_t b, std::uint32_t, const float c, const float c2) {
-          weight[b]              = c;
-          weight_over_length2[b] = c2;
-        });
-    bonds.weight              = std::move(weight);
+        i, [&](const std::uint64_t b, std::uint32_t, const float c2) { weight_over_length2[b] = c2; });
     bonds.weight_over_length2 = std::move(weight_over_length2);
     const std::size_t n_blocks = (n + BondList::block_size - 1) / BondList::block_size;
     bonds.weight_shift.assign(n_blocks, 0);
     bonds.padded_index.assign(n_blocks, BondList::not_padded);
     bonds.padded_slots.clear();
     bonds.slot_offset.clear();
-    bonds.slot_weight.clear();
     bonds.slot_weight_over_length2.clear();
   }
 
-  std::pair<float, float> BondList::weights(const std::size_t i, const std::uint64_t b) const
+  float BondList::weight_over_length2_of(const std::size_t i, const std::uint64_t b) const
   {
     require(i < n_particles() && b >= offsets[i] && b < offsets[i + 1],
-            "BondList::weights: bond " + std::to_string(b) + " is not one of particle " +
-              std::to_string(i));
-    std::pair<float, float> w;
-    for_each_weight(i, [&](const std::uint64_t bond, std::uint32_t, const float c, const float c2) {
+            "BondList::weight_over_length2_of: bond " + std::to_string(b) +
+              " is not one of particle " + std::to_string(i));
+    float w = 0.f;
+    for_each_weight(i, [&](const std::uint64_t bond, std::uint32_t, const float c2) {
       if (bond == b)
-        w = {c, c2};
+        w = c2;
     });
     return w;
   }
 
   std::size_t BondList::bytes() const
   {
-    return offsets.size() * 8 + neighbours.size() * 4 + weight.size() * 4 +
-           weight_over_length2.size() * 4 + weight_shift.size() * 8 + padded_index.size() * 4 +
-           padded_slots.size() * 8 + slot_offset.size() * 4 + slot_weight.size() * 4 +
-           slot_weight_over_length2.size() * 4 +
+    return offsets.size() * 8 + neighbours.size() * 4 + weight_over_length2.size() * 4 +
+           weight_shift.size() * 8 + padded_index.size() * 4 + padded_slots.size() * 8 +
+           slot_offset.size() * 4 + slot_weight_over_length2.size() * 4 +
            n_cut.size() * 4 + on_stencil.size() + contiguous_block.size() + interior_block.size();
   }
 
@@ -486,8 +468,8 @@ namespace peridsif::bonds
             continue;
           st.xi.push_back(dx);
           st.xi.push_back(dy);
-          st.weight.push_back(static_cast<float>(c));
           st.weight_over_length2.push_back(static_cast<float>(c / r2));
+          st.weight.push_back(bond_weight(static_cast<float>(c / r2), dx, dy));
           st.weighted_volume += st.weight.back() * r2;
         }
     for (std::size_t k = 0; k < st.size(); ++k)
@@ -515,12 +497,11 @@ namespace peridsif::bonds
                             const double tol  = 1e-9 * d;
                             std::size_t  k    = 0;
                             std::as_const(bonds).for_each_weight(
-                              i, [&](auto, const std::uint32_t j, const float c, const float c2) {
+                              i, [&](auto, const std::uint32_t j, const float c2) {
                                 same = same &&
                                        std::abs(positions[2 * j] - positions[2 * i] - st.xi[2 * k]) <= tol &&
                                        std::abs(positions[2 * j + 1] - positions[2 * i + 1] -
                                                 st.xi[2 * k + 1]) <= tol &&
-                                       std::abs(c - st.weight[k]) <= 1e-6 * st.weight[k] &&
                                        std::abs(c2 - st.weight_over_length2[k]) <=
                                          1e-6 * st.weight_over_length2[k];
                                 ++k;

@@ -62,11 +62,10 @@ namespace peridsif::bonds
     require(interior_family_volume > 0.,
             "apply_volume_correction: the interior family volume must be > 0");
     for (std::size_t i = 0; i < n; ++i)
-      bonds.for_each_weight(i, [&](auto, const std::uint32_t j, float &c, float &c2) {
+      bonds.for_each_weight(i, [&](auto, const std::uint32_t j, float &c2) {
         const double sum = family_volume[i] + family_volume[j];
         // Bonds exist only between particles with a family, so sum > 0.
         const double lambda = sum > 0. ? 2. * interior_family_volume / sum : 1.;
-        c                   = static_cast<float>(c * lambda);
         c2                  = static_cast<float>(c2 * lambda);
       });
     // Corrected families no longer match the lattice stencil.

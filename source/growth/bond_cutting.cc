@@ -80,13 +80,9 @@ namespace peridsif::growth
     for (; m_next < m_events.size() && m_events[m_next].time <= time; ++m_next)
       {
         const auto &e = m_events[m_next];
-        bonds.for_each_weight(e.particle, [&](const std::uint64_t b, std::uint32_t, float &c,
-                                              float &c2) {
+        bonds.for_each_weight(e.particle, [&](const std::uint64_t b, std::uint32_t, float &c2) {
           if (b == e.bond)
-            {
-              c  = 0.f;
-              c2 = 0.f;
-            }
+            c2 = 0.f;
         });
         ++m_cut_count[e.particle];
         m_changed.push_back(e.particle);

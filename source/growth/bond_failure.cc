@@ -116,8 +116,9 @@ namespace peridsif::growth
   {
     double sum = 0., m = 0.;
     const double *x = m_positions.data();
-    m_bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c, float) {
+    m_bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c2) {
       const double ex = x[2 * j] - x[2 * i], ey = x[2 * j + 1] - x[2 * i + 1];
+      const double c  = bonds::bond_weight(c2, ex, ey);
       sum += c;
       m += c * (ex * ex + ey * ey);
     });
@@ -148,18 +149,17 @@ namespace peridsif::growth
     // other end of each (local rows; a ghost's rows on its owner do the same
     // from the flag)
     const auto breakable = [&](const std::uint32_t i, const std::uint32_t j,
-                               const float c) { return c != 0.f && !m_no_fail[i] && !m_no_fail[j]; };
+                               const float c2) { return c2 != 0.f && !m_no_fail[i] && !m_no_fail[j]; };
     for (const auto i : detached)
-      m_bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, const float c,
-                                     float) {
-        if (!breakable(i, j, c))
+      m_bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, const float c2) {
+        if (!breakable(i, j, c2))
           return;
         m_found.push_back({i, b});
         m_changed.push_back(i);
         if (j < n && !m_detached[j]) // j's row: its bond to i
           m_bonds.for_each_weight(j, [&](const std::uint64_t b2, const std::uint32_t k,
-                                         const float c2, float) {
-            if (k == i && c2 != 0.f)
+                                         const float w2) {
+            if (k == i && w2 != 0.f)
               {
                 m_found.push_back({j, b2});
                 m_changed.push_back(j);
@@ -172,8 +172,8 @@ namespace peridsif::growth
           const auto ghost = static_cast<std::uint32_t>(n + g);
           for (const auto j : m_ghost_rows[g])
             m_bonds.for_each_weight(j, [&](const std::uint64_t b, const std::uint32_t k,
-                                           const float c, float) {
-              if (k == ghost && breakable(j, k, c))
+                                           const float c2) {
+              if (k == ghost && breakable(j, k, c2))
                 {
                   m_found.push_back({j, b});
                   m_changed.push_back(j);
@@ -201,9 +201,8 @@ namespace peridsif::growth
     };
     // the other end's row of bond (i, j), if it is a local row
     const auto add_reverse = [&](const std::uint32_t i, const std::uint32_t j) {
-      m_bonds.for_each_weight(j, [&](const std::uint64_t b, const std::uint32_t k, const float c,
-                                     float) {
-        if (k == i && c != 0.f)
+      m_bonds.for_each_weight(j, [&](const std::uint64_t b, const std::uint32_t k, const float c2) {
+        if (k == i && c2 != 0.f)
           m_found.push_back({j, b});
       });
     };
@@ -217,8 +216,8 @@ namespace peridsif::growth
             if (m_no_fail[i])
               continue;
             m_bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j,
-                                           const float c, float) {
-              if (c == 0.f || m_no_fail[j] || !over(i, j))
+                                           const float c2) {
+              if (c2 == 0.f || m_no_fail[j] || !over(i, j))
                 return;
               m_found.push_back({static_cast<std::uint32_t>(i), b});
               // Both ends now, whether or not the screen flagged the other
@@ -242,8 +241,8 @@ namespace peridsif::growth
               const auto ghost = static_cast<std::uint32_t>(n + g);
               for (const auto j : m_ghost_rows[g])
                 m_bonds.for_each_weight(j, [&](const std::uint64_t b, const std::uint32_t k,
-                                               const float c, float) {
-                  if (k == ghost && c != 0.f && !m_no_fail[j] && !m_no_fail[k] && over(j, k))
+                                               const float c2) {
+                  if (k == ghost && c2 != 0.f && !m_no_fail[j] && !m_no_fail[k] && over(j, k))
                     m_found.push_back({j, b});
                 });
             }
@@ -271,11 +270,11 @@ namespace peridsif::growth
   bool BondFailure::break_bond(const std::uint32_t i, const std::uint64_t bond)
   {
     bool broke = false;
-    m_bonds.for_each_weight(i, [&](const std::uint64_t b, std::uint32_t, float &c, float &c2) {
-      if (b == bond && c != 0.f)
+    m_bonds.for_each_weight(i, [&](const std::uint64_t b, std::uint32_t, float &c2) {
+      if (b == bond && c2 != 0.f)
         {
-          c = c2 = 0.f;
-          broke  = true;
+          c2    = 0.f;
+          broke = true;
         }
     });
     if (broke)
@@ -306,7 +305,7 @@ namespace peridsif::growth
               const std::vector<std::uint64_t> &ids)
     {
       std::vector<std::pair<std::uint64_t, std::uint64_t>> row;
-      bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, float, float) {
+      bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, float) {
         row.emplace_back(ids.empty() ? std::uint64_t(j) : ids[j], b);
       });
       std::sort(row.begin(), row.end());
@@ -329,8 +328,7 @@ namespace peridsif::growth
         std::uint32_t words[4] = {0, 0, 0, 0};
         for (std::size_t k = 0; k < row.size(); ++k)
           {
-            const auto [c, c2] = m_bonds.weights(i, row[k].second);
-            if (c == 0.f && c2 == 0.f && m_broken_count[i] > 0)
+            if (m_bonds.weight_over_length2_of(i, row[k].second) == 0.f && m_broken_count[i] > 0)
               words[k / 32] |= std::uint32_t(1) << (k % 32);
           }
         for (unsigned int w = 0; w < 4; ++w)

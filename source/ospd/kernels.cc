@@ -55,7 +55,7 @@ namespace peridsif::ospd
 
     /// The bond geometry of particle i: from the stencil table or from the
     /// positions and per-bond weights. Calls f(j, xi_x, xi_y, c, c / |xi|^2)
-    /// per bond.
+    /// per bond (c = bonds::bond_weight()).
     template <typename F>
     inline void for_each_bond(const bonds::BondList &bonds, const double *__restrict x,
                               const std::size_t i, const F &f)
@@ -74,8 +74,9 @@ namespace peridsif::ospd
       else
         {
           const double xi = x[2 * i], yi = x[2 * i + 1];
-          bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c, const float c2) {
-            f(j, x[2 * j] - xi, x[2 * j + 1] - yi, c, c2);
+          bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c2) {
+            const double ex = x[2 * j] - xi, ey = x[2 * j + 1] - yi;
+            f(j, ex, ey, bonds::bond_weight(c2, ex, ey), c2);
           });
         }
     }
@@ -230,15 +231,15 @@ namespace peridsif::ospd
           // order as the row loop below
           const Lanes   xi = load(x + i0), yi = load(y + i0), ui = load(u + i0), vi = load(v + i0);
           const auto    k1 = bonds.padded_slots[p + 1];
-          const float  *w  = bonds.slot_weight.data();
+          const float  *w2 = bonds.slot_weight_over_length2.data();
           const std::int32_t *so = bonds.slot_offset.data();
           Lanes s[1];
           sum_in_four(bonds.padded_slots[p], k1, s, [&](const std::size_t k, Lanes(&acc)[1]) {
             const std::size_t j0 = i0 + so[k];
-            const Lanes       c  = load(w + B * k);
-            prefetch_ahead(w + B * k);
-            acc[0] += c * ((load(x + j0) - xi) * (load(u + j0) - ui) +
-                           (load(y + j0) - yi) * (load(v + j0) - vi));
+            prefetch_ahead(w2 + B * k);
+            const Lanes ex = load(x + j0) - xi, ey = load(y + j0) - yi;
+            const Lanes c  = load(w2 + B * k) * (ex * ex + ey * ey); // bonds::bond_weight()
+            acc[0] += c * (ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi));
           });
           for (unsigned int l = 0; l < B; ++l)
             {
@@ -247,7 +248,7 @@ namespace peridsif::ospd
             }
           return;
         }
-      const float *__restrict w = bonds.weight.data() - bonds.weight_shift[block];
+      const float *__restrict w2 = bonds.weight_over_length2.data() - bonds.weight_shift[block];
       for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
         {
           const double ui = u[i], vi = v[i];
@@ -267,8 +268,9 @@ namespace peridsif::ospd
               // (scalar: measured faster here than an omp simd loop with gathers)
               for (auto b = begin; b < end; ++b)
                 {
-                  const std::size_t j = nb[b];
-                  s += w[b] * ((x[j] - xi) * (u[j] - ui) + (y[j] - yi) * (v[j] - vi));
+                  const std::size_t j  = nb[b];
+                  const double      ex = x[j] - xi, ey = y[j] - yi;
+                  s += bonds::bond_weight(w2[b], ex, ey) * (ex * (u[j] - ui) + ey * (v[j] - vi));
                 }
             }
           const double m = weighted_volume[i];
@@ -394,17 +396,16 @@ namespace peridsif::ospd
           const Lanes xi = load(x + i0), yi = load(y + i0), ui = load(u + i0), vi = load(v + i0),
                       ai = load(pa + i0), bi = load(pb + i0);
           const auto          k1 = bonds.padded_slots[p + 1];
-          const float        *w  = bonds.slot_weight.data();
           const float        *w2 = bonds.slot_weight_over_length2.data();
           const std::int32_t *so = bonds.slot_offset.data();
           Lanes               sum[2];
           Mask                over = {};
           sum_in_four(bonds.padded_slots[p], k1, sum, [&](const std::size_t k, Lanes(&acc)[2]) {
             const std::size_t j0 = i0 + so[k];
-            const Lanes       c = load(w + B * k), c2 = load(w2 + B * k);
-            prefetch_ahead(w + B * k);
+            const Lanes       c2 = load(w2 + B * k);
             prefetch_ahead(w2 + B * k);
             const Lanes ex = load(x + j0) - xi, ey = load(y + j0) - yi;
+            const Lanes c  = c2 * (ex * ex + ey * ey); // bonds::bond_weight()
             const Lanes xe = ex * (load(u + j0) - ui) + ey * (load(v + j0) - vi);
             const Lanes t  = c * (ai + load(pa + j0)) + c2 * (bi + load(pb + j0)) * xe;
             acc[0] += t * ex;
@@ -428,7 +429,6 @@ namespace peridsif::ospd
             }
           return;
         }
-      const float *__restrict w  = bonds.weight.data() - bonds.weight_shift[block];
       const float *__restrict w2 = bonds.weight_over_length2.data() - bonds.weight_shift[block];
       bool over = false;
       for (std::size_t i = i0; i < std::min(n, i0 + B); ++i)
@@ -456,12 +456,13 @@ namespace peridsif::ospd
                 {
                   const std::size_t j  = nb[b];
                   const double      ex = x[j] - xi, ey = y[j] - yi;
+                  const double      c  = bonds::bond_weight(w2[b], ex, ey);
                   const double      xe = ex * (u[j] - ui) + ey * (v[j] - vi);
-                  const double      t  = w[b] * (ai + pa[j]) + w2[b] * (bi + pb[j]) * xe;
+                  const double      t  = c * (ai + pa[j]) + w2[b] * (bi + pb[j]) * xe;
                   fx += t * ex;
                   fy += t * ey;
                   if constexpr (screening)
-                    over |= xe * w2[b] > threshold * w[b];
+                    over |= xe * w2[b] > threshold * c;
                 }
             }
           f[2 * i]     = fx;
@@ -485,7 +486,8 @@ namespace peridsif::ospd
     // loops take xi from the stencil, the others form it from positions
     constexpr double lattice_dilatation = 7., lattice_force = 15.;
     constexpr double interior_dilatation = 4., interior_force = 12.;
-    constexpr double gathered_extra     = 2.; // xi = x_j - x_i
+    // xi = x_j - x_i (2) and c = (c/|xi|^2) |xi|^2 (4)
+    constexpr double gathered_extra     = 6.;
     // bytes per particle and evaluation: displacement in and split (32),
     // dilatation (u, v, m in, theta out: 32), factors (m, theta in, a, b
     // out: 32), force (u, v, a, b in, f out: 48); positions in both passes
@@ -513,8 +515,8 @@ namespace peridsif::ospd
         if (const auto p = padded(bonds, block); p != bonds::BondList::not_padded)
           {
             const double slots = double(bonds.padded_slots[p + 1] - bonds.padded_slots[p]);
-            // per slot: its offset in both passes, c in both, c/|xi|^2 in the force pass
-            cost.bytes += slots * (2. * 4. + 3. * 4. * B);
+            // per slot: its offset and c/|xi|^2 in both passes
+            cost.bytes += slots * (2. * 4. + 2. * 4. * B);
             cost.flops += slots * B *
                           (lattice_dilatation + lattice_force + 2. * gathered_extra);
             continue;
@@ -529,7 +531,7 @@ namespace peridsif::ospd
               }
             else
               {
-                cost.bytes += row * (2. * 4. + 3. * 4.); // neighbours, c twice, c/|xi|^2
+                cost.bytes += row * (2. * 4. + 2. * 4.); // neighbours and c/|xi|^2, twice
                 cost.flops += row * (lattice_dilatation + lattice_force + 2. * gathered_extra);
               }
           }

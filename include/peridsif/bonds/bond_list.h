@@ -6,25 +6,27 @@
  *
  * Layout (compressed rows, as a later MPI decomposition needs): particle i
  * owns the directed bonds [offsets[i], offsets[i+1]); each bond stores the
- * neighbour's local index and its weights omega beta V_j and
- * omega beta V_j / |xi|^2 in single precision (12 bytes per bond in the row
- * layout below; bytes_per_bond() counts every array). The bond vector
- * xi = x_j - x_i is formed in double precision from the positions.
+ * neighbour's local index and one weight, c / |xi|^2 = omega beta V_j /
+ * |xi|^2, in single precision (8 bytes per bond in the row layout below;
+ * bytes_per_bond() counts every array). The bond vector xi = x_j - x_i is
+ * formed in double precision from the positions, and with it the bond's
+ * weight c = (c / |xi|^2) |xi|^2 (bond_weight()): one stored weight
+ * instead of two leaves the loops less to stream, for a few more flops.
  *
  * Weights live in one of two layouts, per aligned block of 8 particles:
- * - rows: the per-bond arrays weight / weight_over_length2, bond b of
- *   particle i at index b - weight_shift[i / 8];
+ * - rows: the per-bond array weight_over_length2, bond b of particle i at
+ *   index b - weight_shift[i / 8];
  * - padded: the block's slots are the union of its particles' neighbour
  *   index offsets j - i (ascending, the order of a sorted row); slot s
- *   stores c of the 8 particles side by side, and c / |xi|^2 of the 8
- *   (zero where a particle has no bond at that offset: beyond the cutoff,
- *   cut by a crack). Particle i0 + l's neighbour in slot s is
+ *   stores c / |xi|^2 of the 8 particles side by side (zero where a
+ *   particle has no bond at that offset: beyond the cutoff, cut by a
+ *   crack). Particle i0 + l's neighbour in slot s is
  *   i0 + l + slot_offset[s], so a block's neighbours in one slot are 8
  *   consecutive particles and load without gathers. A block is padded when
  *   it is not a contiguous lattice block (below; a stencil particle's slots
- *   then hold the stencil's weights), the padding
- *   keeps it within 15 bytes per bond (leaving 1 of 16 for the
- *   per-particle arrays), and every slot's 8 neighbours are local
+ *   then hold the stencil's weights), its slots' lanes number at most
+ *   about 1.29 times its bonds (zero lanes cost arithmetic; pad_blocks()
+ *   gives the exact rule), and every slot's 8 neighbours are local
  *   particles (the kernels read their data unconditionally; a zero
  *   weight then cancels it).
  * for_each_weight() visits a row's bonds in either layout.
@@ -136,12 +138,13 @@ namespace peridsif::bonds
   public:
     std::vector<std::uint64_t> offsets;    ///< n_particles + 1 row starts
     BondArray<std::uint32_t>   neighbours; ///< neighbour j of each bond
-    /// c = omega(|xi|) beta V_j of each bond outside padded blocks (m^2),
-    /// bond b of particle i at b - weight_shift[i / block_size].
-    BondArray<float> weight;
-    /// c / |xi|^2 of the same bonds (dimensionless).
+    /// c / |xi|^2 = omega(|xi|) beta V_j / |xi|^2 of each bond outside
+    /// padded blocks (dimensionless), bond b of particle i at
+    /// b - weight_shift[i / block_size]; zero for a bond cut or broken in
+    /// place.
     BondArray<float> weight_over_length2;
-    /// Per block: the bonds of the padded blocks before it (absent from weight).
+    /// Per block: the bonds of the padded blocks before it (absent from
+    /// weight_over_length2).
     std::vector<std::uint64_t> weight_shift;
 
     /// Per block: its index among the padded blocks, or not_padded.
@@ -151,9 +154,6 @@ namespace peridsif::bonds
     std::vector<std::uint64_t> padded_slots;
     /// Per slot: the neighbour index offset j - i, ascending within a block.
     std::vector<std::int32_t> slot_offset;
-    /// Per slot: c of the block's 8 particles (separate from c / |xi|^2 so
-    /// that the dilatation pass streams only these).
-    std::vector<float> slot_weight;
     /// Per slot: c / |xi|^2 of the block's 8 particles.
     std::vector<float> slot_weight_over_length2;
     /// Bonds each particle lost to cracks (for the damage field).
@@ -164,9 +164,10 @@ namespace peridsif::bonds
     struct Stencil
     {
       std::vector<double> xi;                  ///< interleaved bond vectors (m)
-      /// omega beta d^2 (m^2) and omega beta d^2 / |xi|^2, rounded to single
-      /// precision like the per-bond weights, so that a bond between a
-      /// stencil particle and another one is symmetric to round-off.
+      /// omega beta d^2 / |xi|^2 rounded to single precision like the
+      /// per-bond weights, and c = that times |xi|^2 (m^2), as the loops
+      /// form it for other particles: a bond between a stencil particle and
+      /// another one is then symmetric to round-off.
       std::vector<double> weight;
       std::vector<double> weight_over_length2;
       double              weighted_volume = 0.; ///< m of a stencil particle
@@ -201,12 +202,12 @@ namespace peridsif::bonds
     /// bytes() / n_bonds().
     double bytes_per_bond() const;
 
-    /// c and c / |xi|^2 of bond @p b of particle @p i (walks the row: for
+    /// c / |xi|^2 of bond @p b of particle @p i (walks the row: for
     /// set-up and tests, not for loops over bonds).
-    std::pair<float, float> weights(std::size_t i, std::uint64_t b) const;
+    float weight_over_length2_of(std::size_t i, std::uint64_t b) const;
 
-    /// Call f(b, j, c, c / |xi|^2) for the bonds b of particle @p i in row
-    /// order, c and c / |xi|^2 being references to the stored floats.
+    /// Call f(b, j, c / |xi|^2) for the bonds b of particle @p i in row
+    /// order, c / |xi|^2 being a reference to the stored float.
     template <typename F>
     void for_each_weight(const std::size_t i, F &&f) { visit(*this, i, f); }
     template <typename F>
@@ -224,7 +225,7 @@ namespace peridsif::bonds
         {
           const auto shift = block < self.weight_shift.size() ? self.weight_shift[block] : 0;
           for (auto b = begin; b < end; ++b)
-            f(b, self.neighbours[b], self.weight[b - shift], self.weight_over_length2[b - shift]);
+            f(b, self.neighbours[b], self.weight_over_length2[b - shift]);
           return;
         }
       const std::size_t lane = i % block_size;
@@ -236,12 +237,19 @@ namespace peridsif::bonds
           // the block's slots hold every offset of its rows, in row order
           while (self.slot_offset[s] != o)
             ++s;
-          f(b, j, self.slot_weight[block_size * s + lane],
-            self.slot_weight_over_length2[block_size * s + lane]);
+          f(b, j, self.slot_weight_over_length2[block_size * s + lane]);
           ++s;
         }
     }
   };
+
+  /// The weight c = omega beta V_j (m^2) of a bond from its stored
+  /// c / |xi|^2 and its vector (@p ex, @p ey): the one expression every loop
+  /// uses, so that the weighted volumes, dilatations and forces agree.
+  inline double bond_weight(const float weight_over_length2, const double ex, const double ey)
+  {
+    return double(weight_over_length2) * (ex * ex + ey * ey);
+  }
 
   /**
    * Store the weights of the blocks that fit in the padded layout (see the

@@ -53,8 +53,8 @@ namespace peridsif::bonds
   double lattice_family_volume(const BondOptions &options);
 
   /**
-   * Scale every bond's weight and weight_over_length2 by
-   * lambda_ij = 2 V0 / (V_H(i) + V_H(j)) (both in float, as stored). The
+   * Scale every bond's weight (its stored c / |xi|^2, in float) by
+   * lambda_ij = 2 V0 / (V_H(i) + V_H(j)). The
    * corrected families no longer use the lattice stencil of the kernels
    * (every particle becomes a general one).
    * @param[in,out] bonds the bond list

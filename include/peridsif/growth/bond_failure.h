@@ -260,15 +260,17 @@ namespace peridsif::growth
       return (x[2 * j] - x[2 * i]) * (u[2 * j] - u[2 * i]) +
              (x[2 * j + 1] - x[2 * i + 1]) * (u[2 * j + 1] - u[2 * i + 1]);
     };
+    const auto c = [&](const std::uint32_t j, const float c2) {
+      return bonds::bond_weight(c2, x[2 * j] - x[2 * i], x[2 * j + 1] - x[2 * i + 1]);
+    };
     double sum = 0.;
-    bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c, float) {
-      sum += c * xe(j);
+    bonds.for_each_weight(i, [&](auto, const std::uint32_t j, const float c2) {
+      sum += c(j, c2) * xe(j);
     });
     const double theta = 2. * sum / m;
-    bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, const float c,
-                                 const float c2) {
+    bonds.for_each_weight(i, [&](const std::uint64_t b, const std::uint32_t j, const float c2) {
       const double e = xe(j);
-      f(b, j, 0.5 * lg * theta * (2. * c * e / m) + 4. * G / m * c2 * e * e);
+      f(b, j, 0.5 * lg * theta * (2. * c(j, c2) * e / m) + 4. * G / m * c2 * e * e);
     });
   }
 } // namespace peridsif::growth

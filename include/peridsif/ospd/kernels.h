@@ -48,8 +48,9 @@ namespace peridsif::ospd
    * A screen for overstretched bonds that the force pass applies on the
    * way (growth::BondFailure): it sets @p flagged[block] to 1 when a bond of
    * the block has xi.eta > @p threshold |xi|^2, tested as
-   * (xi.eta) c/|xi|^2 > threshold c from the bond's two weights (no
-   * division, a zero weight never passes), and to 0 otherwise. Only padded
+   * (xi.eta) c/|xi|^2 > threshold c from the bond's weight, c being
+   * (c/|xi|^2) |xi|^2 (no division, a zero weight never passes), and to 0
+   * otherwise. Only padded
    * blocks and rows are screened: lattice-stencil blocks share their
    * weights and cannot lose a bond, and get 0. The test is in the weights'
    * single precision, so a caller makes its decision with an exact test on
