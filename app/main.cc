@@ -225,7 +225,7 @@ namespace
         std::cout << "; DSIF at the tracked tips: " << recorder.n_extractions()
                   << " extractions, " << recorder.n_skipped() << " q-domains skipped, "
                   << recorder.seconds() << " s; pd_dsif.csv, crack_path.csv, damage_map.csv, "
-                     "outline.csv, fracture_summary.csv (plots: scripts/plot_crack.py)"
+                     "outline.csv, fracture_energy.csv, fracture_summary.csv (plots: scripts/plot_crack.py)"
                   << std::endl;
         std::cout << "results in " << directory << std::endl;
         return 0;

@@ -71,6 +71,14 @@ if(PERIDSIF_PYTHON AND NOT PERIDSIF_MATPLOTLIB_MISSING)
             --script ${PROJECT_SOURCE_DIR}/scripts/plot_crack.py)
   set_tests_properties(plot_crack PROPERTIES TIMEOUT 120 LABELS plots)
 endif()
+# scripts/fracture_rates.py (issue 10) on a synthetic run with known rates,
+# and its errors; the standard library only. Under a second.
+if(PERIDSIF_PYTHON)
+  add_test(NAME fracture_rates
+    COMMAND ${PERIDSIF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fracture_rates.py
+            --script ${PROJECT_SOURCE_DIR}/scripts/fracture_rates.py)
+  set_tests_properties(fracture_rates PROPERTIES TIMEOUT 60 LABELS plots)
+endif()
 peridsif_test(test_fem peridsif_fem peridsif_restart peridsif_growth peridsif_ospd peridsif_bonds peridsif_fracture peridsif_io peridsif_geometry peridsif_base)
 # The distributed FEM model (issue 11): coarse case 1 under mpirun -np 1, 2,
 # 3 against the one-process model; its own main (the runs are children of the

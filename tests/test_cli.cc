@@ -442,7 +442,8 @@ TEST(Cli, RestartAfterKillGivesTheSameDsifFile)
       EXPECT_EQ(slurp(cut + "/" + csv), full) << name;
       if (name == "spontaneous")
         {
-          for (const std::string other : {"pd_dsif.csv", "damage_map.csv", "fracture_summary.csv"})
+          for (const std::string other :
+               {"pd_dsif.csv", "damage_map.csv", "fracture_energy.csv", "fracture_summary.csv"})
             EXPECT_EQ(slurp(cut + "/" + other), slurp(through + "/" + other)) << other;
         }
       if (command == "pd")
@@ -720,6 +721,35 @@ TEST(Cli, GlassPlateCrackStartsAtTheToughnessAndBranches)
   std::printf("glass at delta = 2 mm: %.1f mm of tracked crack, %.3f G_c per unit length "
               "dissipated; G at the running tips %.3f G_c (median of %zu rows)\n",
               1e3 * length, ratio, running_G, G.size());
+
+  // fracture_energy.csv: a row at each output time of crack_path.csv, in
+  // order; the balance closed to round-off in every row (as the log's
+  // worst); the last row's length and dissipated energy are the summary's
+  // (9 digits in this file, 12 in the summary).
+  std::ifstream history(dir + "/fracture_energy.csv");
+  std::getline(history, header);
+  EXPECT_EQ(header, "time,crack_length,external_work,kinetic,strain,dissipated,balance_error");
+  std::vector<double> times, energy_times;
+  for (const auto &row : rows)
+    if (times.empty() || row.time != times.back())
+      times.push_back(row.time);
+  double last_length = -1., last_dissipated = -1., worst_balance = 0.;
+  for (std::string line; std::getline(history, line);)
+    {
+      std::replace(line.begin(), line.end(), ',', ' ');
+      std::istringstream e(line);
+      double             t, l, work, kinetic, strain, booked, balance;
+      e >> t >> l >> work >> kinetic >> strain >> booked >> balance;
+      ASSERT_FALSE(e.fail()) << line;
+      energy_times.push_back(t);
+      last_length     = l;
+      last_dissipated = booked;
+      worst_balance   = std::max(worst_balance, std::abs(balance));
+    }
+  EXPECT_EQ(energy_times, times);
+  EXPECT_LT(worst_balance, 1e-8);
+  EXPECT_NEAR(last_length, length, 1e-8 * length);
+  EXPECT_NEAR(last_dissipated, dissipated, 1e-8 * dissipated);
 }
 
 namespace

@@ -76,18 +76,22 @@ namespace peridsif::coupling
       };
       w.put("crack recorder",
             std::vector<double>{m_next_time, m_peak_speed, m_initiation_time, m_started ? 1. : 0.,
-                                length(m_damage), length(m_path), length(m_sif)});
+                                length(m_damage), length(m_path), length(m_sif),
+                                length(m_energy_file)});
       w.put("crack tracker", m_tracker ? m_tracker->state() : std::vector<double>());
     };
     solver.on_restart = [this, previous = solver.on_restart](restart::Reader &r) {
       if (previous)
         previous(r);
       const auto values = r.get_doubles("crack recorder");
-      require(values.size() == 7, "the checkpoint '" + r.file() + "' holds no crack recorder");
+      require(values.size() == 8,
+              "the checkpoint '" + r.file() + "' holds no crack recorder of this version (one "
+              "written before fracture_energy.csv was part of the outputs cannot be continued; "
+              "run the case again)");
       m_next_time       = values[0];
       m_peak_speed      = values[1];
       m_initiation_time = values[2];
-      m_resume_lengths  = {values[4], values[5], values[6]};
+      m_resume_lengths  = {values[4], values[5], values[6], values[7]};
       m_resume          = values[3] != 0.;
       m_tracker_state   = r.get_doubles("crack tracker");
     };
@@ -107,9 +111,10 @@ namespace peridsif::coupling
     if (m_resume)
       {
         // a restart: the files of the run so far, cut back to the checkpoint
-        const char *names[3] = {"/damage_map.csv", "/crack_path.csv", "/pd_dsif.csv"};
-        std::ofstream *files[3] = {&m_damage, &m_path, &m_sif};
-        for (int k = 0; k < 3; ++k)
+        const char *names[4] = {"/damage_map.csv", "/crack_path.csv", "/pd_dsif.csv",
+                                "/fracture_energy.csv"};
+        std::ofstream *files[4] = {&m_damage, &m_path, &m_sif, &m_energy_file};
+        for (int k = 0; k < 4; ++k)
           {
             const std::string file = m_directory + names[k];
             require(std::filesystem::exists(file) &&
@@ -140,7 +145,12 @@ namespace peridsif::coupling
         m_damage.open(m_directory + "/damage_map.csv");
         m_path.open(m_directory + "/crack_path.csv");
         m_sif.open(m_directory + "/pd_dsif.csv");
-        require(m_damage && m_path && m_sif, "cannot write the crack outputs into " + m_directory);
+        m_energy_file.open(m_directory + "/fracture_energy.csv");
+        require(m_damage && m_path && m_sif && m_energy_file,
+                "cannot write the crack outputs into " + m_directory);
+        m_energy_file << std::setprecision(9)
+                      << "time,crack_length,external_work,kinetic,strain,dissipated,"
+                         "balance_error\n";
         m_damage << std::setprecision(9) << "time,x,y,damage\n";
         m_path << std::setprecision(9) << "time,tip,x,y,speed,K_I,K_II,G,branch\n";
         m_sif << std::setprecision(10) << SifCsvWriter::header() << '\n';
@@ -238,6 +248,7 @@ namespace peridsif::coupling
     m_v      = m_solver.gather_owned(state.velocity, 2);
     m_a      = m_solver.gather_owned(state.acceleration, 2);
     m_stress = m_solver.gather_owned(stress, 4);
+    const auto energy = m_solver.energy_now();
     if (parallel::rank() != 0)
       return;
     const auto &pd  = m_solver.material();
@@ -272,9 +283,13 @@ namespace peridsif::coupling
         if (m_initiation_time < 0. && tip.advance > 0.)
           m_initiation_time = state.time;
       }
+    m_energy_file << state.time << ',' << tracked_length() << ',' << energy.external_work << ','
+                  << energy.kinetic << ',' << energy.strain << ',' << energy.dissipated << ','
+                  << energy.balance_error() << '\n';
     m_path.flush();
     m_sif.flush();
-    require(m_path && m_sif, "cannot write the crack outputs into " + m_directory);
+    m_energy_file.flush();
+    require(m_path && m_sif && m_energy_file, "cannot write the crack outputs into " + m_directory);
     m_seconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_clock).count();
   }
@@ -482,15 +497,22 @@ namespace peridsif::coupling
     return first;
   }
 
-  CrackRecorder::FractureEnergy CrackRecorder::measure_fracture_energy()
+  double CrackRecorder::tracked_length() const
   {
-    const double   G_c = m_growth.fracture_energy;
-    FractureEnergy e;
+    double length = 0.;
     if (m_tracker)
       for (const auto &branch : m_tracker->branches())
         if (branch.active)
           for (std::size_t k = 1; k < branch.path.size(); ++k)
-            e.crack_length += (branch.path[k] - branch.path[k - 1]).norm();
+            length += (branch.path[k] - branch.path[k - 1]).norm();
+    return length;
+  }
+
+  CrackRecorder::FractureEnergy CrackRecorder::measure_fracture_energy()
+  {
+    const double   G_c = m_growth.fracture_energy;
+    FractureEnergy e;
+    e.crack_length              = tracked_length();
     e.dissipated                = m_solver.final_energy().dissipated;
     e.dissipated_over_Gc_length = e.crack_length > 0. ? e.dissipated / (G_c * e.crack_length) : nan;
     // the median G / G_c at the running tips, from the whole crack_path.csv

@@ -661,12 +661,24 @@ namespace peridsif::solver
            m_forces->strain_energy(m_half, m_volumes, particles);
   }
 
+  dynamics::Energy PdSolver::energy_now() const
+  {
+    return m_integrator ? m_integrator->energy(m_state) : m_final_energy;
+  }
+
   void PdSolver::run_dynamic()
   {
     const auto                 &loads = m_parameters.loads;
     dynamics::CentralDifference integrator(*m_forces, m_bc, m_volumes, m_material.density,
                                            m_time_step,
                                            [&loads](double t) { return loads.time_factor(t); });
+    // energy_now() reads it while the run steps, and only then
+    struct Running
+    {
+      const dynamics::CentralDifference *&current;
+      ~Running() { current = nullptr; }
+    } running{m_integrator};
+    m_integrator = &integrator;
     if (m_failure)
       integrator.before_forces = [this, &integrator](const double t) {
         const auto start = std::chrono::steady_clock::now();

@@ -20,7 +20,16 @@
  * - `pd_dsif.csv` (its usual header; the tip column is the tracked tip's
  *   id) and `crack_path.csv` (`time,tip,x,y,speed,K_I,K_II,G,branch`, the
  *   first q-domain's K and G = (A_I(v) K_I^2 + A_II(v) K_II^2)/E',
- *   RUNNING_CRACKS.md section 2).
+ *   RUNNING_CRACKS.md section 2);
+ * - `fracture_energy.csv` (`time,crack_length,external_work,kinetic,strain,
+ *   dissipated,balance_error`: the tracked crack's length as in
+ *   FractureEnergy, m; the run's energies then, J/m (dynamics::Energy: the
+ *   work of the loads, the kinetic energy at the whole step, the strain
+ *   energy, what the broken bonds took); and the balance's drift,
+ *   Energy::balance_error(), which the plain kinetic energy does not show:
+ *   it differs from the scheme's invariant by (omega dt)^2/4 per mode). The
+ *   energy released per unit crack advance over any stretch of the run is
+ *   the rise of `dissipated` over the rise of `crack_length`.
  * At every field output time (Output/Field interval, PdSolver::on_crack_output)
  * `damage_map.csv` (`time,x,y,damage`: the particles with new damage > 0);
  * `outline.csv` (`x0,y0,x1,y1,kind`: the plate's boundary and the
@@ -121,6 +130,8 @@ namespace peridsif::coupling
     /// The K rows of tip @p k of the tracker's current tips.
     std::vector<SifRow> extract_at(std::size_t k, const dynamics::State &state);
     void warn_once(const std::string &key, const std::string &line);
+    /// The tracked crack's length now: the sum of the active branches' paths (rank 0).
+    double tracked_length() const;
     /// FractureEnergy at the end of the run (rank 0).
     FractureEnergy measure_fracture_energy();
 
@@ -134,7 +145,7 @@ namespace peridsif::coupling
     std::unique_ptr<growth::TipTracker> m_tracker;
     // the whole plate's fields at the current output, rank 0
     std::vector<double>                 m_u, m_v, m_a, m_stress;
-    std::ofstream                       m_damage, m_path, m_sif;
+    std::ofstream                       m_damage, m_path, m_sif, m_energy_file;
     std::set<std::string>               m_warned;
     double                              m_peak_speed      = 0.;
     double                              m_initiation_time = -1.;

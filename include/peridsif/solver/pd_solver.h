@@ -140,6 +140,10 @@ namespace peridsif::solver
     /// The energies at the end of a dynamic run (kinetic, strain, work of the
     /// loads, dissipated by cut bonds).
     const dynamics::Energy &final_energy() const { return m_final_energy; }
+    /// The energies of the current state while a dynamic run steps (from
+    /// its on_step hook; collective in a distributed run), final_energy()
+    /// otherwise.
+    dynamics::Energy energy_now() const;
 
   private:
     void setup_geometry();
@@ -237,6 +241,8 @@ namespace peridsif::solver
     double                                m_worst_balance  = 0.;
     bool                                  m_balance_warned = false;
     dynamics::Energy                      m_final_energy;
+    /// The time stepping of run_dynamic() while it runs (energy_now()).
+    const dynamics::CentralDifference    *m_integrator = nullptr;
     struct Output;
     std::unique_ptr<Output> m_output;
   };
