@@ -11,7 +11,10 @@ Reads from RESULTS_DIR (issue 10; all quantities in SI units):
   damage_map.csv  time,x,y,damage: per output time the particles whose new
                   damage (fraction of bonds broken during the run) is > 0;
   outline.csv     x0,y0,x1,y1,kind: straight segments, kind boundary (the
-                  plate) or crack (a pre-crack).
+                  plate) or crack (a pre-crack);
+  fracture_energy.csv  (optional: runs before December 24 lack it)
+                  time,crack_length,...,dissipated,...: per output time the
+                  tracked crack's length and the energy its bonds took (J/m).
 
 Writes into DIR (default RESULTS_DIR), printing each path:
 
@@ -22,7 +25,10 @@ Writes into DIR (default RESULTS_DIR), printing each path:
   tip_speed.png         the speed of each tip against time, with c_R and
                         0.7 c_R when --rayleigh-speed is given;
   tip_K.png             K_I and K_II (MPa m^0.5) of each tip, with K_Ic;
-  tip_G.png             the energy release rate G (J/m^2), with G_c.
+  tip_G.png             the energy release rate G (J/m^2), with G_c;
+  fracture_energy.png   when fracture_energy.csv is there: the energy the
+                        broken bonds took against the tracked crack length,
+                        with G_c times the length when --g-c is given.
 
 --times takes output times in seconds (comma-separated); each picks the
 nearest output time (those of crack_path.csv and damage_map.csv). Without it,
@@ -44,6 +50,7 @@ PROG = "plot_crack.py"
 COLUMNS = {
     "crack_path.csv": ("time", "tip", "x", "y", "speed", "K_I", "K_II", "G", "branch"),
     "damage_map.csv": ("time", "x", "y", "damage"),
+    "fracture_energy.csv": ("time", "crack_length", "dissipated"),
 }
 OUTLINE_COLUMNS = ("x0", "y0", "x1", "y1", "kind")
 DAMAGE_CMAP = "inferno_r"  # perceptual; undamaged (pale) fades into the white background
@@ -164,6 +171,39 @@ def check_damage(path, d):
     for name in ("time", "x", "y"):
         if not np.all(np.isfinite(d[name])):
             raise Failure(f"{path}: column {name} has a non-finite value")
+
+
+def check_energy(path, e):
+    for name in COLUMNS["fracture_energy.csv"]:
+        if not np.all(np.isfinite(e[name])):
+            raise Failure(f"{path}: column {name} has a non-finite value")
+    if np.any(e["crack_length"] < 0.0):
+        raise Failure(f"{path}: column crack_length has a negative value")
+
+
+def energy_plot(plt, out, energy, g_c):
+    """The energy the broken bonds took against the tracked crack length."""
+    fig, ax = plt.subplots(figsize=(7.2, 4.6))
+    length = energy["crack_length"] * 1e3
+    ax.plot(length, energy["dissipated"], marker=".", markersize=3, linewidth=1.3,
+            color=plt.get_cmap("tab10")(0), label="dissipated by the broken bonds")
+    if g_c is not None and length.size:
+        top = float(length.max())
+        ax.plot([0.0, top], [0.0, g_c * top * 1e-3], color="0.3", linestyle="--",
+                linewidth=1.2, label=f"$G_c$ x length, $G_c$ = {g_c:g} J/m$^2$")
+    ax.set_xlabel("tracked crack length (mm)")
+    ax.set_ylabel("energy (J/m)")
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=min(0.0, float(energy["dissipated"].min()) if length.size else 0.0))
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    if not np.any(length > 0.0):
+        ax.text(0.5, 0.5, "no crack growth", transform=ax.transAxes, ha="center",
+                va="center", fontsize=12, color="0.4")
+    ax.legend(loc="upper left", fontsize=8, frameon=False)
+    ax.set_title("energy to fracture", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(out, dpi=150)
+    plt.close(fig)
 
 
 def output_times(path, damage):
@@ -438,6 +478,11 @@ def main(argv=None):
     damage = read_numeric(files["damage_map.csv"], COLUMNS["damage_map.csv"])
     check_damage(files["damage_map.csv"], damage)
     boundary, cracks = read_outline(files["outline.csv"])
+    energy_file = os.path.join(a.results, "fracture_energy.csv")
+    energy = None
+    if os.path.isfile(energy_file):
+        energy = read_numeric(energy_file, COLUMNS["fracture_energy.csv"])
+        check_energy(energy_file, energy)
 
     out_dir = a.out or a.results
     try:
@@ -485,6 +530,10 @@ def main(argv=None):
         history(plt, out, path, growth, [("G", 1.0, r"$G$ (J/m$^2$)", g_level)],
                 "energy release rate")
         written.append(out)
+        if energy is not None:
+            out = os.path.join(out_dir, "fracture_energy.png")
+            energy_plot(plt, out, energy, g_c)
+            written.append(out)
     except OSError as e:
         raise Failure(f"cannot write {out}: {e.strerror or e}") from None
     for out in written:

@@ -10,7 +10,8 @@ process with the interpreter that runs this test:
   into two arms at +-20 degrees (1000 m/s); K_I, K_II and G with nan rows;
   the particles within 3 mm of the crack damaged (5 x 10^4 rows in all).
   It must write the 4 default damage maps (named by their nearest output
-  times), tip_speed.png, tip_K.png and tip_G.png, each a non-trivial PNG;
+  times), tip_speed.png, tip_K.png, tip_G.png and (from its
+  fracture_energy.csv) fracture_energy.png, each a non-trivial PNG;
   the last map must show the damage colours over much of the band, the
   first (no damage yet) far fewer coloured pixels;
 - no crack growth (crack_path.csv with its header only; with --times, which
@@ -104,6 +105,14 @@ def branching_run(folder):
                              (k1 * k1 + k2 * k2) / e if k1 == k1 else math.nan, tip))
                 paths[tip].append((x, y))
     write_path(folder, rows)
+    # fracture_energy.csv: the tracked length (the stem, then both arms) and
+    # 1.4 G_c (G_c = 450 J/m^2) per unit length of it
+    with open(os.path.join(folder, "fracture_energy.csv"), "w") as f:
+        f.write("time,crack_length,external_work,kinetic,strain,dissipated,balance_error\n")
+        for t in TIMES:
+            stem = v0 * max(0.0, min(t, t_branch) - t_start)
+            length = stem + 2 * v1 * max(0.0, t - t_branch)
+            f.write(f"{t:.9g},{length:.9g},1,0.5,0.5,{1.4 * 450 * length:.9g},0\n")
 
     # Particles on a 0.25 mm grid; damaged within 3 mm of the crack grown so far.
     h = 0.25 * MM
@@ -265,6 +274,14 @@ def main():
             "tip", no_growth_run,
             edit=("crack_path.csv", "time,tip,x,y,speed,K_I,K_II,G,branch\n"
                   "1e-6,0.5,0.05,0.02,0,nan,nan,nan,0\n"))], "crack_path.csv")
+        bad["fracture_energy.csv with a negative length"] = ([broken(
+            "energy", no_growth_run,
+            edit=("fracture_energy.csv",
+                  "time,crack_length,external_work,kinetic,strain,dissipated,balance_error\n"
+                  "1e-6,-0.01,1,0.5,0.5,0,0\n"))], "fracture_energy.csv")
+        bad["fracture_energy.csv without column dissipated"] = ([broken(
+            "energy_header", no_growth_run,
+            edit=("fracture_energy.csv", "time,crack_length\n1e-6,0\n"))], "fracture_energy.csv")
         bad["outline.csv with kind 'hole'"] = ([broken(
             "kind", no_growth_run,
             edit=("outline.csv", "x0,y0,x1,y1,kind\n0,0,0.1,0,boundary\n0,0,0,0.04,hole\n"))],
@@ -289,7 +306,7 @@ def main():
         succeeded("branching")
         folder = folders["branching"]
         maps = [f"damage_map_{t}us.png" for t in ("0000.0", "0014.0", "0026.0", "0040.0")]
-        names = maps + ["tip_G.png", "tip_K.png", "tip_speed.png"]
+        names = maps + ["fracture_energy.png", "tip_G.png", "tip_K.png", "tip_speed.png"]
         check(pngs(folder) == sorted(names), f"branching: the PNGs {sorted(names)} (got {pngs(folder)})")
         for name in names:
             file = os.path.join(folder, name)
@@ -304,7 +321,7 @@ def main():
             check(last > 2.0 * first,
                   f"branching: the first map (no damage yet) has fewer coloured pixels "
                   f"({100 * first:.1f}% vs {100 * last:.1f}%)")
-        for name in ("tip_speed.png", "tip_K.png", "tip_G.png"):
+        for name in ("tip_speed.png", "tip_K.png", "tip_G.png", "fracture_energy.png"):
             file = os.path.join(folder, name)
             if os.path.exists(file):
                 frac, _ = coloured_fraction(file)
